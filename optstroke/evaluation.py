@@ -1,0 +1,79 @@
+"""``evaluate``: leading-order and finite-amplitude coefficients of a given stroke."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from optstroke import __version__
+from optstroke.exact import MODELS, exact
+from optstroke.problem import Problem
+from optstroke.stroke import FourierStroke
+from optstroke.swimmer import Swimmer
+from optstroke.theory import leading_order
+
+
+def evaluation_block(swimmer: Swimmer, stroke: FourierStroke, samples: int = 1024) -> dict[str, Any]:
+    """The ``asymptotic`` block, and the ``exact`` block when eps and delta are given."""
+    lo = leading_order(swimmer, stroke)
+    out: dict[str, Any] = {"asymptotic": lo.to_dict()}
+    if swimmer.has_scales:
+        exact_block: dict[str, Any] = {}
+        for model in MODELS:
+            r = exact(swimmer, stroke, model, samples)
+            block = r.to_dict()
+            block["ratio_to_leading_order"] = {
+                "velocity": r.velocity / lo.velocity if lo.velocity else None,
+                "power": r.power / lo.power if lo.power else None,
+                "efficiency": r.efficiency / lo.efficiency if lo.efficiency else None,
+            }
+            exact_block[model] = block
+        exact_block["samples"] = samples
+        out["exact"] = exact_block
+    return out
+
+
+def evaluate_problem(problem: Problem) -> dict[str, Any]:
+    """Everything ``optimise-stroke evaluate --json`` prints, as a dictionary."""
+    stroke = problem.require_stroke()
+    out: dict[str, Any] = {
+        "problem": problem.source,
+        "title": problem.title,
+        "version": __version__,
+        "swimmer": problem.swimmer.to_dict(),
+        "stroke": stroke.to_dict(),
+    }
+    out.update(evaluation_block(problem.swimmer, stroke))
+    return out
+
+
+def format_evaluation(result: dict[str, Any]) -> str:
+    """Human-readable text of :func:`evaluate_problem`'s result."""
+    sw = result["swimmer"]
+    a = result["asymptotic"]
+    lines = [
+        f"problem  {result.get('problem') or '-'}  {result.get('title') or ''}".rstrip(),
+        f"swimmer  N = {len(sw['radii'])}, radii = {sw['radii']}, arms = {sw['arms']}"
+        + (f", eps = {sw['eps']}, delta = {sw['delta']}" if "eps" in sw and "delta" in sw else ""),
+        f"stroke   K = {len(result['stroke']['cos'][0])} harmonics",
+        "leading order",
+        f"  velocity coefficient    v = {a['velocity_coefficient']:.10g}",
+        f"  power coefficient       p = {a['power_coefficient']:.10g}",
+        f"  efficiency coefficient  e = {a['efficiency_coefficient']:.10g}   (e = rho v^2 / p)",
+    ]
+    if "velocity" in a:
+        lines += [
+            f"  velocity    eps^2 delta v   = {a['velocity']:.6g}  (units of omega L)",
+            f"  efficiency  eps^2 delta^2 e = {a['efficiency']:.6g}",
+        ]
+    if "exact" in result:
+        lines.append("finite amplitude (exact)      velocity        power     efficiency   V/V0")
+        for model in MODELS:
+            r = result["exact"][model]
+            ratio = r["ratio_to_leading_order"]["velocity"]
+            lines.append(
+                f"  {model:9s}            {r['velocity']:13.6g} {r['power']:12.6g} {r['efficiency']:12.6g}"
+                f"   {ratio:.4f}"
+                if ratio is not None
+                else ""
+            )
+    return "\n".join(lines)

@@ -1,0 +1,157 @@
+"""Finite-amplitude (exact) models: mean velocity, power and efficiency at any eps, delta.
+
+Positions are ``x = x_1 I + S l``. Force balance ``sum f_i = 0`` with ``f = A(l) x_t``
+gives the rigid velocity from the current shape and its rate alone (translation
+invariance): ``x_1t = -(I^T A S l_t) / (I^T A I)``. The mean velocity over a period is
+therefore one quadrature (physics notes, "Finite-amplitude (exact) model").
+
+Models (``A`` is the friction matrix, dimensionless as in eq. exact-1-dless):
+
+* ``friction``: ``A_ii = R_i``, ``A_ik = -delta R_i R_k / l_ik`` (eqs. exact-1 to exact-1B);
+* ``oseen``: ``A = M^-1``, ``M_ii = 1/R_i``, ``M_ij = delta / l_ij`` (Golestanian and Ajdari);
+* ``rpy``: as ``oseen`` with ``M_ij = delta/l_ij (1 - (a_i^2 + a_j^2) / (3 l_ij^2))``,
+  ``a_i = (2 delta / 3) R_i``.
+
+Velocity is in units of ``omega L`` (tends to ``eps^2 delta v``), power in the units of
+eq. (exact-1-dless) (tends to ``eps^2 p``), efficiency ``rho V^2 / P`` (tends to
+``eps^2 delta^2 e``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from optstroke.errors import ContactError, ProblemError
+from optstroke.stroke import FourierStroke, sample_times
+from optstroke.swimmer import Swimmer
+
+Model = Literal["friction", "oseen", "rpy"]
+MODELS: tuple[str, ...] = ("friction", "oseen", "rpy")
+
+
+def _scales(swimmer: Swimmer) -> tuple[float, float]:
+    if swimmer.eps is None or swimmer.delta is None:
+        missing = "swimmer.eps" if swimmer.eps is None else "swimmer.delta"
+        raise ProblemError(missing, "is needed by the finite-amplitude models; add it to [swimmer]")
+    return swimmer.eps, swimmer.delta
+
+
+def check_no_contact(swimmer: Swimmer, stroke: FourierStroke, samples: int = 2048) -> float:
+    """Smallest gap ``l_alpha - a_alpha - a_{alpha+1}`` over the stroke, in units of L.
+
+    Raises
+    ------
+    ContactError
+        If two neighbouring spheres touch or overlap, naming the arm and the time.
+    """
+    eps, _ = _scales(swimmer)
+    tau = sample_times(samples)
+    lt, _ = stroke.evaluate(tau)
+    a = swimmer.sphere_radii_in_arm_units()
+    gap = swimmer.arm_array[:, None] + eps * lt - (a[:-1] + a[1:])[:, None]
+    alpha, m = np.unravel_index(np.argmin(gap), gap.shape)
+    smallest = float(gap[alpha, m])
+    if smallest <= 0.0:
+        raise ContactError(
+            "stroke",
+            f"spheres {alpha + 1} and {alpha + 2} touch on arm {alpha + 1} at tau = {tau[m]:.4f} "
+            f"(gap {smallest:.3g} L); reduce swimmer.eps or the amplitudes, or lengthen swimmer.arms",
+        )
+    return smallest
+
+
+def friction_matrices(swimmer: Swimmer, arm_lengths: np.ndarray, model: str) -> np.ndarray:
+    """Friction matrices ``A`` (M, N, N) for arm lengths of shape (N-1, M)."""
+    _, delta = _scales(swimmer)
+    r = swimmer.radius_array
+    n = swimmer.n_spheres
+    x = np.concatenate([np.zeros((1, arm_lengths.shape[1])), np.cumsum(arm_lengths, axis=0)], axis=0).T
+    dist = np.abs(x[:, :, None] - x[:, None, :])  # (M, N, N)
+    off = ~np.eye(n, dtype=bool)
+    inv = np.zeros_like(dist)
+    inv[:, off] = 1.0 / dist[:, off]
+    if model == "friction":
+        return np.eye(n) * r - delta * np.outer(r, r) * inv
+    if model == "oseen":
+        mobility = np.eye(n) / r + delta * inv
+    elif model == "rpy":
+        a = (2.0 * delta / 3.0) * r
+        mobility = np.eye(n) / r + delta * inv * (1.0 - (a[:, None] ** 2 + a[None, :] ** 2) / 3.0 * inv**2)
+    else:
+        raise ProblemError("model", f"unknown model {model!r}; use one of {', '.join(MODELS)}")
+    return np.linalg.inv(mobility)
+
+
+def rates(swimmer: Swimmer, stroke: FourierStroke, tau: np.ndarray, model: str) -> tuple[np.ndarray, np.ndarray]:
+    """Sphere velocities ``x_t`` (N, M) and friction matrices (M, N, N) at times ``tau``."""
+    eps, _ = _scales(swimmer)
+    lt, dlt = stroke.evaluate(tau)
+    lengths = swimmer.arm_array[:, None] + eps * lt
+    a = friction_matrices(swimmer, lengths, model)
+    n = swimmer.n_spheres
+    shape_rate = np.concatenate([np.zeros((1, tau.size)), np.cumsum(eps * dlt, axis=0)], axis=0)  # S l_t
+    row = a.sum(axis=1)  # I^T A, (M, N)
+    x1t = -np.einsum("mn,nm->m", row, shape_rate) / row.sum(axis=1)
+    xt = x1t[None, :] + shape_rate
+    del n
+    return xt, a
+
+
+@dataclass(frozen=True)
+class ExactResult:
+    """Mean velocity, power and efficiency of one stroke on one finite-amplitude model."""
+
+    model: str
+    velocity: float
+    power: float
+    efficiency: float
+    samples: int
+
+    def to_dict(self) -> dict[str, float]:
+        """JSON form."""
+        return {"velocity": self.velocity, "power": self.power, "efficiency": self.efficiency}
+
+
+def exact(swimmer: Swimmer, stroke: FourierStroke, model: str = "friction", samples: int = 1024) -> ExactResult:
+    """Mean velocity ``<x_1t>``, power ``<x_t^T A x_t>`` and efficiency ``rho V^2 / P``.
+
+    The trapezoidal rule on ``samples`` equally spaced times is spectrally accurate for
+    these smooth periodic integrands.
+    """
+    check_no_contact(swimmer, stroke)
+    tau = sample_times(samples)
+    xt, a = rates(swimmer, stroke, tau, model)
+    velocity = float(xt[0].mean())
+    power = float(np.einsum("nm,mnk,km->m", xt, a, xt).mean())
+    efficiency = swimmer.rho * velocity**2 / power if power > 0 else 0.0
+    return ExactResult(model, velocity, power, efficiency, samples)
+
+
+def trajectories(
+    swimmer: Swimmer, stroke: FourierStroke, periods: float = 3.0, model: str = "friction", points: int = 600
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sphere positions over time by integrating ``x_1t`` (scipy ``solve_ivp``, DOP853).
+
+    Returns
+    -------
+    tau, positions
+        Times (points,) and positions (N, points) in units of L, sphere 1 starting at 0.
+    """
+    from scipy.integrate import solve_ivp
+
+    check_no_contact(swimmer, stroke)
+    eps, _ = _scales(swimmer)
+
+    def rhs(t: float, _y: np.ndarray) -> np.ndarray:
+        xt, _ = rates(swimmer, stroke, np.array([t]), model)
+        return xt[0]
+
+    t_eval = np.linspace(0.0, 2.0 * np.pi * periods, points)
+    sol = solve_ivp(rhs, (0.0, t_eval[-1]), [0.0], t_eval=t_eval, method="DOP853", rtol=1e-11, atol=1e-13)
+    lt, _ = stroke.evaluate(t_eval)
+    lengths = swimmer.arm_array[:, None] + eps * lt
+    positions = sol.y[0][None, :] + np.concatenate([np.zeros((1, points)), np.cumsum(lengths, axis=0)], axis=0)
+    return t_eval, positions

@@ -1,0 +1,437 @@
+"""Problem files (TOML): parsing and up-front validation into typed settings.
+
+Every user error becomes a :class:`~optstroke.errors.ProblemError` that names the key
+and the fix; nothing else is raised for bad input.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from optstroke.errors import ProblemError
+from optstroke.stroke import MAX_HARMONICS, FourierStroke, harmonic_stroke
+from optstroke.swimmer import Swimmer
+
+OBJECTIVES = ("velocity", "efficiency")
+MODELS = ("leading", "friction", "oseen", "rpy")
+#: Largest number of points per sweep axis, and of grid points in one sweep (documented limits).
+MAX_RESOLUTION = 4096
+MAX_GRID_POINTS = 50_000_000
+MAX_STARTS = 1000
+
+_TOP_KEYS = ("title", "description", "swimmer", "stroke", "optimise", "sweep")
+_SWIMMER_KEYS = ("radii", "arms", "eps", "delta")
+_STROKE_KEYS = ("phases", "amplitudes", "cos", "sin")
+_OPTIMISE_KEYS = (
+    "objective",
+    "harmonics",
+    "amplitude",
+    "rate",
+    "power",
+    "phase_only",
+    "starts",
+    "seed",
+    "collocation",
+    "model",
+    "max_iter",
+    "tolerance",
+    "continuation",
+    "samples",
+)
+_SWEEP_KEYS = ("resolution", "ranges", "amplitudes", "ratio_arm", "ratios", "chunk")
+
+
+def _unknown_keys(table: dict[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
+    for key in table:
+        if key not in allowed:
+            close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
+            hint = f"did you mean '{close[0]}'?" if close else f"allowed keys: {', '.join(allowed)}"
+            name = f"{prefix}.{key}" if prefix else str(key)
+            raise ProblemError(name, f"unknown key; {hint}")
+
+
+def _table(raw: dict[str, Any], key: str, required: bool = False) -> dict[str, Any] | None:
+    value = raw.get(key)
+    if value is None:
+        if required:
+            raise ProblemError(key, f"missing table; add a [{key}] section")
+        return None
+    if not isinstance(value, dict):
+        raise ProblemError(key, f"must be a table [{key}], got {type(value).__name__}")
+    return value
+
+
+def _number(key: str, value: Any, *, positive: bool = False, nonnegative: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ProblemError(key, f"must be a number, got {type(value).__name__}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ProblemError(key, f"must be finite, got {x!r}")
+    if positive and x <= 0:
+        raise ProblemError(key, f"must be positive, got {x!r}")
+    if nonnegative and x < 0:
+        raise ProblemError(key, f"must be non-negative, got {x!r}")
+    return x
+
+
+def _integer(key: str, value: Any, low: int, high: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ProblemError(key, f"must be an integer from {low} to {high}, got {value!r}")
+    if not low <= value <= high:
+        raise ProblemError(key, f"must be an integer from {low} to {high}, got {value}")
+    return int(value)
+
+
+def _boolean(key: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise ProblemError(key, f"must be true or false, got {value!r}")
+    return value
+
+
+def _per_arm(key: str, value: Any, n_arms: int, *, positive: bool = True) -> tuple[float, ...]:
+    """A number, or a list of one number per arm."""
+    if isinstance(value, list):
+        if len(value) != n_arms:
+            raise ProblemError(key, f"needs one value per arm ({n_arms}), got {len(value)}")
+        return tuple(_number(f"{key}[{i}]", v, positive=positive) for i, v in enumerate(value))
+    return (_number(key, value, positive=positive),) * n_arms
+
+
+def _matrix(key: str, value: Any, rows: int) -> np.ndarray:
+    if not isinstance(value, list) or not value:
+        raise ProblemError(key, f"must be a list of {rows} rows (one per arm), each a list of K numbers")
+    if len(value) != rows:
+        raise ProblemError(key, f"needs {rows} rows (one per arm), got {len(value)}")
+    width = None
+    out = []
+    for i, row in enumerate(value):
+        if not isinstance(row, list) or not row:
+            raise ProblemError(f"{key}[{i}]", "must be a non-empty list of numbers (one per harmonic)")
+        if width is None:
+            width = len(row)
+        elif len(row) != width:
+            raise ProblemError(f"{key}[{i}]", f"has {len(row)} harmonics but row 0 has {width}; rows must be equal")
+        out.append([_number(f"{key}[{i}][{j}]", x) for j, x in enumerate(row)])
+    assert width is not None
+    if width > MAX_HARMONICS:
+        raise ProblemError(key, f"at most {MAX_HARMONICS} harmonics are supported, got {width}")
+    return np.array(out, dtype=float)
+
+
+def parse_swimmer(table: dict[str, Any]) -> Swimmer:
+    """Build a :class:`Swimmer` from the ``[swimmer]`` table."""
+    _unknown_keys(table, _SWIMMER_KEYS, "swimmer")
+    for key in ("radii", "arms"):
+        if key not in table:
+            raise ProblemError(f"swimmer.{key}", "missing; give a list of positive numbers")
+    return Swimmer(table["radii"], table["arms"], table.get("eps"), table.get("delta"))
+
+
+def parse_stroke(table: dict[str, Any], n_arms: int) -> FourierStroke:
+    """Build a stroke from the ``[stroke]`` table: harmonic (phases) or Fourier (cos, sin)."""
+    _unknown_keys(table, _STROKE_KEYS, "stroke")
+    harmonic = "phases" in table
+    fourier = "cos" in table or "sin" in table
+    if harmonic and fourier:
+        raise ProblemError("stroke", "give either phases (harmonic) or cos and sin (Fourier), not both")
+    if harmonic:
+        phases = _per_arm("stroke.phases", table["phases"], n_arms, positive=False)
+        if not isinstance(table["phases"], list):
+            raise ProblemError("stroke.phases", f"must be a list of {n_arms} phases (one per arm)")
+        amps = _per_arm("stroke.amplitudes", table.get("amplitudes", 1.0), n_arms, positive=False)
+        if any(a < 0 for a in amps):
+            raise ProblemError("stroke.amplitudes", "must be non-negative; shift the phase by pi instead")
+        return harmonic_stroke(phases, amps)
+    if "amplitudes" in table:
+        raise ProblemError("stroke.amplitudes", "belongs to a harmonic stroke; give stroke.phases too, or drop it")
+    if not fourier:
+        raise ProblemError("stroke", "needs phases (harmonic) or cos and sin (Fourier)")
+    for key in ("cos", "sin"):
+        if key not in table:
+            raise ProblemError(f"stroke.{key}", "missing; a Fourier stroke needs both cos and sin, (N-1) x K each")
+    a = _matrix("stroke.cos", table["cos"], n_arms)
+    b = _matrix("stroke.sin", table["sin"], n_arms)
+    if a.shape != b.shape:
+        raise ProblemError("stroke.sin", f"has shape {b.shape} but stroke.cos has {a.shape}; they must match")
+    return FourierStroke(a, b)
+
+
+@dataclass(frozen=True)
+class OptimiseSettings:
+    """Settings of ``[optimise]``, validated once.
+
+    Attributes
+    ----------
+    objective
+        ``"velocity"`` or ``"efficiency"``.
+    harmonics
+        Number of harmonics K.
+    amplitude
+        Bound ``|lt_alpha(tau)| <= amplitude_alpha``; with ``phase_only``, the fixed amplitudes.
+    rate
+        Optional bound ``|d lt_alpha / d tau| <= rate_alpha``.
+    power
+        Optional bound on the power coefficient ``p``.
+    phase_only
+        Optimise only the phases of harmonic strokes of the given amplitudes.
+    starts, seed
+        Multistart count and random seed.
+    collocation
+        Number of collocation points per period (default ``max(8 K, 32)``).
+    model
+        ``"leading"`` (the asymptotic theory) or a finite-amplitude model.
+    max_iter, tolerance
+        IPOPT iteration limit and tolerance.
+    continuation
+        Warm-start K from the optimum at lower K so that the optimum never decreases.
+    samples
+        Quadrature samples for finite-amplitude models.
+    """
+
+    objective: str = "velocity"
+    harmonics: int = 1
+    amplitude: tuple[float, ...] = (1.0,)
+    rate: tuple[float, ...] | None = None
+    power: float | None = None
+    phase_only: bool = False
+    starts: int = 8
+    seed: int = 0
+    collocation: int | None = None
+    model: str = "leading"
+    max_iter: int = 3000
+    tolerance: float = 1e-9
+    continuation: bool = True
+    samples: int = 64
+
+    @property
+    def collocation_points(self) -> int:
+        """Collocation points actually used."""
+        return self.collocation or max(8 * self.harmonics, 32)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form."""
+        out = dict(self.__dict__)
+        out["amplitude"] = list(self.amplitude)
+        out["rate"] = None if self.rate is None else list(self.rate)
+        return out
+
+
+def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
+    """Validate the ``[optimise]`` table."""
+    _unknown_keys(table, _OPTIMISE_KEYS, "optimise")
+    objective = table.get("objective", "velocity")
+    if objective not in OBJECTIVES:
+        raise ProblemError("optimise.objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    model = table.get("model", "leading")
+    if model not in MODELS:
+        raise ProblemError("optimise.model", f"must be one of {', '.join(MODELS)}, got {model!r}")
+    harmonics = _integer("optimise.harmonics", table.get("harmonics", 1), 1, MAX_HARMONICS)
+    phase_only = _boolean("optimise.phase_only", table.get("phase_only", False))
+    if phase_only and harmonics != 1:
+        raise ProblemError("optimise.harmonics", "phase_only strokes are harmonic; set harmonics = 1 or drop it")
+    amplitude = _per_arm("optimise.amplitude", table.get("amplitude", 1.0), n_arms)
+    rate = None if "rate" not in table else _per_arm("optimise.rate", table["rate"], n_arms)
+    power = None if "power" not in table else _number("optimise.power", table["power"], positive=True)
+    collocation = table.get("collocation")
+    if collocation is not None:
+        collocation = _integer("optimise.collocation", collocation, 2 * harmonics + 1, 4096)
+    return OptimiseSettings(
+        objective=objective,
+        harmonics=harmonics,
+        amplitude=amplitude,
+        rate=rate,
+        power=power,
+        phase_only=phase_only,
+        starts=_integer("optimise.starts", table.get("starts", 8), 1, MAX_STARTS),
+        seed=_integer("optimise.seed", table.get("seed", 0), 0, 2**32 - 1),
+        collocation=collocation,
+        model=model,
+        max_iter=_integer("optimise.max_iter", table.get("max_iter", 3000), 1, 100_000),
+        tolerance=_number("optimise.tolerance", table.get("tolerance", 1e-9), positive=True),
+        continuation=_boolean("optimise.continuation", table.get("continuation", True)),
+        samples=_integer("optimise.samples", table.get("samples", 64), 8, 4096),
+    )
+
+
+@dataclass(frozen=True)
+class SweepSettings:
+    """Settings of ``[sweep]``, validated once.
+
+    Attributes
+    ----------
+    resolution
+        Points per phase-difference axis (one per axis).
+    ranges
+        ``(low, high)`` of each phase-difference axis; the end point is excluded when the
+        range spans a full period.
+    amplitudes
+        Amplitudes of the harmonic strokes, one per arm.
+    ratio_arm, ratios
+        Optional extra axis: the amplitude of arm ``ratio_arm`` (1-based) is multiplied by
+        each of ``ratios``.
+    chunk
+        Grid points evaluated at once (bounds memory).
+    """
+
+    resolution: tuple[int, ...]
+    ranges: tuple[tuple[float, float], ...]
+    amplitudes: tuple[float, ...]
+    ratio_arm: int | None = None
+    ratios: tuple[float, ...] | None = None
+    chunk: int = 262_144
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form."""
+        return {
+            "resolution": list(self.resolution),
+            "ranges": [list(r) for r in self.ranges],
+            "amplitudes": list(self.amplitudes),
+            "ratio_arm": self.ratio_arm,
+            "ratios": None if self.ratios is None else list(self.ratios),
+            "chunk": self.chunk,
+        }
+
+
+def parse_sweep(table: dict[str, Any], n_arms: int) -> SweepSettings:
+    """Validate the ``[sweep]`` table."""
+    _unknown_keys(table, _SWEEP_KEYS, "sweep")
+    axes = n_arms - 1
+    res = table.get("resolution", 96)
+    if isinstance(res, list):
+        if len(res) != axes:
+            raise ProblemError("sweep.resolution", f"needs one value per phase difference ({axes}), got {len(res)}")
+        resolution = tuple(_integer(f"sweep.resolution[{i}]", r, 2, MAX_RESOLUTION) for i, r in enumerate(res))
+    else:
+        resolution = (_integer("sweep.resolution", res, 2, MAX_RESOLUTION),) * axes
+    ranges_raw = table.get("ranges", [[0.0, 2 * math.pi]] * axes)
+    if not isinstance(ranges_raw, list) or len(ranges_raw) != axes:
+        raise ProblemError("sweep.ranges", f"needs one [low, high] pair per phase difference ({axes})")
+    ranges = []
+    for i, pair in enumerate(ranges_raw):
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise ProblemError(f"sweep.ranges[{i}]", "must be a pair [low, high]")
+        low, high = (_number(f"sweep.ranges[{i}][{j}]", x) for j, x in enumerate(pair))
+        if not low < high:
+            raise ProblemError(f"sweep.ranges[{i}]", f"needs low < high, got [{low}, {high}]")
+        ranges.append((low, high))
+    amplitudes = _per_arm("sweep.amplitudes", table.get("amplitudes", 1.0), n_arms)
+    ratio_arm = ratios = None
+    if ("ratio_arm" in table) != ("ratios" in table):
+        raise ProblemError("sweep.ratios", "ratio_arm and ratios go together; give both or neither")
+    if "ratio_arm" in table:
+        ratio_arm = _integer("sweep.ratio_arm", table["ratio_arm"], 1, n_arms)
+        raw = table["ratios"]
+        if not isinstance(raw, list) or not raw:
+            raise ProblemError("sweep.ratios", "must be a non-empty list of positive numbers")
+        ratios = tuple(_number(f"sweep.ratios[{i}]", r, positive=True) for i, r in enumerate(raw))
+    total = math.prod(resolution) * (len(ratios) if ratios else 1)
+    if total > MAX_GRID_POINTS:
+        raise ProblemError("sweep.resolution", f"grid of {total} points exceeds the limit {MAX_GRID_POINTS}; lower it")
+    chunk = _integer("sweep.chunk", table.get("chunk", 262_144), 1, 10_000_000)
+    return SweepSettings(resolution, tuple(ranges), amplitudes, ratio_arm, ratios, chunk)
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A validated problem file.
+
+    Attributes
+    ----------
+    swimmer
+        The swimmer.
+    stroke
+        The given stroke, if any (used by ``evaluate``).
+    optimise, sweep
+        Settings of ``solve`` and ``sweep``, if present.
+    source
+        Path of the file, if read from one.
+    raw
+        The table as read, echoed into results.
+    """
+
+    swimmer: Swimmer
+    stroke: FourierStroke | None = None
+    optimise: OptimiseSettings | None = None
+    sweep: SweepSettings | None = None
+    title: str = ""
+    source: str | None = None
+    raw: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def require_stroke(self) -> FourierStroke:
+        """The stroke, or a ProblemError that says how to add one."""
+        if self.stroke is None:
+            raise ProblemError("stroke", "missing table; add [stroke] with phases = [...] or cos/sin")
+        return self.stroke
+
+    def require_optimise(self) -> OptimiseSettings:
+        """The optimise settings, or a ProblemError that says how to add them."""
+        if self.optimise is None:
+            raise ProblemError("optimise", "missing table; add [optimise] with objective and harmonics")
+        return self.optimise
+
+    def require_sweep(self) -> SweepSettings:
+        """The sweep settings, or a ProblemError that says how to add them."""
+        if self.sweep is None:
+            raise ProblemError("sweep", "missing table; add [sweep] with resolution = 96")
+        return self.sweep
+
+
+def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem:
+    """Validate a problem given as nested dictionaries (the TOML structure)."""
+    if not isinstance(raw, dict):
+        raise ProblemError("", "a problem must be a table of tables")
+    _unknown_keys(raw, _TOP_KEYS, "")
+    title = raw.get("title", "")
+    if not isinstance(title, str):
+        raise ProblemError("title", "must be a string")
+    if "description" in raw and not isinstance(raw["description"], str):
+        raise ProblemError("description", "must be a string")
+    swimmer_table = _table(raw, "swimmer", required=True)
+    assert swimmer_table is not None
+    swimmer = parse_swimmer(swimmer_table)
+    n_arms = swimmer.n_arms
+    stroke_table = _table(raw, "stroke")
+    stroke = None if stroke_table is None else parse_stroke(stroke_table, n_arms)
+    optimise_table = _table(raw, "optimise")
+    optimise = None if optimise_table is None else parse_optimise(optimise_table, n_arms)
+    sweep_table = _table(raw, "sweep")
+    sweep = None if sweep_table is None else parse_sweep(sweep_table, n_arms)
+    if stroke is not None and swimmer.has_scales:
+        from optstroke.exact import check_no_contact
+
+        check_no_contact(swimmer, stroke)
+    return Problem(swimmer, stroke, optimise, sweep, title, source, raw)
+
+
+def load_problem(path: str | Path) -> Problem:
+    """Read and validate a TOML problem file.
+
+    Raises
+    ------
+    ProblemError
+        For a missing or unreadable file, broken TOML, or any invalid key.
+    """
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except FileNotFoundError:
+        raise ProblemError("", f"{p}: no such file; give the path of a problem .toml file") from None
+    except IsADirectoryError:
+        raise ProblemError("", f"{p}: is a folder; give the path of a problem .toml file") from None
+    except OSError as exc:
+        raise ProblemError("", f"{p}: cannot be read ({exc.strerror}); check the path and permissions") from None
+    try:
+        text = data.decode("utf-8")
+        raw = tomllib.loads(text)
+    except UnicodeDecodeError:
+        raise ProblemError("", f"{p}: is not UTF-8 text; a problem file is TOML") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ProblemError("", f"{p}: broken TOML ({exc}); fix the syntax") from None
+    return problem_from_dict(raw, str(p))

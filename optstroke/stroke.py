@@ -1,0 +1,139 @@
+"""Strokes: periodic arm oscillations ``lt_alpha(tau)`` as truncated Fourier series.
+
+``lt_alpha(tau) = sum_{k=1..K} a[alpha, k] cos(k tau) + b[alpha, k] sin(k tau)``
+(physics notes). A harmonic stroke ``A_alpha cos(tau + phi_alpha)`` is the K = 1 case
+with ``a = A cos(phi)``, ``b = -A sin(phi)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from optstroke.errors import ProblemError
+
+#: Largest number of harmonics accepted (documented limit).
+MAX_HARMONICS = 64
+
+
+@dataclass(frozen=True, eq=False)
+class FourierStroke:
+    """A stroke, or a batch of strokes, given by Fourier coefficients.
+
+    Parameters
+    ----------
+    cos, sin
+        Coefficients ``a`` and ``b`` of shape (..., N-1, K); leading dimensions index a
+        batch of strokes. Column ``k - 1`` holds harmonic ``k``.
+    """
+
+    cos: np.ndarray
+    sin: np.ndarray
+
+    def __post_init__(self) -> None:
+        a = np.asarray(self.cos, dtype=float)
+        b = np.asarray(self.sin, dtype=float)
+        if a.ndim < 2 or a.shape != b.shape:
+            raise ProblemError("stroke", f"cos and sin must have the same shape (N-1, K), got {a.shape} and {b.shape}")
+        if a.shape[-1] < 1:
+            raise ProblemError("stroke", "needs at least one harmonic")
+        if not (np.isfinite(a).all() and np.isfinite(b).all()):
+            raise ProblemError("stroke", "coefficients must be finite numbers")
+        object.__setattr__(self, "cos", a)
+        object.__setattr__(self, "sin", b)
+
+    @property
+    def n_arms(self) -> int:
+        """Number of arms N - 1."""
+        return self.cos.shape[-2]
+
+    @property
+    def harmonics(self) -> int:
+        """Number of harmonics K."""
+        return self.cos.shape[-1]
+
+    @property
+    def wavenumbers(self) -> np.ndarray:
+        """``k = 1..K`` as floats."""
+        return np.arange(1, self.harmonics + 1, dtype=float)
+
+    def __getitem__(self, index: object) -> FourierStroke:
+        """Select strokes from a batch (index over the leading dimensions)."""
+        return FourierStroke(self.cos[index], self.sin[index])
+
+    def evaluate(self, tau: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Arm oscillations and their tau-derivatives at the given times.
+
+        Parameters
+        ----------
+        tau
+            1-D array of M times.
+
+        Returns
+        -------
+        lt, dlt
+            Arrays of shape (..., N-1, M).
+        """
+        t = np.atleast_1d(np.asarray(tau, dtype=float))
+        phase = np.outer(self.wavenumbers, t)  # (K, M)
+        c, s = np.cos(phase), np.sin(phase)
+        k = self.wavenumbers[:, None]
+        lt = self.cos @ c + self.sin @ s
+        dlt = self.sin @ (k * c) - self.cos @ (k * s)
+        return lt, dlt
+
+    def with_harmonics(self, harmonics: int) -> FourierStroke:
+        """The same stroke padded with zeros (or truncated) to ``harmonics`` harmonics."""
+        k = self.harmonics
+        if harmonics <= k:
+            return FourierStroke(self.cos[..., :harmonics], self.sin[..., :harmonics])
+        pad = [(0, 0)] * (self.cos.ndim - 1) + [(0, harmonics - k)]
+        return FourierStroke(np.pad(self.cos, pad), np.pad(self.sin, pad))
+
+    def scaled(self, factor: float) -> FourierStroke:
+        """The stroke multiplied by ``factor``."""
+        return FourierStroke(factor * self.cos, factor * self.sin)
+
+    def to_dict(self) -> dict[str, list]:
+        """Plain-data form ``{"cos": [[...]], "sin": [[...]]}``."""
+        return {"cos": self.cos.tolist(), "sin": self.sin.tolist()}
+
+
+def harmonic_stroke(phases: ArrayLike, amplitudes: ArrayLike | None = None) -> FourierStroke:
+    """Harmonic stroke ``lt_alpha = A_alpha cos(tau + phi_alpha)`` (eq. 3-harm).
+
+    Parameters
+    ----------
+    phases
+        ``phi_alpha``, shape (..., N-1).
+    amplitudes
+        ``A_alpha``, broadcastable to ``phases``; default 1.
+    """
+    phi = np.asarray(phases, dtype=float)
+    amp = np.ones_like(phi) if amplitudes is None else np.broadcast_to(np.asarray(amplitudes, float), phi.shape)
+    return FourierStroke((amp * np.cos(phi))[..., None], (-amp * np.sin(phi))[..., None])
+
+
+def phases_from_differences(differences: ArrayLike) -> np.ndarray:
+    """Phases ``phi_alpha`` with ``phi_{N-1} = 0`` from the differences ``phi_alpha - phi_{alpha+1}``.
+
+    Parameters
+    ----------
+    differences
+        Shape (..., N-2): ``(phi, psi, chi, ...)`` of the paper.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (..., N-1).
+    """
+    d = np.asarray(differences, dtype=float)
+    tail = np.cumsum(d[..., ::-1], axis=-1)[..., ::-1]
+    return np.concatenate([tail, np.zeros(d.shape[:-1] + (1,))], axis=-1)
+
+
+def sample_times(count: int) -> np.ndarray:
+    """``count`` equally spaced times on [0, 2 pi); averages over them are exact for degree < count / 2."""
+    return 2.0 * np.pi * np.arange(count) / count

@@ -1,0 +1,196 @@
+"""The swimmer: N spheres on a line joined by N-1 arms.
+
+Lengths are in units of the mean arm L, radii in units of the mean radius R
+(physics notes, "Model and conventions").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from optstroke.errors import ProblemError
+
+#: Largest number of spheres accepted (documented limit).
+MAX_SPHERES = 64
+
+
+def _positive_finite_vector(key: str, values: object, min_len: int) -> tuple[float, ...]:
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
+        raise ProblemError(key, f"must be a list of numbers, got {type(values).__name__}")
+    out = []
+    for i, x in enumerate(values):  # type: ignore[union-attr]
+        if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+            raise ProblemError(f"{key}[{i}]", f"must be a number, got {type(x).__name__}")
+        x = float(x)
+        if not math.isfinite(x) or x <= 0.0:
+            raise ProblemError(f"{key}[{i}]", f"must be a finite positive number, got {x!r}")
+        out.append(x)
+    if len(out) < min_len:
+        raise ProblemError(key, f"needs at least {min_len} entries, got {len(out)}")
+    return tuple(out)
+
+
+def _optional_small_parameter(key: str, value: object) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ProblemError(key, f"must be a number, got {type(value).__name__}")
+    x = float(value)
+    if not math.isfinite(x) or x <= 0.0:
+        raise ProblemError(key, f"must be a finite positive number, got {x!r}")
+    return x
+
+
+@dataclass(frozen=True)
+class Swimmer:
+    """N spheres on the x axis, joined by N-1 arms.
+
+    Parameters
+    ----------
+    radii
+        Sphere radii ``R_i`` in units of the mean radius; ``N = len(radii) >= 3``.
+    arms
+        Mean arm lengths ``L_alpha`` in units of the mean arm; ``len(arms) == N - 1``.
+    eps
+        Optional amplitude parameter ``eps = amplitude / L``.
+    delta
+        Optional size parameter ``delta = 3 R / (2 L)``.
+
+    Raises
+    ------
+    ProblemError
+        If a value is missing, non-finite, non-positive or of the wrong length.
+    """
+
+    radii: tuple[float, ...]
+    arms: tuple[float, ...]
+    eps: float | None = None
+    delta: float | None = None
+    _key: str = field(default="swimmer", repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        k = self._key
+        radii = _positive_finite_vector(f"{k}.radii", self.radii, 3)
+        if len(radii) > MAX_SPHERES:
+            raise ProblemError(f"{k}.radii", f"at most {MAX_SPHERES} spheres are supported, got {len(radii)}")
+        arms = _positive_finite_vector(f"{k}.arms", self.arms, 1)
+        if len(arms) != len(radii) - 1:
+            raise ProblemError(
+                f"{k}.arms",
+                f"needs len(radii) - 1 = {len(radii) - 1} entries (one per arm), got {len(arms)}",
+            )
+        object.__setattr__(self, "radii", radii)
+        object.__setattr__(self, "arms", arms)
+        object.__setattr__(self, "eps", _optional_small_parameter(f"{k}.eps", self.eps))
+        object.__setattr__(self, "delta", _optional_small_parameter(f"{k}.delta", self.delta))
+
+    @classmethod
+    def equal(cls, n_spheres: int, eps: float | None = None, delta: float | None = None) -> Swimmer:
+        """Homogeneous swimmer: ``R_i = 1``, ``L_alpha = 1`` (the paper's examples)."""
+        return cls((1.0,) * n_spheres, (1.0,) * (n_spheres - 1), eps, delta)
+
+    @property
+    def n_spheres(self) -> int:
+        """Number of spheres N."""
+        return len(self.radii)
+
+    @property
+    def n_arms(self) -> int:
+        """Number of arms N - 1."""
+        return len(self.arms)
+
+    @cached_property
+    def radius_array(self) -> np.ndarray:
+        """``R_i`` as an array of shape (N,)."""
+        return np.asarray(self.radii, dtype=float)
+
+    @cached_property
+    def arm_array(self) -> np.ndarray:
+        """``L_alpha`` as an array of shape (N-1,)."""
+        return np.asarray(self.arms, dtype=float)
+
+    @property
+    def rho(self) -> float:
+        """``rho = sum_i R_i`` (eq. M-1)."""
+        return float(self.radius_array.sum())
+
+    @property
+    def has_scales(self) -> bool:
+        """True when both ``eps`` and ``delta`` are given."""
+        return self.eps is not None and self.delta is not None
+
+    @cached_property
+    def mean_distances(self) -> np.ndarray:
+        """``L_ik`` for all sphere pairs, shape (N, N), zero on the diagonal (eq. l-ik)."""
+        x = np.concatenate([[0.0], np.cumsum(self.arm_array)])
+        return np.abs(x[:, None] - x[None, :])
+
+    @cached_property
+    def constraint_matrix(self) -> np.ndarray:
+        """The constraint matrix ``C`` (eq. constraints-tilde): neighbour differences, last row radii."""
+        n = self.n_spheres
+        c = np.zeros((n, n))
+        idx = np.arange(n - 1)
+        c[idx, idx] = -1.0
+        c[idx, idx + 1] = 1.0
+        c[-1] = self.radius_array
+        return c
+
+    @cached_property
+    def oscillation_map(self) -> np.ndarray:
+        """``B``, the first N-1 columns of ``C^-1``: ``x1_tau = B dlt/dtau`` (eq. tilde-xC), shape (N, N-1)."""
+        return np.linalg.solve(self.constraint_matrix, np.eye(self.n_spheres))[:, :-1]
+
+    @cached_property
+    def coupling_matrix(self) -> np.ndarray:
+        """Coupling matrix ``W`` (strictly upper triangular, (N-1) x (N-1)).
+
+        ``v = sum_{alpha<beta} W[alpha, beta] <lt_alpha d(lt_beta)/dtau>``; it collects the
+        Golestanian functions (eq. G) of every triplet ``i <= alpha < k <= beta < l``
+        and includes the factor ``rho^-2`` of eq. (vel-self-prop-final+).
+        """
+        n = self.n_spheres
+        r = self.radius_array
+        d = self.mean_distances
+        i, k, l = np.meshgrid(np.arange(n), np.arange(n), np.arange(n), indexing="ij")
+        valid = (i < k) & (k < l)
+        with np.errstate(divide="ignore"):
+            inv2 = np.where(d > 0, 1.0 / np.where(d > 0, d, 1.0) ** 2, 0.0)
+        weight = 2.0 * r[i] * r[k] * r[l] * (inv2[i, k] + inv2[k, l] - inv2[i, l])
+        weight = np.where(valid, weight, 0.0)
+        arms = np.arange(n - 1)
+        # arm alpha lies in lt_ik iff i <= alpha < k; arm beta lies in lt_kl iff k <= beta < l
+        in_first = (arms[:, None, None] >= np.arange(n)[None, :, None]) & (
+            arms[:, None, None] < np.arange(n)[None, None, :]
+        )  # [alpha, i, k]
+        w = np.einsum("aik,bkl,ikl->ab", in_first, in_first, weight, optimize=True)
+        return w / self.rho**2
+
+    @cached_property
+    def gram_matrix(self) -> np.ndarray:
+        """Power Gram matrix ``G = B^T diag(R) B``, so that ``p = <dlt^T G dlt>``.
+
+        For equal spheres this is the physics notes' ``B^T B``; with unequal radii the
+        dissipation weights each sphere by its drag ``R_i`` (see results/paper-notes.md).
+        """
+        b = self.oscillation_map
+        return b.T @ (self.radius_array[:, None] * b)
+
+    def sphere_radii_in_arm_units(self) -> np.ndarray:
+        """``a_i = (2 delta / 3) R_i``: radii in units of the mean arm (needs ``delta``)."""
+        if self.delta is None:
+            raise ProblemError(f"{self._key}.delta", "is needed to know the sphere size; give swimmer.delta")
+        return (2.0 * self.delta / 3.0) * self.radius_array
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-data form, as in problem files and JSON output."""
+        out: dict[str, object] = {"radii": list(self.radii), "arms": list(self.arms)}
+        if self.eps is not None:
+            out["eps"] = self.eps
+        if self.delta is not None:
+            out["delta"] = self.delta
+        return out

@@ -1,0 +1,11 @@
+"""The code base is ruff-clean (style is part of the test suite)."""
+
+import subprocess
+import sys
+
+from clihelp import ROOT
+
+
+def test_ruff_is_clean():
+    proc = subprocess.run([sys.executable, "-m", "ruff", "check", "."], cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
