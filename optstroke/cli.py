@@ -47,6 +47,34 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_solve(args: argparse.Namespace) -> int:
+    from optstroke.optimise import check_well_posed
+    from optstroke.output import check_output_dir, to_json
+    from optstroke.problem import load_problem
+    from optstroke.solve import format_solution, solve_problem, write_solution
+
+    problem = load_problem(args.problem)
+    check_well_posed(problem.require_optimise())
+    out = Path(args.out)
+    check_output_dir(out, args.force)
+    data, result = solve_problem(problem, cross_check=not args.no_cross_check)
+    write_solution(problem, data, result, out, args.force)
+    print(to_json(data) if args.json else format_solution(data, out))
+    if not result.status.success:
+        print(f"error: solver status {result.status}; {_advice(str(result.status))}", file=sys.stderr)
+        return EXIT_SOLVER
+    return EXIT_OK
+
+
+def _advice(status: str) -> str:
+    return {
+        "not_converged": "raise optimise.max_iter or loosen optimise.tolerance; the best feasible point was kept",
+        "infeasible": "the limits conflict (e.g. no-contact against amplitude); relax amplitude, eps or arms",
+        "solver_error": "try other starts (optimise.seed, optimise.starts) or fewer harmonics",
+        "interrupted": "the run was stopped; re-run to finish",
+    }.get(status, "see result.json")
+
+
 def _cmd_problems(args: argparse.Namespace) -> int:
     from optstroke.problems import list_problems
 
@@ -77,6 +105,23 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("problem", help="problem file (TOML)")
     ev.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
     ev.set_defaults(func=_cmd_evaluate)
+
+    so = sub.add_parser(
+        "solve",
+        help="optimise the stroke of [optimise]",
+        description="Maximise the velocity or efficiency coefficient under amplitude, rate, power and"
+        " no-contact limits (CasADi/IPOPT with multistart and continuation in K; cvxpy block ascent and"
+        " the exact eigenvalue bound as cross-checks). Writes result.json, stroke.csv and figures to --out.",
+        epilog="example:\n  optimise-stroke solve problems/two-over-pi-K15.toml --out runs/k15\n"
+        "  optimise-stroke solve problems/paper-N4-efficiency.toml --out runs/n4e --json",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    so.add_argument("problem", help="problem file (TOML) with an [optimise] table")
+    so.add_argument("--out", required=True, help="output folder (refused if it exists, unless --force)")
+    so.add_argument("--json", action="store_true", help="print result.json on stdout")
+    so.add_argument("--force", action="store_true", help="replace an existing output folder")
+    so.add_argument("--no-cross-check", action="store_true", help="skip the cvxpy block-ascent cross-check")
+    so.set_defaults(func=_cmd_solve)
 
     pr = sub.add_parser(
         "problems",

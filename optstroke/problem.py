@@ -182,9 +182,10 @@ class OptimiseSettings:
     phase_only
         Optimise only the phases of harmonic strokes of the given amplitudes.
     starts, seed
-        Multistart count and random seed.
+        IPOPT starts per K of the continuation ladder (above the first K, one of them is
+        the warm start from the lower K), and the random seed.
     collocation
-        Number of collocation points per period (default ``max(8 K, 32)``).
+        Number of collocation points per period (default ``max(16 K, 32)``).
     model
         ``"leading"`` (the asymptotic theory) or a finite-amplitude model.
     max_iter, tolerance
@@ -210,10 +211,9 @@ class OptimiseSettings:
     continuation: bool = True
     samples: int = 64
 
-    @property
-    def collocation_points(self) -> int:
-        """Collocation points actually used."""
-        return self.collocation or max(8 * self.harmonics, 32)
+    def collocation_points_for(self, harmonics: int) -> int:
+        """Collocation points used at ``harmonics`` harmonics (default ``max(16 K, 32)``)."""
+        return self.collocation or max(16 * harmonics, 32)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form."""

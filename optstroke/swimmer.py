@@ -87,6 +87,16 @@ class Swimmer:
         object.__setattr__(self, "arms", arms)
         object.__setattr__(self, "eps", _optional_small_parameter(f"{k}.eps", self.eps))
         object.__setattr__(self, "delta", _optional_small_parameter(f"{k}.delta", self.delta))
+        if self.delta is not None:
+            a = (2.0 * self.delta / 3.0) * np.asarray(radii)
+            gap = np.asarray(arms) - a[:-1] - a[1:]
+            if np.any(gap <= 0):
+                alpha = int(np.argmin(gap))
+                raise ProblemError(
+                    f"{k}.delta",
+                    f"spheres {alpha + 1} and {alpha + 2} overlap at rest (arm {alpha + 1} is shorter than the sum"
+                    " of their radii, 2 delta/3 (R_i + R_k)); lower delta or lengthen the arm",
+                )
 
     @classmethod
     def equal(cls, n_spheres: int, eps: float | None = None, delta: float | None = None) -> Swimmer:

@@ -1,0 +1,211 @@
+"""Convex subproblems with cvxpy, and the exact generalised-eigenvalue bound with scipy.
+
+* With every arm but one fixed, ``v`` is affine in the free arm's coefficients (the
+  coupling matrix has a zero diagonal). Maximising it is an LP under amplitude and rate
+  limits, or an SOCP with a power budget. Cycling over the arms is a block-coordinate
+  ascent, a second solver independent of IPOPT.
+* The minimum-power stroke for a target velocity, and the exact optimum of ``v / p``
+  (a generalised eigenvalue problem; it lies in the first harmonic because ``v`` scales
+  like k and ``p`` like k^2), which bounds ``v / p`` for every stroke.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from optstroke.limits import Limits, arm_matrices
+from optstroke.status import Status, from_cvxpy
+from optstroke.stroke import FourierStroke
+from optstroke.swimmer import Swimmer
+from optstroke.theory import from_vector, power_form, to_vector, velocity_form
+
+
+@dataclass(frozen=True)
+class EigenBound:
+    """Exact maximum of ``v / p`` over all strokes, and the stroke that attains it.
+
+    Attributes
+    ----------
+    velocity_per_power
+        ``lambda_max``: ``v <= lambda_max p`` for every stroke of any K.
+    stroke
+        First-harmonic stroke with ``p = 1`` and ``v = lambda_max``.
+    """
+
+    velocity_per_power: float
+    stroke: FourierStroke
+
+
+def velocity_per_power_bound(swimmer: Swimmer) -> EigenBound:
+    """Largest generalised eigenvalue of ``(Q_v, Q_p)`` at K = 1 (scipy ``eigh``)."""
+    qv, qp = velocity_form(swimmer, 1), power_form(swimmer, 1)
+    values, vectors = scipy.linalg.eigh(qv, qp)
+    x = vectors[:, -1]
+    x = x / np.sqrt(x @ qp @ x)
+    return EigenBound(float(values[-1]), from_vector(x, swimmer.n_arms))
+
+
+def min_power_stroke(swimmer: Swimmer, target_velocity: float) -> tuple[FourierStroke, float]:
+    """Stroke of least power with ``v = target_velocity`` (no other limits): exact, ``p = v / lambda_max``."""
+    bound = velocity_per_power_bound(swimmer)
+    stroke = bound.stroke.scaled(np.sqrt(abs(target_velocity) / bound.velocity_per_power))
+    if target_velocity < 0:
+        stroke = FourierStroke(stroke.cos, -stroke.sin)
+    return stroke, abs(target_velocity) / bound.velocity_per_power
+
+
+class ArmSubproblem:
+    """One arm's convex subproblem, compiled once (DPP) and re-solved for every arm and sweep.
+
+    ``maximise c^T y`` (``sense="velocity"``) or ``minimise p(y)`` subject to
+    ``c^T y = t`` (``sense="power"``), with the arm's amplitude, no-contact and rate
+    limits on the collocation grid, and, for the velocity, an optional power budget.
+    """
+
+    def __init__(self, harmonics: int, points: int, with_power: bool, sense: str = "velocity") -> None:
+        import cvxpy as cp
+
+        _, e, d = arm_matrices(harmonics, points)
+        n = 2 * harmonics
+        self.y = cp.Variable(n)
+        self.c = cp.Parameter(n)
+        self.low = cp.Parameter(points)
+        self.high = cp.Parameter(points)
+        self.rate = cp.Parameter(nonneg=True)
+        self.target = cp.Parameter()
+        self.power_scale = cp.Parameter(nonneg=True)
+        self.power_linear = cp.Parameter(n)
+        self.power_budget = cp.Parameter()
+        k = np.arange(1, harmonics + 1)
+        dk = np.concatenate([k, k]).astype(float)
+        cons = [e @ self.y >= self.low, e @ self.y <= self.high, cp.abs(d @ self.y) <= self.rate]
+        # p(y) = power_scale^2 |diag(k) y|^2 + power_linear^T y + constant
+        power = cp.sum_squares(self.power_scale * cp.multiply(dk, self.y)) + self.power_linear @ self.y
+        if sense == "velocity":
+            if with_power:
+                cons.append(power <= self.power_budget)
+            objective = cp.Maximize(self.c @ self.y)
+        else:
+            cons.append(self.c @ self.y == self.target)
+            objective = cp.Minimize(power)
+        self.problem = cp.Problem(objective, cons)
+        self.sense = sense
+
+    def solve(self) -> tuple[np.ndarray | None, Status]:
+        """Solve with Clarabel; a cvxpy SolverError becomes ``solver_error``."""
+        import cvxpy as cp
+
+        try:
+            self.problem.solve(solver=cp.CLARABEL)
+        except cp.error.SolverError:
+            return None, Status.SOLVER_ERROR
+        status = from_cvxpy(self.problem.status)
+        if self.y.value is None:
+            return None, status
+        return np.asarray(self.y.value, float), status
+
+
+@dataclass
+class BlockAscentResult:
+    """Outcome of block-coordinate ascent."""
+
+    stroke: FourierStroke
+    value: float
+    status: Status
+    sweeps: int
+    solves: int
+    seconds: float
+    history: list[float]
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-data form (without the stroke)."""
+        return {
+            "value": self.value,
+            "status": str(self.status),
+            "sweeps": self.sweeps,
+            "solves": self.solves,
+            "seconds": self.seconds,
+        }
+
+
+def _arm_slices(n_arms: int, harmonics: int) -> list[slice]:
+    return [slice(2 * harmonics * a, 2 * harmonics * (a + 1)) for a in range(n_arms)]
+
+
+def block_ascent(
+    swimmer: Swimmer,
+    limits: Limits,
+    start: FourierStroke,
+    points: int,
+    max_sweeps: int = 500,
+    tolerance: float = 1e-10,
+) -> BlockAscentResult:
+    """Maximise ``v`` by cycling LPs (or SOCPs with a power budget) over the arms.
+
+    Parameters
+    ----------
+    swimmer, limits
+        The problem.
+    start
+        Starting stroke; it should satisfy the limits.
+    points
+        Collocation points (as for IPOPT).
+    max_sweeps, tolerance
+        Stop after ``max_sweeps`` cycles or when a cycle gains less than ``tolerance``
+        (relative).
+    """
+    t0 = time.perf_counter()
+    harmonics = start.harmonics
+    qv, qp = velocity_form(swimmer, harmonics), power_form(swimmer, harmonics)
+    x = to_vector(start).copy()
+    slices = _arm_slices(swimmer.n_arms, harmonics)
+    sub = ArmSubproblem(harmonics, points, limits.power is not None)
+    low, high = limits.amplitude_interval()
+    rate = limits.rate if limits.rate is not None else np.full(swimmer.n_arms, 1e6)
+    k2 = np.concatenate([np.arange(1, harmonics + 1)] * 2).astype(float) ** 2
+    history = [float(x @ qv @ x)]
+    status = Status.OPTIMAL
+    solves = sweeps = 0
+    for sweep in range(1, max_sweeps + 1):
+        sweeps = sweep
+        for a, sl in enumerate(slices):
+            rest = x.copy()
+            rest[sl] = 0.0
+            sub.c.value = 2.0 * (qv[sl] @ rest)
+            sub.low.value = np.full(points, low[a])
+            sub.high.value = np.full(points, high[a])
+            sub.rate.value = float(rate[a])
+            if limits.power is not None:
+                sub.power_scale.value = float(np.sqrt(qp[sl, sl][0, 0] / k2[0]))
+                sub.power_linear.value = 2.0 * (qp[sl] @ rest)
+                sub.power_budget.value = float(limits.power - rest @ qp @ rest)
+            else:
+                sub.power_scale.value = 0.0
+                sub.power_linear.value = np.zeros(2 * harmonics)
+                sub.power_budget.value = 0.0
+            y, st = sub.solve()
+            solves += 1
+            if y is None or not st.success:
+                status = st if y is None else Status.OPTIMAL_INACCURATE
+                if y is None:
+                    break
+            if y is not None:
+                candidate = x.copy()
+                candidate[sl] = y
+                if candidate @ qv @ candidate >= x @ qv @ x:
+                    x = candidate
+        history.append(float(x @ qv @ x))
+        gain = history[-1] - history[-2]
+        if status == Status.SOLVER_ERROR or status == Status.INFEASIBLE:
+            break
+        if gain <= tolerance * max(1.0, abs(history[-1])):
+            break
+    else:
+        status = Status.NOT_CONVERGED
+    return BlockAscentResult(
+        from_vector(x, swimmer.n_arms), history[-1], status, sweeps, solves, time.perf_counter() - t0, history
+    )

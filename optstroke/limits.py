@@ -1,0 +1,179 @@
+"""Stroke limits: amplitude, actuator rate, power budget and no-contact, on a collocation grid.
+
+The limits are linear in the Fourier coefficients (amplitude, rate, no-contact) or a
+convex quadratic (power). They are imposed on ``M`` collocation points and checked on a
+grid ten times finer; a stroke that overshoots between points is scaled down until it
+holds everywhere on the fine grid (all limits are satisfied by any smaller multiple).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from optstroke.stroke import FourierStroke, sample_times
+from optstroke.swimmer import Swimmer
+from optstroke.theory import power_coefficient
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Limits on a stroke of an (N-1)-arm swimmer.
+
+    Attributes
+    ----------
+    amplitude
+        ``|lt_alpha(tau)| <= amplitude[alpha]``.
+    rate
+        ``|d lt_alpha/d tau| <= rate[alpha]``, or None.
+    power
+        ``p <= power``, or None.
+    lowest
+        ``lt_alpha(tau) >= lowest[alpha]`` so that neighbouring spheres never touch
+        (``L_alpha + eps lt_alpha > a_alpha + a_{alpha+1}``), or None.
+    """
+
+    amplitude: np.ndarray
+    rate: np.ndarray | None = None
+    power: float | None = None
+    lowest: np.ndarray | None = None
+
+    @classmethod
+    def for_swimmer(
+        cls,
+        swimmer: Swimmer,
+        amplitude: tuple[float, ...],
+        rate: tuple[float, ...] | None = None,
+        power: float | None = None,
+        contact_margin: float = 1e-3,
+    ) -> Limits:
+        """Limits of a swimmer, with the no-contact bound when eps and delta are known."""
+        lowest = None
+        if swimmer.has_scales:
+            a = swimmer.sphere_radii_in_arm_units()
+            assert swimmer.eps is not None
+            lowest = (a[:-1] + a[1:] + contact_margin - swimmer.arm_array) / swimmer.eps
+        return cls(
+            np.asarray(amplitude, float),
+            None if rate is None else np.asarray(rate, float),
+            power,
+            lowest,
+        )
+
+    def amplitude_interval(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds on ``lt_alpha``, each (N-1,)."""
+        low = -self.amplitude
+        if self.lowest is not None:
+            low = np.maximum(low, self.lowest)
+        return low, self.amplitude.copy()
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-data form."""
+        return {
+            "amplitude": self.amplitude.tolist(),
+            "rate": None if self.rate is None else self.rate.tolist(),
+            "power": self.power,
+            "no_contact_lowest_lt": None if self.lowest is None else self.lowest.tolist(),
+        }
+
+
+def arm_matrices(harmonics: int, points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Times, value matrix ``E`` and derivative matrix ``D`` of one arm on ``points`` times.
+
+    ``lt(tau_j) = E[j] @ [a_1..a_K, b_1..b_K]`` and ``dlt/dtau(tau_j) = D[j] @ [...]``.
+    """
+    tau = sample_times(points)
+    k = np.arange(1, harmonics + 1)
+    phase = np.outer(tau, k)
+    c, s = np.cos(phase), np.sin(phase)
+    return tau, np.hstack([c, s]), np.hstack([-s * k, c * k])
+
+
+def linear_constraints(limits: Limits, harmonics: int, points: int) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
+    """Sparse rows ``lb <= A x <= ub`` for amplitude, no-contact and rate limits (block per arm)."""
+    _, e, d = arm_matrices(harmonics, points)
+    low, high = limits.amplitude_interval()
+    blocks, lbs, ubs = [], [], []
+    for alpha in range(limits.amplitude.size):
+        rows = [e]
+        lb = [np.full(points, low[alpha])]
+        ub = [np.full(points, high[alpha])]
+        if limits.rate is not None:
+            rows.append(d)
+            lb.append(np.full(points, -limits.rate[alpha]))
+            ub.append(np.full(points, limits.rate[alpha]))
+        blocks.append(np.vstack(rows))
+        lbs.append(np.concatenate(lb))
+        ubs.append(np.concatenate(ub))
+    return sp.block_diag(blocks, format="csc"), np.concatenate(lbs), np.concatenate(ubs)
+
+
+@dataclass(frozen=True)
+class LimitCheck:
+    """Limits evaluated on a fine grid.
+
+    Attributes
+    ----------
+    points
+        Fine-grid size.
+    amplitude_ratio, rate_ratio, power_ratio
+        Largest ``|lt|/amplitude``, ``|dlt|/rate`` and ``p/power`` (None when unlimited).
+    contact_ok
+        True when no two neighbouring spheres touch on the fine grid.
+    largest_violation
+        Largest relative excess over any limit (0 when all hold).
+    """
+
+    points: int
+    amplitude_ratio: float
+    rate_ratio: float | None
+    power_ratio: float | None
+    contact_ok: bool
+    largest_violation: float
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-data form."""
+        return dict(self.__dict__)
+
+
+def check_limits(swimmer: Swimmer, stroke: FourierStroke, limits: Limits, points: int) -> LimitCheck:
+    """Evaluate every limit of ``stroke`` on ``points`` equally spaced times."""
+    lt, dlt = stroke.evaluate(sample_times(points))
+    amp = float(np.max(np.abs(lt) / limits.amplitude[:, None]))
+    rate = None if limits.rate is None else float(np.max(np.abs(dlt) / limits.rate[:, None]))
+    power = None
+    if limits.power is not None:
+        power = float(power_coefficient(swimmer, stroke)) / limits.power
+    contact_ok = True
+    excess = [amp - 1.0]
+    if limits.lowest is not None:
+        below = np.max(limits.lowest[:, None] - lt)
+        contact_ok = bool(below <= 0.0)
+        excess.append(float(below))
+    if rate is not None:
+        excess.append(rate - 1.0)
+    if power is not None:
+        excess.append(power - 1.0)
+    return LimitCheck(points, amp, rate, power, contact_ok, max(0.0, *excess))
+
+
+def feasible_scale(swimmer: Swimmer, stroke: FourierStroke, limits: Limits, points: int) -> float:
+    """Largest factor ``s <= 1`` such that ``s * stroke`` satisfies all limits on the fine grid."""
+    lt, dlt = stroke.evaluate(sample_times(points))
+    scale = 1.0
+    scale = min(scale, 1.0 / max(float(np.max(np.abs(lt) / limits.amplitude[:, None])), 1e-300))
+    if limits.rate is not None:
+        scale = min(scale, 1.0 / max(float(np.max(np.abs(dlt) / limits.rate[:, None])), 1e-300))
+    if limits.power is not None:
+        p = float(power_coefficient(swimmer, stroke))
+        if p > limits.power:
+            scale = min(scale, float(np.sqrt(limits.power / p)))
+    if limits.lowest is not None:
+        # lowest < 0; s * lt >= lowest wherever lt < 0
+        neg = lt < 0
+        if np.any(neg):
+            ratio = np.where(neg, (limits.lowest[:, None]) / np.where(neg, lt, -1.0), np.inf)
+            scale = min(scale, float(np.min(ratio)))
+    return scale

@@ -1,0 +1,429 @@
+"""Stroke optimisation with CasADi and IPOPT: velocity or efficiency under limits.
+
+The NLP is built once per number of harmonics from the quadratic forms of
+:mod:`optstroke.theory` (``v = x^T Q_v x``, ``p = x^T Q_p x``) and the sparse linear
+limits of :mod:`optstroke.limits`, then re-solved from every start. Continuation in K
+warm-starts each K from the optimum at the lower K, so the optimum never decreases.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from optstroke.errors import IllPosedError, ProblemError
+from optstroke.limits import Limits, arm_matrices, check_limits, feasible_scale, linear_constraints
+from optstroke.problem import OptimiseSettings
+from optstroke.status import Status, best, from_ipopt
+from optstroke.stroke import FourierStroke, harmonic_stroke
+from optstroke.swimmer import Swimmer
+from optstroke.theory import (
+    efficiency_coefficient,
+    from_vector,
+    harmonic_coefficients,
+    power_coefficient,
+    power_form,
+    to_vector,
+    velocity_coefficient,
+    velocity_form,
+)
+
+FINE_FACTOR = 10
+
+
+@dataclass
+class StartRecord:
+    """Outcome of one IPOPT start."""
+
+    harmonics: int
+    start: int
+    kind: str
+    status: Status
+    return_status: str
+    value: float
+    iterations: int
+    seconds: float
+    collocation_value: float | None = None
+    feasibility_scale: float = 1.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form."""
+        out = dict(self.__dict__)
+        out["status"] = str(self.status)
+        return out
+
+
+@dataclass
+class OptimisationResult:
+    """The best stroke found, with every start's outcome and the limit check."""
+
+    objective: str
+    value: float
+    status: Status
+    stroke: FourierStroke
+    limits: Limits
+    starts: list[StartRecord]
+    ladder: list[dict[str, Any]]
+    check: dict[str, Any]
+    seconds: float
+    build_seconds: float
+    iterations: int
+    phase_differences: list[float] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def solver_block(self) -> dict[str, Any]:
+        """The ``solver`` block of result.json."""
+        return {
+            "name": "ipopt (casadi)",
+            "seconds": self.seconds,
+            "build_seconds": self.build_seconds,
+            "iterations": self.iterations,
+            "starts": [s.to_dict() for s in self.starts],
+            "ladder": self.ladder,
+        }
+
+
+def check_well_posed(settings: OptimiseSettings) -> None:
+    """Refuse problems whose optimum is not finite (physics notes, "Pitfall").
+
+    Raises
+    ------
+    IllPosedError
+        For a velocity objective under amplitude bounds alone with more than one harmonic.
+    """
+    if (
+        settings.objective == "velocity"
+        and not settings.phase_only
+        and settings.harmonics > 1
+        and settings.rate is None
+        and settings.power is None
+    ):
+        raise IllPosedError(
+            "optimise",
+            "the velocity under amplitude bounds alone grows without limit as harmonics grow (a stroke can run"
+            " its loop K times per period); add optimise.rate (an actuator speed limit, e.g. 4*amplitude/pi)"
+            " or optimise.power (a power budget), or set harmonics = 1",
+        )
+
+
+def _ipopt_options(settings: OptimiseSettings, constant: bool) -> dict[str, Any]:
+    opts: dict[str, Any] = {
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "print_time": 0,
+        "record_time": True,
+        "ipopt.tol": settings.tolerance,
+        "ipopt.max_iter": settings.max_iter,
+        "ipopt.linear_solver": "mumps",
+    }
+    if constant:
+        opts.update({"ipopt.hessian_constant": "yes", "ipopt.jac_c_constant": "yes", "ipopt.jac_d_constant": "yes"})
+    return opts
+
+
+class FourierNLP:
+    """Velocity or efficiency over the Fourier coefficients of all arms, built once for one K.
+
+    Parameters
+    ----------
+    swimmer, settings, limits
+        The problem.
+    harmonics
+        K for this NLP.
+    """
+
+    def __init__(self, swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, harmonics: int) -> None:
+        import casadi as ca
+
+        t0 = time.perf_counter()
+        self.swimmer, self.settings, self.limits, self.harmonics = swimmer, settings, limits, harmonics
+        self.points = settings.collocation_points_for(harmonics)
+        n = 2 * swimmer.n_arms * harmonics
+        self.qv = velocity_form(swimmer, harmonics)
+        self.qp = power_form(swimmer, harmonics)
+        a, self.lbg, self.ubg = linear_constraints(limits, harmonics, self.points)
+        x = ca.MX.sym("x", n)
+        v = ca.bilin(ca.DM(self.qv), x, x)
+        p = ca.bilin(ca.DM(self.qp), x, x)
+        g = [ca.mtimes(ca.DM(a), x)]
+        if limits.power is not None:
+            g.append(p)
+            self.lbg = np.append(self.lbg, -np.inf)
+            self.ubg = np.append(self.ubg, limits.power)
+        if settings.objective == "velocity":
+            f = -v
+            constant = limits.power is None
+        else:
+            f = -swimmer.rho * v**2 / p
+            constant = False
+        self.solver = ca.nlpsol(
+            "stroke", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, _ipopt_options(settings, constant)
+        )
+        self.build_seconds = time.perf_counter() - t0
+
+    def value(self, x: np.ndarray) -> float:
+        """Objective value of a coefficient vector (numpy, not IPOPT's)."""
+        stroke = from_vector(x, self.swimmer.n_arms)
+        if self.settings.objective == "velocity":
+            return float(velocity_coefficient(self.swimmer, stroke))
+        return float(efficiency_coefficient(self.swimmer, stroke))
+
+    def random_start(self, rng: np.random.Generator) -> np.ndarray:
+        """A random nonzero start, scaled to lie well inside the limits."""
+        k = np.arange(1, self.harmonics + 1)
+        shape = (self.swimmer.n_arms, self.harmonics)
+        stroke = FourierStroke(rng.normal(size=shape) / k**1.5, rng.normal(size=shape) / k**1.5)
+        scale = 0.5 * feasible_scale(self.swimmer, stroke, self.limits, 4 * self.points)
+        return to_vector(stroke.scaled(scale))
+
+    def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
+        """One IPOPT solve from ``x0``: point, status, IPOPT status, iterations, seconds."""
+        t0 = time.perf_counter()
+        sol = self.solver(x0=x0, lbg=self.lbg, ubg=self.ubg)
+        seconds = time.perf_counter() - t0
+        stats = self.solver.stats()
+        ret = str(stats.get("return_status", "unknown"))
+        return np.array(sol["x"]).ravel(), from_ipopt(ret), ret, int(stats.get("iter_count", 0)), seconds
+
+
+def default_ladder(harmonics: int) -> list[int]:
+    """Continuation ladder ending at K: K, (K-1)//2, ... down to 1, in increasing order."""
+    ladder = [harmonics]
+    while ladder[-1] > 1:
+        ladder.append(max(1, (ladder[-1] - 1) // 2))
+    return sorted(set(ladder))
+
+
+def _orient(stroke: FourierStroke, swimmer: Swimmer) -> FourierStroke:
+    """Time-reverse a stroke (``b -> -b``) if its velocity is negative; efficiency is unchanged."""
+    if velocity_coefficient(swimmer, stroke) < 0:
+        return FourierStroke(stroke.cos, -stroke.sin)
+    return stroke
+
+
+def optimise_fourier(
+    swimmer: Swimmer,
+    settings: OptimiseSettings,
+    ladder: list[int] | None = None,
+    initial: FourierStroke | None = None,
+) -> OptimisationResult:
+    """Maximise the velocity or efficiency coefficient over Fourier strokes (leading order).
+
+    Parameters
+    ----------
+    swimmer, settings
+        The problem; ``settings.harmonics`` is the final K.
+    ladder
+        Increasing list of K for continuation (default :func:`default_ladder`, or just K
+        when ``settings.continuation`` is false).
+    initial
+        Optional extra start (e.g. a stroke from an earlier run).
+    """
+    check_well_posed(settings)
+    limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
+    if ladder is None:
+        ladder = default_ladder(settings.harmonics) if settings.continuation else [settings.harmonics]
+    rng = np.random.default_rng(settings.seed)
+    records: list[StartRecord] = []
+    rungs: list[dict[str, Any]] = []
+    warm: np.ndarray | None = None
+    solve_seconds = build_seconds = 0.0
+    iterations = 0
+    best_x: np.ndarray | None = None
+    best_value = -np.inf
+    best_raw: np.ndarray | None = None
+    final_status = Status.SOLVER_ERROR
+    for harmonics in ladder:
+        nlp = FourierNLP(swimmer, settings, limits, harmonics)
+        build_seconds += nlp.build_seconds
+        # `starts` solves per rung; above the first rung one of them is the warm start from the lower K
+        n_random = settings.starts if warm is None else settings.starts - 1
+        starts: list[tuple[str, np.ndarray]] = [("random", nlp.random_start(rng)) for _ in range(n_random)]
+        if warm is not None:
+            starts.insert(0, ("warm", to_vector(from_vector(warm, swimmer.n_arms).with_harmonics(harmonics))))
+        if initial is not None:
+            starts.insert(0, ("initial", to_vector(initial.with_harmonics(harmonics))))
+        rung_best_x, rung_best = None, -np.inf
+        statuses = []
+        for index, (kind, x0) in enumerate(starts):
+            x_raw, status, ret, iters, secs = nlp.solve(x0)
+            solve_seconds += secs
+            iterations += iters
+            raw_value = nlp.value(x_raw)
+            scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * nlp.points)
+            x = x_raw * scale
+            value = nlp.value(x)
+            if kind == "warm" and value < nlp.value(x0):
+                x, value = x0, nlp.value(x0)  # keep the lower-K optimum: never decrease
+            records.append(StartRecord(harmonics, index, kind, status, ret, value, iters, secs, raw_value, scale))
+            statuses.append(status)
+            if (status.success or status == Status.NOT_CONVERGED) and value > rung_best:
+                rung_best_x, rung_best = x, value
+                if harmonics == ladder[-1]:
+                    best_raw = x_raw
+        rung_status = best(statuses)
+        rungs.append(
+            {
+                "harmonics": harmonics,
+                "value": rung_best if rung_best_x is not None else None,
+                "status": str(rung_status),
+                "collocation_points": nlp.points,
+            }
+        )
+        if rung_best_x is not None:
+            warm = rung_best_x
+        best_x, best_value, final_status = rung_best_x, rung_best, rung_status
+    if best_x is None:
+        stroke = FourierStroke(
+            np.zeros((swimmer.n_arms, settings.harmonics)), np.zeros((swimmer.n_arms, settings.harmonics))
+        )
+        best_value = 0.0
+    else:
+        stroke = _orient(from_vector(best_x, swimmer.n_arms), swimmer)
+        if not any(r.status.success for r in records if r.harmonics == ladder[-1]):
+            final_status = best([r.status for r in records if r.harmonics == ladder[-1]])
+    points = settings.collocation_points_for(settings.harmonics)
+    check = check_limits(swimmer, stroke, limits, FINE_FACTOR * points).to_dict()
+    check["collocation_points"] = points
+    result = OptimisationResult(
+        settings.objective,
+        float(best_value),
+        final_status,
+        stroke,
+        limits,
+        records,
+        rungs,
+        check,
+        solve_seconds,
+        build_seconds,
+        iterations,
+    )
+    if best_raw is not None:
+        result.extra["collocation_optimum"] = from_vector(best_raw, swimmer.n_arms)
+    return result
+
+
+class PhaseNLP:
+    """Phases of harmonic strokes with fixed amplitudes; ``phi_{N-1} = 0`` fixes the time origin."""
+
+    def __init__(self, swimmer: Swimmer, settings: OptimiseSettings) -> None:
+        import casadi as ca
+
+        t0 = time.perf_counter()
+        self.swimmer, self.settings = swimmer, settings
+        na = swimmer.n_arms
+        amp = np.asarray(settings.amplitude)
+        phi = ca.SX.sym("phi", na)
+        w, g = swimmer.coupling_matrix, swimmer.gram_matrix
+        v = 0
+        p = 0.5 * float(np.sum(np.diag(g) * amp**2))
+        for a in range(na):
+            for b in range(a + 1, na):
+                v += 0.5 * w[a, b] * amp[a] * amp[b] * ca.sin(phi[a] - phi[b])
+                p += g[a, b] * amp[a] * amp[b] * ca.cos(phi[a] - phi[b])
+        f = -v if settings.objective == "velocity" else -swimmer.rho * v**2 / p
+        cons = []
+        self.lbg, self.ubg = [], []
+        if settings.power is not None:
+            cons.append(p)
+            self.lbg, self.ubg = [-np.inf], [settings.power]
+        nlp = {"x": phi, "f": f, "g": ca.vertcat(*cons) if cons else ca.SX(0, 1)}
+        self.solver = ca.nlpsol("phases", "ipopt", nlp, _ipopt_options(settings, False))
+        self.lbx = np.full(na, -np.inf)
+        self.ubx = np.full(na, np.inf)
+        self.lbx[-1] = self.ubx[-1] = 0.0
+        self.build_seconds = time.perf_counter() - t0
+
+    def value(self, phases: np.ndarray) -> float:
+        """Objective of harmonic strokes with these phases."""
+        v, p = harmonic_coefficients(self.swimmer, phases, self.settings.amplitude)
+        if self.settings.objective == "velocity":
+            return float(v)
+        return float(self.swimmer.rho * v**2 / p)
+
+    def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
+        """One IPOPT solve from phases ``x0``."""
+        t0 = time.perf_counter()
+        sol = self.solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        seconds = time.perf_counter() - t0
+        stats = self.solver.stats()
+        ret = str(stats.get("return_status", "unknown"))
+        return np.array(sol["x"]).ravel(), from_ipopt(ret), ret, int(stats.get("iter_count", 0)), seconds
+
+
+def wrap_phase(x: np.ndarray) -> np.ndarray:
+    """Phases wrapped into [0, 2 pi)."""
+    return np.mod(x, 2 * np.pi)
+
+
+def optimise_phases(swimmer: Swimmer, settings: OptimiseSettings) -> OptimisationResult:
+    """Maximise velocity or efficiency over the phases of harmonic strokes of fixed amplitudes."""
+    amp = np.asarray(settings.amplitude)
+    if settings.rate is not None and np.any(amp > np.asarray(settings.rate)):
+        raise ProblemError(
+            "optimise.rate", "a harmonic stroke of amplitude A has rate A; raise rate to at least the amplitudes"
+        )
+    limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
+    nlp = PhaseNLP(swimmer, settings)
+    rng = np.random.default_rng(settings.seed)
+    records, best_phi, best_value, statuses = [], None, -np.inf, []
+    seconds = 0.0
+    iterations = 0
+    for index in range(settings.starts):
+        x0 = rng.uniform(0, 2 * np.pi, swimmer.n_arms)
+        x0[-1] = 0.0
+        x, status, ret, iters, secs = nlp.solve(x0)
+        seconds += secs
+        iterations += iters
+        value = nlp.value(x)
+        records.append(StartRecord(1, index, "random", status, ret, value, iters, secs))
+        statuses.append(status)
+        if (status.success or status == Status.NOT_CONVERGED) and value > best_value:
+            best_phi, best_value = x, value
+    if best_phi is None:
+        best_phi, best_value = np.zeros(swimmer.n_arms), 0.0
+    stroke = harmonic_stroke(best_phi, amp)
+    if velocity_coefficient(swimmer, stroke) < 0:  # time reversal: phases -> -phases
+        best_phi = -best_phi
+        stroke = harmonic_stroke(best_phi, amp)
+    diffs = wrap_phase(best_phi[:-1] - best_phi[1:])
+    check = check_limits(swimmer, stroke, limits, 320).to_dict()
+    check["collocation_points"] = None
+    return OptimisationResult(
+        settings.objective,
+        float(best_value),
+        best(statuses),
+        stroke,
+        limits,
+        records,
+        [{"harmonics": 1, "value": float(best_value), "status": str(best(statuses))}],
+        check,
+        seconds,
+        nlp.build_seconds,
+        iterations,
+        phase_differences=diffs.tolist(),
+    )
+
+
+def optimise(swimmer: Swimmer, settings: OptimiseSettings, ladder: list[int] | None = None) -> OptimisationResult:
+    """Best stroke of the problem at leading order (phase-only or Fourier)."""
+    if settings.model != "leading":
+        raise ProblemError("optimise.model", f"model {settings.model!r} is not available yet; use model = 'leading'")
+    if settings.phase_only:
+        return optimise_phases(swimmer, settings)
+    return optimise_fourier(swimmer, settings, ladder)
+
+
+def summary_values(swimmer: Swimmer, stroke: FourierStroke) -> dict[str, float]:
+    """v, p, e of a stroke (for cross-checks)."""
+    return {
+        "velocity_coefficient": float(velocity_coefficient(swimmer, stroke)),
+        "power_coefficient": float(power_coefficient(swimmer, stroke)),
+        "efficiency_coefficient": float(efficiency_coefficient(swimmer, stroke)),
+    }
+
+
+__all__ = ["FourierNLP", "OptimisationResult", "PhaseNLP", "arm_matrices", "optimise"]

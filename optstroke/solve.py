@@ -1,0 +1,131 @@
+"""``solve``: optimise a problem, cross-check the optimum, and write the result folder."""
+
+from __future__ import annotations
+
+import csv
+import io
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from optstroke import __version__
+from optstroke.convex import block_ascent, velocity_per_power_bound
+from optstroke.evaluation import evaluation_block
+from optstroke.optimise import OptimisationResult, optimise
+from optstroke.output import staged_output_dir, to_json, write_text_atomic
+from optstroke.problem import Problem
+from optstroke.stroke import FourierStroke, sample_times
+from optstroke.theory import power_coefficient, velocity_coefficient
+
+
+def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]:
+    """Independent evidence for the optimum.
+
+    * ``velocity_per_power_bound``: the exact maximum of ``v/p`` (scipy), which the
+      optimum's ``v/p`` can never exceed.
+    * ``block_ascent``: for a velocity objective over Fourier strokes, cvxpy block
+      ascent started from IPOPT's collocation optimum; a gain above 1e-6 (relative)
+      means IPOPT stopped short of a local optimum.
+    """
+    swimmer = problem.swimmer
+    bound = velocity_per_power_bound(swimmer)
+    v = float(velocity_coefficient(swimmer, result.stroke))
+    p = float(power_coefficient(swimmer, result.stroke))
+    out: dict[str, Any] = {
+        "velocity_per_power_bound": bound.velocity_per_power,
+        "velocity_per_power": v / p if p > 0 else 0.0,
+    }
+    settings = problem.require_optimise()
+    start = result.extra.get("collocation_optimum")
+    if settings.objective == "velocity" and not settings.phase_only and start is not None:
+        points = settings.collocation_points_for(settings.harmonics)
+        polish = block_ascent(swimmer, result.limits, start, points)
+        start_value = float(velocity_coefficient(swimmer, start))
+        block = polish.to_dict()
+        block["start_value"] = start_value
+        block["relative_gain"] = (polish.value - start_value) / max(abs(start_value), 1e-300)
+        block["agrees"] = bool(block["relative_gain"] <= 1e-6)
+        out["block_ascent"] = block
+    return out
+
+
+def solve_problem(problem: Problem, cross_check: bool = True) -> tuple[dict[str, Any], OptimisationResult]:
+    """Optimise the problem and build the ``result.json`` dictionary."""
+    settings = problem.require_optimise()
+    t0 = time.perf_counter()
+    result = optimise(problem.swimmer, settings)
+    data: dict[str, Any] = {
+        "version": __version__,
+        "problem": {"path": problem.source, "title": problem.title, "as_given": problem.raw},
+        "objective": settings.objective,
+        "value": result.value,
+        "status": str(result.status),
+        "success": result.status.success,
+        "stroke": result.stroke.to_dict(),
+    }
+    if result.phase_differences is not None:
+        data["phase_differences"] = result.phase_differences
+    data.update(evaluation_block(problem.swimmer, result.stroke))
+    data["swimmer"] = problem.swimmer.to_dict()
+    data["settings"] = settings.to_dict()
+    data["limits"] = result.limits.to_dict()
+    data["constraint_check"] = result.check
+    data["solver"] = result.solver_block()
+    if cross_check:
+        data["cross_checks"] = cross_checks(problem, result)
+    data["seconds_total"] = time.perf_counter() - t0
+    return data, result
+
+
+def stroke_csv(stroke: FourierStroke, points: int = 720) -> str:
+    """CSV text: tau, lt_alpha, d lt_alpha/d tau on ``points`` times of one period."""
+    tau = sample_times(points)
+    lt, dlt = stroke.evaluate(tau)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    na = stroke.n_arms
+    writer.writerow(["tau"] + [f"lt_{a + 1}" for a in range(na)] + [f"dlt_{a + 1}" for a in range(na)])
+    for row in np.column_stack([tau, lt.T, dlt.T]):
+        writer.writerow([f"{x:.12g}" for x in row])
+    return buf.getvalue()
+
+
+def write_solution(problem: Problem, data: dict[str, Any], result: OptimisationResult, out: Path, force: bool) -> None:
+    """Write result.json, stroke.csv and the figures into ``out``, atomically."""
+    from optstroke.figures import arms_figure, loop_figure, positions_figure
+
+    with staged_output_dir(out, force) as stage:
+        write_text_atomic(stage / "stroke.csv", stroke_csv(result.stroke))
+        title = f"{data['objective']} optimum, value {data['value']:.6g} ({data['status']})"
+        arms_figure(result.stroke, stage / "arms.png", title)
+        loop_figure([("optimum", result.stroke)], stage / "loop.png", "loop in shape space")
+        positions_figure(problem.swimmer, result.stroke, stage / "positions.png")
+        write_text_atomic(stage / "result.json", to_json(data))
+
+
+def format_solution(data: dict[str, Any], out: Path) -> str:
+    """Human-readable summary of a solve."""
+    a = data["asymptotic"]
+    lines = [
+        f"{data['objective']} optimum  {data['value']:.10g}   status {data['status']}",
+        f"  v = {a['velocity_coefficient']:.8g}   p = {a['power_coefficient']:.8g}"
+        f"   e = {a['efficiency_coefficient']:.8g}",
+    ]
+    if "phase_differences" in data:
+        lines.append("  phase differences " + ", ".join(f"{x:.6f}" for x in data["phase_differences"]))
+    check = data["constraint_check"]
+    lines.append(f"  fine-grid check on {check['points']} points: largest violation {check['largest_violation']:.3g}")
+    solver = data["solver"]
+    lines.append(
+        f"  solver {solver['seconds']:.3f} s, {solver['iterations']} iterations, {len(solver['starts'])} starts"
+    )
+    cc = data.get("cross_checks", {})
+    if "block_ascent" in cc:
+        b = cc["block_ascent"]
+        lines.append(f"  block ascent (cvxpy) {b['value']:.10g} from {b['start_value']:.10g}: agrees = {b['agrees']}")
+    if cc:
+        lines.append(f"  v/p = {cc['velocity_per_power']:.6g} <= bound {cc['velocity_per_power_bound']:.6g}")
+    lines.append(f"  written to {out}")
+    return "\n".join(lines)
