@@ -224,6 +224,8 @@ def optimise_fourier(
     """
     check_well_posed(settings)
     limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
+    if ladder is None and settings.ladder is not None:
+        ladder = list(settings.ladder)
     if ladder is None:
         ladder = default_ladder(settings.harmonics) if settings.continuation else [settings.harmonics]
     rng = np.random.default_rng(settings.seed)
@@ -302,7 +304,10 @@ def optimise_fourier(
         iterations,
     )
     if best_raw is not None:
-        result.extra["collocation_optimum"] = from_vector(best_raw, swimmer.n_arms)
+        raw_stroke = from_vector(best_raw, swimmer.n_arms)
+        result.extra["collocation_optimum"] = raw_stroke
+        objective = velocity_coefficient if settings.objective == "velocity" else efficiency_coefficient
+        result.extra["collocation_value"] = float(objective(swimmer, raw_stroke))
     return result
 
 

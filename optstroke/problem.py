@@ -185,7 +185,7 @@ class OptimiseSettings:
         IPOPT starts per K of the continuation ladder (above the first K, one of them is
         the warm start from the lower K), and the random seed.
     collocation
-        Number of collocation points per period (default ``max(16 K, 32)``).
+        Number of collocation points per period (default ``max(16 K, 128)``).
     model
         ``"leading"`` (the asymptotic theory) or a finite-amplitude model.
     max_iter, tolerance
@@ -194,6 +194,8 @@ class OptimiseSettings:
         Warm-start K from the optimum at lower K so that the optimum never decreases.
     samples
         Quadrature samples for finite-amplitude models.
+    ladder
+        Optional increasing list of K for continuation, ending at ``harmonics``.
     """
 
     objective: str = "velocity"
@@ -210,16 +212,18 @@ class OptimiseSettings:
     tolerance: float = 1e-9
     continuation: bool = True
     samples: int = 64
+    ladder: tuple[int, ...] | None = None
 
     def collocation_points_for(self, harmonics: int) -> int:
-        """Collocation points used at ``harmonics`` harmonics (default ``max(16 K, 32)``)."""
-        return self.collocation or max(16 * harmonics, 32)
+        """Collocation points used at ``harmonics`` harmonics (default ``max(16 K, 128)``)."""
+        return self.collocation or max(16 * harmonics, 128)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form."""
         out = dict(self.__dict__)
         out["amplitude"] = list(self.amplitude)
         out["rate"] = None if self.rate is None else list(self.rate)
+        out["ladder"] = None if self.ladder is None else list(self.ladder)
         return out
 
 
@@ -239,6 +243,15 @@ def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
     amplitude = _per_arm("optimise.amplitude", table.get("amplitude", 1.0), n_arms)
     rate = None if "rate" not in table else _per_arm("optimise.rate", table["rate"], n_arms)
     power = None if "power" not in table else _number("optimise.power", table["power"], positive=True)
+    ladder = table.get("ladder")
+    if ladder is not None:
+        if not isinstance(ladder, list) or not ladder:
+            raise ProblemError("optimise.ladder", "must be a list of increasing harmonics ending at optimise.harmonics")
+        ladder = tuple(_integer(f"optimise.ladder[{i}]", k, 1, MAX_HARMONICS) for i, k in enumerate(ladder))
+        if list(ladder) != sorted(set(ladder)) or ladder[-1] != harmonics:
+            raise ProblemError(
+                "optimise.ladder", f"must increase strictly and end at harmonics = {harmonics}, got {list(ladder)}"
+            )
     collocation = table.get("collocation")
     if collocation is not None:
         collocation = _integer("optimise.collocation", collocation, 2 * harmonics + 1, 4096)
@@ -257,6 +270,7 @@ def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
         tolerance=_number("optimise.tolerance", table.get("tolerance", 1e-9), positive=True),
         continuation=_boolean("optimise.continuation", table.get("continuation", True)),
         samples=_integer("optimise.samples", table.get("samples", 64), 8, 4096),
+        ladder=ladder,
     )
 
 

@@ -65,6 +65,10 @@ def solve_problem(problem: Problem, cross_check: bool = True) -> tuple[dict[str,
         "success": result.status.success,
         "stroke": result.stroke.to_dict(),
     }
+    if "collocation_value" in result.extra:
+        # the collocation problem relaxes the limits between points: its optimum bounds the
+        # K-harmonic optimum from above, while `value` (rescaled to hold on the fine grid) is feasible
+        data["collocation_value"] = result.extra["collocation_value"]
     if result.phase_differences is not None:
         data["phase_differences"] = result.phase_differences
     data.update(evaluation_block(problem.swimmer, result.stroke))
