@@ -75,6 +75,15 @@ def _advice(status: str) -> str:
     }.get(status, "see result.json")
 
 
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from optstroke.reproduce import reproduce
+
+    seconds = reproduce(args.names, Path(args.problems), Path(args.results), args.force)
+    for name, secs in seconds.items():
+        print(f"{name}: written to {Path(args.results) / name} in {secs:.1f} s")
+    return EXIT_OK
+
+
 def _cmd_problems(args: argparse.Namespace) -> int:
     from optstroke.problems import list_problems
 
@@ -122,6 +131,20 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--force", action="store_true", help="replace an existing output folder")
     so.add_argument("--no-cross-check", action="store_true", help="skip the cvxpy block-ascent cross-check")
     so.set_defaults(func=_cmd_solve)
+
+    rp = sub.add_parser(
+        "reproduce",
+        help="regenerate the reproductions in results/",
+        description="Regenerate results/: paper-notes, paper-examples, two-over-pi, nonharmonic-efficiency"
+        " (all when no name is given), from the problems shipped in problems/.",
+        epilog="example:\n  optimise-stroke reproduce --force\n  optimise-stroke reproduce two-over-pi --force",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    rp.add_argument("names", nargs="*", help="reproductions to run (default: all)")
+    rp.add_argument("--problems", default="problems", help="folder of shipped problems (default: problems)")
+    rp.add_argument("--results", default="results", help="results folder (default: results)")
+    rp.add_argument("--force", action="store_true", help="replace existing result folders")
+    rp.set_defaults(func=_cmd_reproduce)
 
     pr = sub.add_parser(
         "problems",

@@ -237,6 +237,7 @@ def optimise_fourier(
     best_x: np.ndarray | None = None
     best_value = -np.inf
     best_raw: np.ndarray | None = None
+    rung_strokes: dict[int, FourierStroke] = {}
     final_status = Status.SOLVER_ERROR
     for harmonics in ladder:
         nlp = FourierNLP(swimmer, settings, limits, harmonics)
@@ -277,6 +278,7 @@ def optimise_fourier(
         )
         if rung_best_x is not None:
             warm = rung_best_x
+            rung_strokes[harmonics] = _orient(from_vector(rung_best_x, swimmer.n_arms), swimmer)
         best_x, best_value, final_status = rung_best_x, rung_best, rung_status
     if best_x is None:
         stroke = FourierStroke(
@@ -303,6 +305,7 @@ def optimise_fourier(
         build_seconds,
         iterations,
     )
+    result.extra["rung_strokes"] = rung_strokes
     if best_raw is not None:
         raw_stroke = from_vector(best_raw, swimmer.n_arms)
         result.extra["collocation_optimum"] = raw_stroke

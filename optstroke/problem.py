@@ -44,6 +44,7 @@ _OPTIMISE_KEYS = (
     "tolerance",
     "continuation",
     "samples",
+    "ladder",
 )
 _SWEEP_KEYS = ("resolution", "ranges", "amplitudes", "ratio_arm", "ratios", "chunk")
 
