@@ -75,6 +75,29 @@ def _advice(status: str) -> str:
     }.get(status, "see result.json")
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from optstroke.output import check_output_dir, to_json
+    from optstroke.problem import load_problem
+    from optstroke.sweep_report import sweep_problem, write_sweep
+
+    problem = load_problem(args.problem)
+    problem.require_sweep()
+    if args.workers < 1:
+        raise ProblemError("--workers", f"must be at least 1, got {args.workers}")
+    out = Path(args.out)
+    check_output_dir(out, args.force)
+    data, result = sweep_problem(problem, args.workers, args.dask, show_progress=sys.stderr.isatty())
+    write_sweep(problem, data, result, out, args.force)
+    if args.json:
+        print(to_json(data))
+    else:
+        for objective, m in data["maxima"].items():
+            diffs = ", ".join(f"{x:.6f}" for x in m["phase_differences"])
+            print(f"max {objective:10s} {m['value']:.8g} at ({diffs})")
+        print(f"{data['grid_points']} strokes in {data['seconds']:.3f} s; report written to {out}")
+    return EXIT_OK
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from optstroke.reproduce import reproduce
 
@@ -132,11 +155,29 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--no-cross-check", action="store_true", help="skip the cvxpy block-ascent cross-check")
     so.set_defaults(func=_cmd_solve)
 
+    sw = sub.add_parser(
+        "sweep",
+        help="maps of v and e over the phase differences of harmonic strokes",
+        description="Evaluate v, p and e of harmonic strokes on a grid of the N-2 phase differences"
+        " ([sweep] table), find and refine the maxima, and write data, figures and a report to --out.",
+        epilog="example:\n  optimise-stroke sweep problems/paper-sweep-N4.toml --out runs/sweep4\n"
+        "  optimise-stroke sweep problems/paper-sweep-N5.toml --out runs/sweep5 --workers 2",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sw.add_argument("problem", help="problem file (TOML) with a [sweep] table")
+    sw.add_argument("--out", required=True, help="output folder (refused if it exists, unless --force)")
+    sw.add_argument("--json", action="store_true", help="print result.json on stdout")
+    sw.add_argument("--force", action="store_true", help="replace an existing output folder")
+    sw.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
+    sw.add_argument("--dask", metavar="ADDRESS", help="run the chunks on an existing Dask cluster")
+    sw.set_defaults(func=_cmd_sweep)
+
     rp = sub.add_parser(
         "reproduce",
         help="regenerate the reproductions in results/",
-        description="Regenerate results/: paper-notes, paper-examples, two-over-pi, nonharmonic-efficiency"
-        " (all when no name is given), from the problems shipped in problems/.",
+        description="Regenerate results/ from the problems shipped in problems/: paper-notes, paper-examples,"
+        " paper-sweep-N3, paper-sweep-N4, paper-sweep-N5, two-over-pi, nonharmonic-efficiency (all when no"
+        " name is given).",
         epilog="example:\n  optimise-stroke reproduce --force\n  optimise-stroke reproduce two-over-pi --force",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

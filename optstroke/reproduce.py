@@ -393,9 +393,26 @@ def paper_notes(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     return notes
 
 
+def paper_sweep(n: int) -> Callable[[Path, Path, bool], dict[str, Any]]:
+    """The paper's phase sweep for N spheres (problems/paper-sweep-N{n}.toml)."""
+
+    def run(problems: Path, out: Path, force: bool) -> dict[str, Any]:
+        from optstroke.sweep_report import sweep_problem, write_sweep
+
+        problem = load_problem(problems / f"paper-sweep-N{n}.toml")
+        data, result = sweep_problem(problem)
+        write_sweep(problem, data, result, out, force)
+        return data
+
+    return run
+
+
 REPRODUCTIONS: dict[str, Callable[[Path, Path, bool], dict[str, Any]]] = {
     "paper-notes": paper_notes,
     "paper-examples": paper_examples,
+    "paper-sweep-N3": paper_sweep(3),
+    "paper-sweep-N4": paper_sweep(4),
+    "paper-sweep-N5": paper_sweep(5),
     "two-over-pi": two_over_pi,
     "nonharmonic-efficiency": nonharmonic_efficiency,
 }

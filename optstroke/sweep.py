@@ -1,0 +1,215 @@
+"""Phase sweeps: v, p and e of harmonic strokes over a grid of phase differences.
+
+The grid is evaluated in chunks of flat indices (bounded memory), locally, in worker
+processes, or on a Dask cluster; each chunk is a pure function of its index range, so
+all three give identical arrays. Maxima found on the grid are refined by a local
+optimisation (scipy BFGS) from the best grid point.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from optstroke.problem import SweepSettings
+from optstroke.stroke import phases_from_differences
+from optstroke.swimmer import Swimmer
+from optstroke.theory import harmonic_coefficients
+
+AXIS_NAMES = ("phi", "psi", "chi")
+
+
+def axis_names(n_axes: int) -> list[str]:
+    """``phi, psi, chi, d4, d5, ...``: the paper's names for the phase differences."""
+    return [AXIS_NAMES[j] if j < len(AXIS_NAMES) else f"d{j + 1}" for j in range(n_axes)]
+
+
+def grid_axes(settings: SweepSettings) -> list[np.ndarray]:
+    """Points of each phase-difference axis; a full-period range excludes its end point."""
+    axes = []
+    for (low, high), n in zip(settings.ranges, settings.resolution, strict=True):
+        periodic = math.isclose(high - low, 2 * math.pi, rel_tol=1e-6)
+        axes.append(np.linspace(low, high, n, endpoint=not periodic))
+    return axes
+
+
+@dataclass(frozen=True)
+class SweepTask:
+    """Everything a worker needs to evaluate one chunk (picklable)."""
+
+    radii: tuple[float, ...]
+    arms: tuple[float, ...]
+    axes: tuple[np.ndarray, ...]
+    amplitudes: np.ndarray  # (R, N-1): one row per amplitude-ratio value (R = 1 without a ratio axis)
+
+
+def evaluate_chunk(task: SweepTask, start: int, stop: int) -> tuple[int, np.ndarray, np.ndarray]:
+    """``(start, v, p)`` for flat grid indices ``start:stop`` (ratio axis last)."""
+    swimmer = Swimmer(task.radii, task.arms)
+    shape = tuple(a.size for a in task.axes) + (task.amplitudes.shape[0],)
+    idx = np.unravel_index(np.arange(start, stop), shape)
+    diffs = np.stack([ax[i] for ax, i in zip(task.axes, idx[:-1], strict=True)], axis=-1)
+    phases = phases_from_differences(diffs)
+    v, p = harmonic_coefficients(swimmer, phases, task.amplitudes[idx[-1]])
+    return start, v, p
+
+
+def chunks(total: int, size: int) -> Iterator[tuple[int, int]]:
+    """Consecutive ``(start, stop)`` ranges covering ``range(total)``."""
+    for start in range(0, total, size):
+        yield start, min(total, start + size)
+
+
+@dataclass
+class SweepResult:
+    """Arrays of a sweep and its maxima.
+
+    Attributes
+    ----------
+    axes
+        Phase-difference axes, and the amplitude ratios when swept.
+    velocity, power, efficiency
+        ``v``, ``p``, ``e`` on the grid, shape ``resolution (+ ratios)``.
+    maxima
+        ``{"velocity": {...}, "efficiency": {...}}`` with the grid and refined maxima.
+    seconds
+        Wall time of the grid evaluation (the maxima refinement is timed separately).
+    """
+
+    axes: list[np.ndarray]
+    names: list[str]
+    velocity: np.ndarray
+    power: np.ndarray
+    efficiency: np.ndarray
+    maxima: dict[str, Any]
+    seconds: float
+    refine_seconds: float
+    ratios: np.ndarray | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def amplitude_rows(settings: SweepSettings) -> np.ndarray:
+    """Amplitudes for each value of the ratio axis, shape (R, N-1)."""
+    base = np.asarray(settings.amplitudes, float)
+    if settings.ratios is None or settings.ratio_arm is None:
+        return base[None, :]
+    rows = np.repeat(base[None, :], len(settings.ratios), axis=0)
+    rows[:, settings.ratio_arm - 1] *= np.asarray(settings.ratios)
+    return rows
+
+
+def run_grid(
+    swimmer: Swimmer,
+    settings: SweepSettings,
+    workers: int = 1,
+    dask_address: str | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``v`` and ``p`` over the whole grid, chunk by chunk; shape ``resolution + (R,)``."""
+    axes = grid_axes(settings)
+    amps = amplitude_rows(settings)
+    task = SweepTask(swimmer.radii, swimmer.arms, tuple(axes), amps)
+    shape = tuple(a.size for a in axes) + (amps.shape[0],)
+    total = math.prod(shape)
+    v = np.empty(total)
+    p = np.empty(total)
+    ranges = list(chunks(total, settings.chunk))
+
+    def store(result: tuple[int, np.ndarray, np.ndarray]) -> None:
+        start, cv, cp = result
+        v[start : start + cv.size] = cv
+        p[start : start + cp.size] = cp
+        if progress is not None:
+            progress(cv.size)
+
+    if dask_address is not None:
+        from distributed import Client, as_completed
+
+        with Client(dask_address) as client:
+            remote = client.scatter(task, broadcast=True)
+            futures = [client.submit(evaluate_chunk, remote, a, b, pure=False) for a, b in ranges]
+            for future in as_completed(futures):
+                store(future.result())
+    elif workers > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            for result in pool.map(evaluate_chunk, [task] * len(ranges), *zip(*ranges, strict=True)):
+                store(result)
+    else:
+        for a, b in ranges:
+            store(evaluate_chunk(task, a, b))
+    return v.reshape(shape), p.reshape(shape)
+
+
+def refine_maximum(
+    swimmer: Swimmer, amplitudes: np.ndarray, start: np.ndarray, objective: str
+) -> tuple[np.ndarray, float]:
+    """Local maximum of ``v`` or ``e`` over the phase differences from ``start`` (scipy BFGS)."""
+    from scipy.optimize import minimize
+
+    def negative(d: np.ndarray) -> float:
+        v, p = harmonic_coefficients(swimmer, phases_from_differences(d), amplitudes)
+        value = v if objective == "velocity" else swimmer.rho * v**2 / p
+        return -float(value)
+
+    res = minimize(negative, start, method="BFGS", options={"gtol": 1e-11})
+    return np.mod(res.x, 2 * np.pi), -float(res.fun)
+
+
+def grid_maximum(values: np.ndarray, axes: list[np.ndarray]) -> tuple[float, list[float], int]:
+    """Largest grid value, its phase differences and its ratio index."""
+    flat = int(np.argmax(values))
+    idx = np.unravel_index(flat, values.shape)
+    return float(values[idx]), [float(ax[i]) for ax, i in zip(axes, idx[:-1], strict=True)], int(idx[-1])
+
+
+def run_sweep(
+    swimmer: Swimmer,
+    settings: SweepSettings,
+    workers: int = 1,
+    dask_address: str | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> SweepResult:
+    """Sweep the phase differences, then find and refine the maxima of ``v`` and ``e``."""
+    t0 = time.perf_counter()
+    v, p = run_grid(swimmer, settings, workers, dask_address, progress)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.where(p > 0, swimmer.rho * v**2 / np.where(p > 0, p, 1.0), 0.0)
+    seconds = time.perf_counter() - t0
+    axes = grid_axes(settings)
+    amps = amplitude_rows(settings)
+    t1 = time.perf_counter()
+    maxima: dict[str, Any] = {}
+    # e is even under time reversal (phases -> -phases, v -> -v): report the forward-swimming twin
+    forward_e = np.where(v >= 0, e, -np.inf)
+    for objective, values in (("velocity", v), ("efficiency", forward_e)):
+        gval, gdiff, ridx = grid_maximum(values, axes)
+        diff, value = refine_maximum(swimmer, amps[ridx], np.array(gdiff), objective)
+        entry: dict[str, Any] = {
+            "value": value,
+            "phase_differences": diff.tolist(),
+            "grid_value": gval,
+            "grid_phase_differences": gdiff,
+        }
+        if settings.ratios is not None:
+            entry["ratio"] = settings.ratios[ridx]
+        maxima[objective] = entry
+    refine_seconds = time.perf_counter() - t1
+    squeeze = settings.ratios is None
+    return SweepResult(
+        axes,
+        axis_names(len(axes)),
+        v[..., 0] if squeeze else v,
+        p[..., 0] if squeeze else p,
+        e[..., 0] if squeeze else e,
+        maxima,
+        seconds,
+        refine_seconds,
+        None if squeeze else np.asarray(settings.ratios),
+    )
