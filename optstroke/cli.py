@@ -48,16 +48,25 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def _cmd_solve(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     from optstroke.optimise import check_well_posed
     from optstroke.output import check_output_dir, to_json
     from optstroke.problem import load_problem
     from optstroke.solve import format_solution, solve_problem, write_solution
 
     problem = load_problem(args.problem)
-    check_well_posed(problem.require_optimise())
+    settings = problem.require_optimise()
+    if args.model is not None:
+        settings = replace(settings, model=args.model)
+    check_well_posed(settings)
+    if settings.model != "leading" and not problem.swimmer.has_scales:
+        raise ProblemError(
+            "swimmer.eps", f"--model {settings.model} needs swimmer.eps and swimmer.delta in the problem"
+        )
     out = Path(args.out)
     check_output_dir(out, args.force)
-    data, result = solve_problem(problem, cross_check=not args.no_cross_check)
+    data, result = solve_problem(problem, cross_check=not args.no_cross_check, model=args.model)
     write_solution(problem, data, result, out, args.force)
     print(to_json(data) if args.json else format_solution(data, out))
     if not result.status.success:
@@ -95,6 +104,17 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             diffs = ", ".join(f"{x:.6f}" for x in m["phase_differences"])
             print(f"max {objective:10s} {m['value']:.8g} at ({diffs})")
         print(f"{data['grid_points']} strokes in {data['seconds']:.3f} s; report written to {out}")
+    return EXIT_OK
+
+
+def _cmd_animate(args: argparse.Namespace) -> int:
+    from optstroke.animation import animate
+
+    if not args.periods > 0 or args.periods > 50:
+        raise ProblemError("--periods", f"must be in (0, 50], got {args.periods}")
+    result = Path(args.result)
+    out = Path(args.out) if args.out else result.with_name("animation.gif")
+    print(f"animation written to {animate(result, out, args.periods, force=args.force)}")
     return EXIT_OK
 
 
@@ -145,7 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
         " no-contact limits (CasADi/IPOPT with multistart and continuation in K; cvxpy block ascent and"
         " the exact eigenvalue bound as cross-checks). Writes result.json, stroke.csv and figures to --out.",
         epilog="example:\n  optimise-stroke solve problems/two-over-pi-K15.toml --out runs/k15\n"
-        "  optimise-stroke solve problems/paper-N4-efficiency.toml --out runs/n4e --json",
+        "  optimise-stroke solve problems/paper-N4-efficiency.toml --out runs/n4e --json\n"
+        "  optimise-stroke solve problems/unequal-four-sphere.toml --out runs/rpy --model rpy",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     so.add_argument("problem", help="problem file (TOML) with an [optimise] table")
@@ -153,6 +174,11 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--json", action="store_true", help="print result.json on stdout")
     so.add_argument("--force", action="store_true", help="replace an existing output folder")
     so.add_argument("--no-cross-check", action="store_true", help="skip the cvxpy block-ascent cross-check")
+    so.add_argument(
+        "--model",
+        choices=["leading", "friction", "oseen", "rpy"],
+        help="optimise on a finite-amplitude model instead of the leading order (needs eps and delta)",
+    )
     so.set_defaults(func=_cmd_solve)
 
     sw = sub.add_parser(
@@ -172,12 +198,26 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--dask", metavar="ADDRESS", help="run the chunks on an existing Dask cluster")
     sw.set_defaults(func=_cmd_sweep)
 
+    an = sub.add_parser(
+        "animate",
+        help="animated GIF of a solved swimmer",
+        description="Animate the swimmer of a result.json over a few periods: spheres drawn to scale, arms,"
+        " and the net displacement of the drag-weighted centre (RPY model when eps and delta are known).",
+        epilog="example:\n  optimise-stroke animate runs/two-over-pi-K15/result.json --out runs/swim.gif",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    an.add_argument("result", help="result.json written by solve")
+    an.add_argument("--out", help="GIF file (default: animation.gif beside the result)")
+    an.add_argument("--periods", type=float, default=3.0, help="periods to show (default 3)")
+    an.add_argument("--force", action="store_true", help="replace an existing file")
+    an.set_defaults(func=_cmd_animate)
+
     rp = sub.add_parser(
         "reproduce",
         help="regenerate the reproductions in results/",
         description="Regenerate results/ from the problems shipped in problems/: paper-notes, paper-examples,"
-        " paper-sweep-N3, paper-sweep-N4, paper-sweep-N5, two-over-pi, nonharmonic-efficiency (all when no"
-        " name is given).",
+        " paper-sweep-N3, paper-sweep-N4, paper-sweep-N5, two-over-pi, nonharmonic-efficiency,"
+        " asymptotics-validation, finite-amplitude (all when no name is given).",
         epilog="example:\n  optimise-stroke reproduce --force\n  optimise-stroke reproduce two-over-pi --force",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

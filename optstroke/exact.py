@@ -63,41 +63,72 @@ def check_no_contact(swimmer: Swimmer, stroke: FourierStroke, samples: int = 204
     return smallest
 
 
-def friction_matrices(swimmer: Swimmer, arm_lengths: np.ndarray, model: str) -> np.ndarray:
-    """Friction matrices ``A`` (M, N, N) for arm lengths of shape (N-1, M)."""
-    _, delta = _scales(swimmer)
-    r = swimmer.radius_array
-    n = swimmer.n_spheres
-    x = np.concatenate([np.zeros((1, arm_lengths.shape[1])), np.cumsum(arm_lengths, axis=0)], axis=0).T
-    dist = np.abs(x[:, :, None] - x[:, None, :])  # (M, N, N)
+def friction_matrices(radii: np.ndarray, arm_lengths: np.ndarray, delta: np.ndarray | float, model: str) -> np.ndarray:
+    """Friction matrices ``A`` (..., M, N, N) for arm lengths of shape (..., N-1, M).
+
+    ``delta`` is a number or an array broadcastable to the leading dimensions.
+    """
+    r = np.asarray(radii, float)
+    n = r.size
+    lead = arm_lengths.shape[:-2]
+    m = arm_lengths.shape[-1]
+    dl = np.asarray(delta, float).reshape(np.shape(delta) + (1,) * (len(lead) - np.ndim(delta)) + (1, 1, 1))
+    x = np.concatenate([np.zeros((*lead, 1, m)), np.cumsum(arm_lengths, axis=-2)], axis=-2)
+    x = np.swapaxes(x, -1, -2)  # (..., M, N)
+    dist = np.abs(x[..., :, None] - x[..., None, :])
     off = ~np.eye(n, dtype=bool)
     inv = np.zeros_like(dist)
-    inv[:, off] = 1.0 / dist[:, off]
+    inv[..., off] = 1.0 / dist[..., off]
     if model == "friction":
-        return np.eye(n) * r - delta * np.outer(r, r) * inv
+        return np.eye(n) * r - dl * np.outer(r, r) * inv
     if model == "oseen":
-        mobility = np.eye(n) / r + delta * inv
+        mobility = np.eye(n) / r + dl * inv
     elif model == "rpy":
-        a = (2.0 * delta / 3.0) * r
-        mobility = np.eye(n) / r + delta * inv * (1.0 - (a[:, None] ** 2 + a[None, :] ** 2) / 3.0 * inv**2)
+        a2 = (2.0 * dl / 3.0) ** 2 * (r[:, None] ** 2 + r[None, :] ** 2)  # a_i^2 + a_j^2, (..., 1, N, N)
+        mobility = np.eye(n) / r + dl * inv * (1.0 - a2 / 3.0 * inv**2)
     else:
         raise ProblemError("model", f"unknown model {model!r}; use one of {', '.join(MODELS)}")
     return np.linalg.inv(mobility)
 
 
+def mean_velocity_and_power(
+    swimmer: Swimmer,
+    stroke: FourierStroke,
+    eps: np.ndarray | float,
+    delta: np.ndarray | float,
+    model: str,
+    samples: int = 1024,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Mean velocity ``<x_1t>`` and power ``<x_t^T A x_t>`` for arrays of ``eps`` and ``delta``.
+
+    Vectorised over the parameter values (shape G) and the ``samples`` times; the caller
+    checks contact.
+    """
+    eps_a = np.atleast_1d(np.asarray(eps, float))
+    delta_a = np.broadcast_to(np.atleast_1d(np.asarray(delta, float)), eps_a.shape)
+    tau = sample_times(samples)
+    lt, dlt = stroke.evaluate(tau)
+    lengths = swimmer.arm_array[:, None] + eps_a[:, None, None] * lt  # (G, N-1, M)
+    a = friction_matrices(swimmer.radius_array, lengths, delta_a, model)  # (G, M, N, N)
+    rate = eps_a[:, None, None] * dlt
+    shape_rate = np.concatenate([np.zeros((eps_a.size, 1, samples)), np.cumsum(rate, axis=1)], axis=1)  # (G, N, M)
+    row = a.sum(axis=-2)  # I^T A: (G, M, N)
+    x1t = -np.einsum("gmn,gnm->gm", row, shape_rate) / row.sum(axis=-1)
+    xt = x1t[:, None, :] + shape_rate  # (G, N, M)
+    power = np.einsum("gnm,gmnk,gkm->gm", xt, a, xt)
+    return x1t.mean(axis=-1), power.mean(axis=-1)
+
+
 def rates(swimmer: Swimmer, stroke: FourierStroke, tau: np.ndarray, model: str) -> tuple[np.ndarray, np.ndarray]:
     """Sphere velocities ``x_t`` (N, M) and friction matrices (M, N, N) at times ``tau``."""
-    eps, _ = _scales(swimmer)
+    eps, delta = _scales(swimmer)
     lt, dlt = stroke.evaluate(tau)
     lengths = swimmer.arm_array[:, None] + eps * lt
-    a = friction_matrices(swimmer, lengths, model)
-    n = swimmer.n_spheres
+    a = friction_matrices(swimmer.radius_array, lengths, delta, model)
     shape_rate = np.concatenate([np.zeros((1, tau.size)), np.cumsum(eps * dlt, axis=0)], axis=0)  # S l_t
     row = a.sum(axis=1)  # I^T A, (M, N)
     x1t = -np.einsum("mn,nm->m", row, shape_rate) / row.sum(axis=1)
-    xt = x1t[None, :] + shape_rate
-    del n
-    return xt, a
+    return x1t[None, :] + shape_rate, a
 
 
 @dataclass(frozen=True)
@@ -122,10 +153,9 @@ def exact(swimmer: Swimmer, stroke: FourierStroke, model: str = "friction", samp
     these smooth periodic integrands.
     """
     check_no_contact(swimmer, stroke)
-    tau = sample_times(samples)
-    xt, a = rates(swimmer, stroke, tau, model)
-    velocity = float(xt[0].mean())
-    power = float(np.einsum("nm,mnk,km->m", xt, a, xt).mean())
+    eps, delta = _scales(swimmer)
+    v, p = mean_velocity_and_power(swimmer, stroke, eps, delta, model, samples)
+    velocity, power = float(v[0]), float(p[0])
     efficiency = swimmer.rho * velocity**2 / power if power > 0 else 0.0
     return ExactResult(model, velocity, power, efficiency, samples)
 

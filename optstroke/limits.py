@@ -85,10 +85,16 @@ def arm_matrices(harmonics: int, points: int) -> tuple[np.ndarray, np.ndarray, n
     ``lt(tau_j) = E[j] @ [a_1..a_K, b_1..b_K]`` and ``dlt/dtau(tau_j) = D[j] @ [...]``.
     """
     tau = sample_times(points)
+    e, d = time_matrices(harmonics, tau)
+    return tau, e, d
+
+
+def time_matrices(harmonics: int, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Value and derivative matrices ``E``, ``D`` of one arm at the times ``tau``."""
     k = np.arange(1, harmonics + 1)
     phase = np.outer(tau, k)
     c, s = np.cos(phase), np.sin(phase)
-    return tau, np.hstack([c, s]), np.hstack([-s * k, c * k])
+    return np.hstack([c, s]), np.hstack([-s * k, c * k])
 
 
 def linear_constraints(limits: Limits, harmonics: int, points: int) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:

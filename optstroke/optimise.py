@@ -419,7 +419,9 @@ def optimise_phases(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisatio
 def optimise(swimmer: Swimmer, settings: OptimiseSettings, ladder: list[int] | None = None) -> OptimisationResult:
     """Best stroke of the problem at leading order (phase-only or Fourier)."""
     if settings.model != "leading":
-        raise ProblemError("optimise.model", f"model {settings.model!r} is not available yet; use model = 'leading'")
+        from optstroke.exact_optimise import optimise_exact
+
+        return optimise_exact(swimmer, settings)
     if settings.phase_only:
         return optimise_phases(swimmer, settings)
     return optimise_fourier(swimmer, settings, ladder)

@@ -16,6 +16,8 @@ import numpy as np
 
 from optstroke.errors import OutputExistsError
 
+FILE_MODE, DIR_MODE = 0o644, 0o755  # temporary files and folders are private until renamed
+
 
 def _clean(value: Any) -> Any:
     """JSON-safe copy: numpy scalars and arrays to Python, non-finite floats to None."""
@@ -45,6 +47,7 @@ def write_text_atomic(path: Path, text: str) -> None:
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
             handle.write(text)
+        os.chmod(tmp, FILE_MODE)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -73,6 +76,7 @@ def staged_output_dir(out: Path, force: bool) -> Iterator[Path]:
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
+    os.chmod(stage, DIR_MODE)
     if out.exists():
         old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
         os.replace(out, old / "previous")

@@ -415,7 +415,15 @@ REPRODUCTIONS: dict[str, Callable[[Path, Path, bool], dict[str, Any]]] = {
     "paper-sweep-N5": paper_sweep(5),
     "two-over-pi": two_over_pi,
     "nonharmonic-efficiency": nonharmonic_efficiency,
+    "asymptotics-validation": lambda problems, out, force: _validation("asymptotics_validation", out, force),
+    "finite-amplitude": lambda problems, out, force: _validation("finite_amplitude_comparison", out, force),
 }
+
+
+def _validation(name: str, out: Path, force: bool) -> dict[str, Any]:
+    from optstroke import validation
+
+    return getattr(validation, name)(out, force)
 
 
 def reproduce(names: list[str], problems: Path, results: Path, force: bool) -> dict[str, float]:

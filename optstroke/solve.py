@@ -38,7 +38,7 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
         "velocity_per_power": v / p if p > 0 else 0.0,
     }
     settings = problem.require_optimise()
-    start = result.extra.get("collocation_optimum")
+    start = result.extra.get("collocation_optimum")  # only for leading-order Fourier solves
     if settings.objective == "velocity" and not settings.phase_only and start is not None:
         points = settings.collocation_points_for(settings.harmonics)
         polish = block_ascent(swimmer, result.limits, start, points)
@@ -51,15 +51,25 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
     return out
 
 
-def solve_problem(problem: Problem, cross_check: bool = True) -> tuple[dict[str, Any], OptimisationResult]:
-    """Optimise the problem and build the ``result.json`` dictionary."""
+def solve_problem(
+    problem: Problem, cross_check: bool = True, model: str | None = None
+) -> tuple[dict[str, Any], OptimisationResult]:
+    """Optimise the problem and build the ``result.json`` dictionary.
+
+    ``model`` overrides ``optimise.model`` (``leading``, ``friction``, ``oseen`` or ``rpy``).
+    """
+    from dataclasses import replace
+
     settings = problem.require_optimise()
+    if model is not None:
+        settings = replace(settings, model=model)
     t0 = time.perf_counter()
     result = optimise(problem.swimmer, settings)
     data: dict[str, Any] = {
         "version": __version__,
         "problem": {"path": problem.source, "title": problem.title, "as_given": problem.raw},
         "objective": settings.objective,
+        "model": settings.model,
         "value": result.value,
         "status": str(result.status),
         "success": result.status.success,
@@ -77,6 +87,12 @@ def solve_problem(problem: Problem, cross_check: bool = True) -> tuple[dict[str,
     data["limits"] = result.limits.to_dict()
     data["constraint_check"] = result.check
     data["solver"] = result.solver_block()
+    if settings.model != "leading":
+        data["value_meaning"] = (
+            "V / (eps^2 delta) on the model" if settings.objective == "velocity" else "E / (eps^2 delta^2) on the model"
+        )
+        data["leading_order_comparison"] = result.extra["leading_order"]
+        data["quadrature_check"] = result.extra["quadrature_check"]
     if cross_check:
         data["cross_checks"] = cross_checks(problem, result)
     data["seconds_total"] = time.perf_counter() - t0
@@ -119,6 +135,13 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
     ]
     if "phase_differences" in data:
         lines.append("  phase differences " + ", ".join(f"{x:.6f}" for x in data["phase_differences"]))
+    if data.get("model", "leading") != "leading":
+        c = data["leading_order_comparison"]
+        lines.append(
+            f"  on the {data['model']} model ({data['value_meaning']}): the leading-order optimum gives"
+            f" {c['value_on_model']:.8g}; this stroke gains {100 * c['gain_on_model']:.3f} % and differs from it by"
+            f" {100 * c['stroke_distance']:.2f} % (RMS, modulo time shift)"
+        )
     check = data["constraint_check"]
     lines.append(f"  fine-grid check on {check['points']} points: largest violation {check['largest_violation']:.3g}")
     solver = data["solver"]

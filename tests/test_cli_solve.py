@@ -148,3 +148,24 @@ def test_infeasible_exits_3(tmp_path):
 def test_solve_help_has_example():
     proc = run_cli("solve", "--help")
     assert proc.returncode == 0 and "example" in proc.stdout
+
+
+def test_animate_writes_gif(solved):
+    tmp, out, _ = solved
+    gif = tmp / "swim.gif"
+    proc = run_cli("animate", str(out / "result.json"), "--out", str(gif), "--periods", "1")
+    assert proc.returncode == 0, proc.stderr
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.n_frames >= 10
+    assert_refused(run_cli("animate", str(out / "result.json"), "--out", str(gif)), "already exists")
+
+
+def test_animate_refuses_bad_result(tmp_path):
+    bad = tmp_path / "r.json"
+    bad.write_text("{not json")
+    assert_refused(run_cli("animate", str(bad), "--out", str(tmp_path / "a.gif")), "JSON")
+    bad.write_text('{"swimmer": {"radii": [1, 1], "arms": [1]}, "stroke": {"cos": [[1]], "sin": [[0]]}}')
+    assert_refused(run_cli("animate", str(bad), "--out", str(tmp_path / "a.gif")), "swimmer.radii")
+    assert not (tmp_path / "a.gif").exists()

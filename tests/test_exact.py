@@ -82,3 +82,17 @@ def test_contact_is_refused_naming_arm():
     sw = Swimmer.equal(3, eps=0.9, delta=0.3)
     with pytest.raises(ContactError, match="arm 1"):
         exact(sw, harmonic_stroke([0.0, 1.0]))
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_batched_parameters_equal_one_by_one(model):
+    from optstroke.exact import mean_velocity_and_power
+
+    stroke = random_stroke(np.random.default_rng(9), 3, 2).scaled(0.4)
+    eps = np.array([0.01, 0.1, 0.2])
+    delta = np.array([0.3, 0.05, 0.2])
+    v, p = mean_velocity_and_power(Swimmer(*UNEQUAL), stroke, eps, delta, model)
+    for g in range(3):
+        r = exact(Swimmer(*UNEQUAL, eps[g], delta[g]), stroke, model)
+        assert v[g] == pytest.approx(r.velocity, rel=1e-12)
+        assert p[g] == pytest.approx(r.power, rel=1e-12)

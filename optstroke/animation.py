@@ -1,0 +1,104 @@
+"""Animated GIF of a swimmer over a few periods: spheres to scale, arms, and the net displacement."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from optstroke.errors import OutputExistsError, ProblemError
+from optstroke.figures import leading_order_positions, pyplot
+from optstroke.output import FILE_MODE
+from optstroke.problem import parse_stroke, parse_swimmer
+from optstroke.stroke import FourierStroke
+from optstroke.swimmer import Swimmer
+
+
+def load_result(path: Path) -> tuple[Swimmer, FourierStroke, dict[str, Any]]:
+    """Swimmer and stroke of a result.json written by ``solve`` (or any JSON with both blocks)."""
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ProblemError("", f"{path}: no such file; give the result.json written by solve") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ProblemError("", f"{path}: not a readable JSON result ({exc}); give the result.json of solve") from None
+    if not isinstance(data, dict) or "swimmer" not in data or "stroke" not in data:
+        raise ProblemError("", f"{path}: needs 'swimmer' and 'stroke' blocks; give the result.json written by solve")
+    if not isinstance(data["swimmer"], dict) or not isinstance(data["stroke"], dict):
+        raise ProblemError("swimmer", "the 'swimmer' and 'stroke' blocks must be objects")
+    swimmer = parse_swimmer(data["swimmer"])
+    stroke = parse_stroke({k: data["stroke"][k] for k in ("cos", "sin") if k in data["stroke"]}, swimmer.n_arms)
+    return swimmer, stroke, data
+
+
+def positions(
+    swimmer: Swimmer, stroke: FourierStroke, periods: float, frames: int
+) -> tuple[np.ndarray, np.ndarray, str]:
+    """Times, sphere positions (N, frames) and a note on the model used."""
+    if swimmer.has_scales:
+        from optstroke.exact import trajectories
+
+        tau, x = trajectories(swimmer, stroke, periods, "rpy", frames)
+        return tau, x, f"RPY model, eps = {swimmer.eps:g}, delta = {swimmer.delta:g}"
+    tau, x, eps, delta = leading_order_positions(swimmer, stroke, periods, frames)
+    return tau, x, f"leading order, shown at eps = {eps:g}, delta = {delta:g}"
+
+
+def animate(result_path: Path, out: Path, periods: float = 3.0, fps: int = 20, force: bool = False) -> Path:
+    """Write an animated GIF of the swimmer of ``result_path`` to ``out`` (atomically)."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.patches import Circle
+
+    if out.exists() and not force:
+        raise OutputExistsError(f"{out}: already exists; choose another --out or pass --force to replace it")
+    if out.suffix.lower() != ".gif":
+        raise ProblemError("--out", f"{out}: the animation is written as GIF; give a file name ending in .gif")
+    swimmer, stroke, _ = load_result(result_path)
+    frames = int(max(10, min(600, periods * 40)))
+    tau, x, note = positions(swimmer, stroke, periods, frames)
+    delta = swimmer.delta if swimmer.delta is not None else 0.1
+    radii = (2 * delta / 3) * swimmer.radius_array
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(8, 2.6))
+    span = float(x.max() - x.min())
+    ax.set_xlim(x.min() - radii.max() - 0.1 * span, x.max() + radii.max() + 0.1 * span)
+    ax.set_ylim(-0.25 * span - radii.max(), 0.25 * span + radii.max())
+    ax.set_aspect("equal")
+    ax.set_yticks([])
+    ax.set_xlabel("x (units of the mean arm L)")
+    (arms,) = ax.plot([], [], "k-", lw=2, zorder=1)
+    circles = [Circle((x[i, 0], 0.0), radii[i], fc=f"C{i % 10}", ec="k", zorder=2) for i in range(swimmer.n_spheres)]
+    for c in circles:
+        ax.add_patch(c)
+    centre0 = float(swimmer.radius_array @ x[:, 0] / swimmer.rho)
+    ax.axvline(centre0, color="gray", ls=":", lw=1)
+    (marker,) = ax.plot([], [], "rv", ms=8)
+    text = ax.text(0.01, 0.95, "", transform=ax.transAxes, va="top", fontsize=8)
+    ax.set_title(note, fontsize=9)
+
+    def draw(frame: int) -> list[Any]:
+        xs = x[:, frame]
+        arms.set_data(xs, np.zeros_like(xs))
+        for c, xi in zip(circles, xs, strict=True):
+            c.center = (xi, 0.0)
+        centre = float(swimmer.radius_array @ xs / swimmer.rho)
+        marker.set_data([centre], [0.2 * span])
+        text.set_text(f"t = {tau[frame] / (2 * np.pi):.2f} periods   net displacement {centre - centre0:+.4f} L")
+        return [arms, marker, text, *circles]
+
+    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".gif", dir=out.parent)
+    os.close(fd)
+    try:
+        anim.save(tmp, writer=PillowWriter(fps=fps))
+        os.chmod(tmp, FILE_MODE)
+        os.replace(tmp, out)
+    finally:
+        Path(tmp).unlink(missing_ok=True)
+        plt.close(fig)
+    return out

@@ -1,0 +1,281 @@
+"""How good is the leading order? Exact/asymptotic ratios on an (eps, delta) grid, observed orders,
+and the finite-amplitude optimum against the leading-order stroke.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from optstroke import __version__
+from optstroke.exact import MODELS, mean_velocity_and_power
+from optstroke.figures import pyplot
+from optstroke.optimise import optimise
+from optstroke.output import staged_output_dir, to_json, write_text_atomic
+from optstroke.problem import OptimiseSettings
+from optstroke.stroke import FourierStroke
+from optstroke.swimmer import Swimmer
+from optstroke.theory import leading_order
+
+GRID = np.geomspace(1e-3, 0.3, 9)
+
+
+def reference_strokes() -> list[tuple[str, Swimmer, FourierStroke]]:
+    """The paper's phase-only optima for N = 3, 4, 5 and the 2/pi stroke at K = 15, recomputed."""
+    out = []
+    for n in (3, 4, 5):
+        sw = Swimmer.equal(n)
+        for objective in ("velocity", "efficiency"):
+            r = optimise(
+                sw, OptimiseSettings(objective=objective, phase_only=True, amplitude=(1.0,) * (n - 1), starts=8)
+            )
+            out.append((f"N{n}-{objective}", sw, r.stroke))
+    sw = Swimmer.equal(3)
+    r = optimise(
+        sw,
+        OptimiseSettings(objective="velocity", harmonics=15, amplitude=(1.0, 1.0), rate=(4 / math.pi,) * 2, starts=1),
+    )
+    out.append(("two-over-pi-K15", sw, r.stroke))
+    return out
+
+
+def ratio_grid(swimmer: Swimmer, stroke: FourierStroke, model: str) -> dict[str, np.ndarray]:
+    """``V/V0``, ``P/P0``, ``E/E0`` on ``GRID x GRID`` (eps along rows), vectorised over the grid."""
+    eps, delta = np.meshgrid(GRID, GRID, indexing="ij")
+    v, p = mean_velocity_and_power(swimmer, stroke, eps.ravel(), delta.ravel(), model)
+    lo = leading_order(swimmer, stroke)
+    v0 = eps.ravel() ** 2 * delta.ravel() * lo.velocity_coefficient
+    p0 = eps.ravel() ** 2 * lo.power_coefficient
+    e = swimmer.rho * v**2 / p
+    e0 = eps.ravel() ** 2 * delta.ravel() ** 2 * lo.efficiency_coefficient
+    shape = eps.shape
+    return {
+        "velocity": (v / v0).reshape(shape),
+        "power": (p / p0).reshape(shape),
+        "efficiency": (e / e0).reshape(shape),
+    }
+
+
+def observed_order(h: np.ndarray, ratio: np.ndarray, use: int = 4) -> float:
+    """Slope of ``log |ratio - 1|`` against ``log h`` over the ``use`` smallest h (least squares)."""
+    err = np.abs(ratio[:use] - 1.0)
+    return float(np.polyfit(np.log(h[:use]), np.log(err), 1)[0])
+
+
+def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
+    """Write ``results/asymptotics-validation``: ratios, observed orders and figures."""
+    t0 = time.perf_counter()
+    strokes = reference_strokes()
+    rows, grids = [], {}
+    for name, sw, stroke in strokes:
+        for model in MODELS:
+            g = ratio_grid(sw, stroke, model)
+            grids[(name, model)] = g
+            diag = {q: np.diag(g[q]) for q in g}
+            # eps alone (delta = 1e-3, the grid's smallest) and delta alone (eps = 1e-3)
+            rows.append(
+                {
+                    "stroke": name,
+                    "model": model,
+                    "order_diagonal_velocity": observed_order(GRID, diag["velocity"]),
+                    "order_diagonal_efficiency": observed_order(GRID, diag["efficiency"]),
+                    "velocity_ratio_at_0.1": float(np.interp(0.1, GRID, diag["velocity"])),
+                    "velocity_ratio_at_0.3": float(diag["velocity"][-1]),
+                    "efficiency_ratio_at_0.3": float(diag["efficiency"][-1]),
+                    "velocity_ratio_eps_0.3_delta_1e-3": float(g["velocity"][-1, 0]),
+                    "velocity_ratio_eps_1e-3_delta_0.3": float(g["velocity"][0, -1]),
+                }
+            )
+    summary = {
+        "version": __version__,
+        "grid": GRID.tolist(),
+        "rows": rows,
+        "seconds": time.perf_counter() - t0,
+        "ratios": {f"{k[0]}/{k[1]}": {q: v.tolist() for q, v in g.items()} for k, g in grids.items()},
+    }
+    table = [
+        [
+            r["stroke"],
+            r["model"],
+            f"{r['order_diagonal_velocity']:.2f}",
+            f"{r['order_diagonal_efficiency']:.2f}",
+            f"{r['velocity_ratio_at_0.1']:.4f}",
+            f"{r['velocity_ratio_at_0.3']:.4f}",
+            f"{r['velocity_ratio_eps_0.3_delta_1e-3']:.4f}",
+            f"{r['velocity_ratio_eps_1e-3_delta_0.3']:.4f}",
+            f"{r['efficiency_ratio_at_0.3']:.4f}",
+        ]
+        for r in rows
+    ]
+    header = [
+        "stroke",
+        "model",
+        "order (V, eps = delta)",
+        "order (E, eps = delta)",
+        "V/V0 at 0.1",
+        "V/V0 at 0.3",
+        "V/V0 eps 0.3, delta 1e-3",
+        "V/V0 eps 1e-3, delta 0.3",
+        "E/E0 at 0.3",
+    ]
+    md = [
+        "# How good is the leading order?",
+        "",
+        "Exact mean velocity, power and efficiency of three finite-amplitude models against the leading",
+        "order (`V0 = eps^2 delta v`, `P0 = eps^2 p`, `E0 = eps^2 delta^2 e`) for the paper's phase-only",
+        "optima (N = 3, 4, 5) and the 2/pi stroke (K = 15), on a 9 x 9 grid of eps and delta from 1e-3",
+        "to 0.3. The observed order is the least-squares slope of `log |ratio - 1|` against `log h` on",
+        "`eps = delta = h` over the four smallest h: 1 means the relative error is O(eps) + O(delta).",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+        *["| " + " | ".join(r) + " |" for r in table],
+        "",
+        "Reading: all three models agree with the leading order at first order. The friction form of the",
+        "paper (eq. exact-1-dless) carries a large O(delta) correction, while the Oseen and RPY mobility forms",
+        "stay much closer to the leading order; RPY differs from Oseen only at O(delta^2) (tests/test_exact.py).",
+        "",
+        f"Regenerated by `optimise-stroke reproduce asymptotics-validation` (optstroke {__version__}).",
+        "",
+        "![orders](orders.png)",
+        "",
+        "![ratio maps](ratio-maps.png)",
+    ]
+    with staged_output_dir(out, force) as stage:
+        write_text_atomic(stage / "result.json", to_json(summary))
+        write_text_atomic(stage / "README.md", "\n".join(md) + "\n")
+        plt = pyplot()
+        fig, axs = plt.subplots(1, 3, figsize=(14, 4.2), sharey=True)
+        for ax, model in zip(axs, MODELS, strict=True):
+            for name, _, _ in strokes:
+                ax.loglog(GRID, np.abs(np.diag(grids[(name, model)]["velocity"]) - 1), "o-", ms=3, label=name)
+            ax.loglog(GRID, GRID, "k--", lw=0.8, label="slope 1")
+            ax.set_title(f"{model}: |V/V0 - 1| on eps = delta = h")
+            ax.set_xlabel("h")
+            ax.grid(alpha=0.3, which="both")
+        axs[0].legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(stage / "orders.png", dpi=110)
+        plt.close(fig)
+        fig, axs = plt.subplots(1, 3, figsize=(14, 4.2))
+        for ax, model in zip(axs, MODELS, strict=True):
+            g = grids[("N4-velocity", model)]["velocity"]
+            mesh = ax.pcolormesh(GRID, GRID, g.T, shading="auto", cmap="coolwarm", vmin=0.5, vmax=1.5)
+            cs = ax.contour(GRID, GRID, g.T, [0.9, 0.95, 1.05, 1.1, 1.25], colors="k", linewidths=0.7)
+            ax.clabel(cs, fontsize=7)
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("eps")
+            ax.set_ylabel("delta")
+            ax.set_title(f"{model}: V/V0, N = 4 velocity optimum", fontsize=9)
+            fig.colorbar(mesh, ax=ax)
+        fig.tight_layout()
+        fig.savefig(stage / "ratio-maps.png", dpi=110)
+        plt.close(fig)
+    return summary
+
+
+def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
+    """Optimise on the models at eps = delta = 0.1, 0.2, 0.3 and compare with the leading-order stroke."""
+    from optstroke.exact_optimise import optimise_exact
+
+    t0 = time.perf_counter()
+    rows = []
+    base = {
+        "velocity": OptimiseSettings(
+            objective="velocity", harmonics=3, amplitude=(1.0,) * 3, rate=(4 / math.pi,) * 3, starts=2, samples=64
+        ),
+        "efficiency": OptimiseSettings(objective="efficiency", harmonics=3, amplitude=(1.0,) * 3, starts=2, samples=64),
+    }
+    for model in ("rpy", "friction"):
+        for objective, settings in base.items():
+            for h in (0.1, 0.2, 0.3):
+                sw = Swimmer.equal(4, h, h)
+                r = optimise_exact(sw, replace(settings, model=model))
+                c = r.extra["leading_order"]
+                rows.append(
+                    {
+                        "model": model,
+                        "objective": objective,
+                        "eps_delta": h,
+                        "status": str(r.status),
+                        "leading_order_coefficient": c["value"],
+                        "leading_stroke_on_model": c["value_on_model"],
+                        "model_optimum": r.value,
+                        "given_away": 1 - c["value_on_model"] / r.value,
+                        "stroke_moved": c["stroke_distance"],
+                        "solver_seconds": r.seconds,
+                    }
+                )
+    summary = {
+        "version": __version__,
+        "swimmer": "4 equal spheres, K = 3",
+        "rows": rows,
+        "seconds": time.perf_counter() - t0,
+    }
+    table = [
+        [
+            r["model"],
+            r["objective"],
+            f"{r['eps_delta']}",
+            f"{r['leading_order_coefficient']:.5f}",
+            f"{r['leading_stroke_on_model']:.5f}",
+            f"{r['model_optimum']:.5f}",
+            f"{100 * r['given_away']:.2f} %",
+            f"{100 * r['stroke_moved']:.1f} %",
+            r["status"],
+        ]
+        for r in rows
+    ]
+    header = [
+        "model",
+        "objective",
+        "eps = delta",
+        "leading-order optimum (v or e)",
+        "leading stroke on model",
+        "model optimum",
+        "given away by leading stroke",
+        "stroke moved (RMS)",
+        "status",
+    ]
+    md = [
+        "# Optimising beyond leading order",
+        "",
+        "Four equal spheres, K = 3, `|lt| <= 1` (and `|d lt/d tau| <= 4/pi` for the velocity). For each",
+        "model and eps = delta, the optimum on the model (IPOPT on the 64-point quadrature, started from",
+        "the leading-order optimum) against the leading-order optimum evaluated on the same model. Values",
+        "are the model's coefficients `V / (eps^2 delta)` and `E / (eps^2 delta^2)`. 'Stroke moved' is the",
+        "RMS change of `lt(tau)` relative to the leading-order stroke, minimised over time shifts.",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+        *["| " + " | ".join(r) + " |" for r in table],
+        "",
+        *_reading(rows),
+        "",
+        f"Regenerated by `optimise-stroke reproduce finite-amplitude` (optstroke {__version__}),"
+        f" {summary['seconds']:.0f} s.",
+    ]
+    with staged_output_dir(out, force) as stage:
+        write_text_atomic(stage / "result.json", to_json(summary))
+        write_text_atomic(stage / "README.md", "\n".join(md) + "\n")
+    return summary
+
+
+def _reading(rows: list[dict[str, Any]]) -> list[str]:
+    """A short reading of the comparison table, with its numbers."""
+    out = ["Reading:"]
+    for model in sorted({r["model"] for r in rows}):
+        sub = [r for r in rows if r["model"] == model]
+        worst = max(sub, key=lambda r: r["given_away"])
+        out.append(
+            f"- {model}: the leading-order stroke gives away at most {100 * worst['given_away']:.2f} % "
+            f"({worst['objective']}, eps = delta = {worst['eps_delta']}), and the best stroke moves by at most "
+            f"{100 * max(r['stroke_moved'] for r in sub):.1f} %."
+        )
+    return out
