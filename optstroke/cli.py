@@ -1,21 +1,23 @@
 """The ``optimise-stroke`` command line: parses arguments and calls the library.
 
 Exit status: 0 success; 2 bad input (malformed, unphysical or ill-posed problem, or an
-existing output folder); 3 solver trouble (not converged, infeasible, failed); 130
-interrupted.
+existing output folder); 3 solver trouble (not converged, infeasible, failed); 4 internal
+error (a bug); 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from optstroke import __version__
+from optstroke import __version__, interrupt
 from optstroke.errors import OptstrokeError, OutputExistsError, ProblemError, SolverError
 
-EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPTED = 0, 2, 3, 130
+EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
 
 EPILOG_MAIN = """examples:
   optimise-stroke problems                       list the shipped problems
@@ -23,7 +25,7 @@ EPILOG_MAIN = """examples:
   optimise-stroke solve problems/two-over-pi-K15.toml --out runs/k15
   optimise-stroke sweep problems/paper-sweep-N4.toml --out runs/sweep4
 
-exit status: 0 ok, 2 bad input, 3 solver trouble, 130 interrupted
+exit status: 0 ok, 2 bad input, 3 solver trouble, 4 internal error, 130 interrupted
 """
 
 
@@ -67,12 +69,35 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     out = Path(args.out)
     check_output_dir(out, args.force)
     data, result = solve_problem(problem, cross_check=not args.no_cross_check, model=args.model)
+    if str(result.status) == "interrupted":
+        partial = partial_dir(out)
+        data["partial"] = True
+        write_solution(problem, data, result, partial, force=True)
+        print(
+            f"error: interrupted; the best point so far is in {partial} (status 'interrupted', partial);"
+            " earlier results are untouched; re-run to finish",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
     write_solution(problem, data, result, out, args.force)
     print(to_json(data) if args.json else format_solution(data, out))
     if not result.status.success:
         print(f"error: solver status {result.status}; {_advice(str(result.status))}", file=sys.stderr)
         return EXIT_SOLVER
+    check = data.get("cross_checks", {}).get("block_ascent")
+    if check is not None and check["status"] not in ("optimal", "optimal_inaccurate"):
+        print(
+            f"error: the cvxpy block-ascent cross-check ended with status {check['status']}; the IPOPT optimum in"
+            f" {out} is unconfirmed: re-run, or pass --no-cross-check to skip the check",
+            file=sys.stderr,
+        )
+        return EXIT_SOLVER
     return EXIT_OK
+
+
+def partial_dir(out: Path) -> Path:
+    """Where an interrupted run keeps its partial result: ``OUT.partial`` beside ``OUT``."""
+    return out.with_name(out.name + ".partial")
 
 
 def _advice(status: str) -> str:
@@ -95,8 +120,13 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise ProblemError("--workers", f"must be at least 1, got {args.workers}")
     out = Path(args.out)
     check_output_dir(out, args.force)
-    data, result = sweep_problem(problem, args.workers, args.dask, show_progress=sys.stderr.isatty())
+    partial = partial_dir(out)
+    checkpoint = partial / "checkpoint.npz"
+    if checkpoint.exists():
+        print(f"resuming from {partial}", file=sys.stderr)
+    data, result = sweep_problem(problem, args.workers, args.dask, sys.stderr.isatty(), checkpoint)
     write_sweep(problem, data, result, out, args.force)
+    shutil.rmtree(partial, ignore_errors=True)
     if args.json:
         print(to_json(data))
     else:
@@ -244,17 +274,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args))
+        with interrupt.watch():
+            return int(args.func(args))
     except (ProblemError, OutputExistsError) as exc:
         return _fail(str(exc), EXIT_INPUT)
     except SolverError as exc:
         return _fail(str(exc), EXIT_SOLVER)
+    except interrupt.Interrupted as exc:
+        return _fail(f"interrupted: {exc}", EXIT_INTERRUPTED)
     except OptstrokeError as exc:
         return _fail(str(exc), EXIT_INPUT)
     except KeyboardInterrupt:
-        return _fail("interrupted; no result was written", EXIT_INTERRUPTED)
+        return _fail("interrupted; nothing was written and earlier results are untouched", EXIT_INTERRUPTED)
     except BrokenPipeError:
         return EXIT_OK
+    except Exception as exc:  # a bug, not bad input: one line, a distinct status, and the way to see more
+        if os.environ.get("OPTSTROKE_DEBUG"):
+            raise
+        return _fail(
+            f"internal error ({type(exc).__name__}: {exc}); please report it with the problem file,"
+            " or set OPTSTROKE_DEBUG=1 for the traceback",
+            EXIT_INTERNAL,
+        )
 
 
 if __name__ == "__main__":

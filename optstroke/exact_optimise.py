@@ -18,12 +18,21 @@ from typing import Any
 
 import numpy as np
 
+from optstroke import interrupt
 from optstroke.errors import ProblemError
 from optstroke.exact import exact
 from optstroke.limits import Limits, check_limits, feasible_scale, linear_constraints, time_matrices
-from optstroke.optimise import FINE_FACTOR, OptimisationResult, StartRecord, _ipopt_options, _orient, optimise
+from optstroke.optimise import (
+    FINE_FACTOR,
+    OptimisationResult,
+    StartRecord,
+    _ipopt_options,
+    _orient,
+    optimise,
+    run_ipopt,
+)
 from optstroke.problem import OptimiseSettings
-from optstroke.status import Status, best, from_ipopt
+from optstroke.status import Status, best
 from optstroke.stroke import FourierStroke, sample_times
 from optstroke.swimmer import Swimmer
 from optstroke.theory import from_vector, to_vector
@@ -115,12 +124,7 @@ class ExactNLP:
 
     def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
         """One IPOPT solve from ``x0``."""
-        t0 = time.perf_counter()
-        sol = self.solver(x0=x0, lbg=self.lbg, ubg=self.ubg)
-        seconds = time.perf_counter() - t0
-        stats = self.solver.stats()
-        ret = str(stats.get("return_status", "unknown"))
-        return np.array(sol["x"]).ravel(), from_ipopt(ret), ret, int(stats.get("iter_count", 0)), seconds
+        return run_ipopt(self.solver, x0, {"lbg": self.lbg, "ubg": self.ubg})
 
 
 def model_coefficient(
@@ -154,17 +158,26 @@ def optimise_exact(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisation
     records, statuses = [], []
     best_x, best_value = to_vector(leading.stroke), nlp.value(to_vector(leading.stroke))
     seconds, iterations = 0.0, 0
-    for index, (kind, x0) in enumerate(starts):
-        x_raw, status, ret, iters, secs = nlp.solve(x0)
-        seconds += secs
-        iterations += iters
-        scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * nlp.points)
-        x = x_raw * scale
-        value = nlp.value(x)
-        records.append(StartRecord(k, index, kind, status, ret, value, iters, secs, nlp.value(x_raw), scale))
-        statuses.append(status)
-        if (status.success or status == Status.NOT_CONVERGED) and value > best_value:
-            best_x, best_value = x, value
+    with interrupt.watch():
+        for index, (kind, x0) in enumerate(starts):
+            x_raw, status, ret, iters, secs = nlp.solve(x0)
+            if interrupt.requested():
+                status = Status.INTERRUPTED
+            seconds += secs
+            iterations += iters
+            if not np.all(np.isfinite(x_raw)):
+                x_raw = x0
+            scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * nlp.points)
+            x = x_raw * scale
+            value = nlp.value(x)
+            records.append(StartRecord(k, index, kind, status, ret, value, iters, secs, nlp.value(x_raw), scale))
+            statuses.append(status)
+            if (status.success or status == Status.NOT_CONVERGED) and value > best_value:
+                best_x, best_value = x, value
+            if status == Status.INTERRUPTED:
+                break
+    if Status.INTERRUPTED in statuses:
+        statuses = [Status.INTERRUPTED]
     stroke = _orient(from_vector(best_x, swimmer.n_arms), swimmer)
     if settings.objective == "velocity" and model_coefficient(swimmer, stroke, settings.model, "velocity") < 0:
         stroke = FourierStroke(stroke.cos, -stroke.sin)

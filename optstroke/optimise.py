@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from optstroke import interrupt
 from optstroke.errors import IllPosedError, ProblemError
 from optstroke.limits import Limits, arm_matrices, check_limits, feasible_scale, linear_constraints
 from optstroke.problem import OptimiseSettings
@@ -124,6 +125,22 @@ def _ipopt_options(settings: OptimiseSettings, constant: bool) -> dict[str, Any]
     return opts
 
 
+def run_ipopt(solver: Any, x0: np.ndarray, bounds: dict[str, Any]) -> tuple[np.ndarray, Status, str, int, float]:
+    """Call a CasADi ``nlpsol`` once; a CasADi exception becomes ``solver_error`` at the start point.
+
+    Returns the point, status, IPOPT return status, iterations and wall seconds.
+    """
+    t0 = time.perf_counter()
+    try:
+        sol = solver(x0=x0, **bounds)
+    except RuntimeError as exc:
+        return np.asarray(x0, float), Status.SOLVER_ERROR, f"exception: {exc}".splitlines()[0], 0, 0.0
+    seconds = time.perf_counter() - t0
+    stats = solver.stats()
+    ret = str(stats.get("return_status", "unknown"))
+    return np.array(sol["x"]).ravel(), from_ipopt(ret), ret, int(stats.get("iter_count", 0)), seconds
+
+
 class FourierNLP:
     """Velocity or efficiency over the Fourier coefficients of all arms, built once for one K.
 
@@ -181,12 +198,7 @@ class FourierNLP:
 
     def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
         """One IPOPT solve from ``x0``: point, status, IPOPT status, iterations, seconds."""
-        t0 = time.perf_counter()
-        sol = self.solver(x0=x0, lbg=self.lbg, ubg=self.ubg)
-        seconds = time.perf_counter() - t0
-        stats = self.solver.stats()
-        ret = str(stats.get("return_status", "unknown"))
-        return np.array(sol["x"]).ravel(), from_ipopt(ret), ret, int(stats.get("iter_count", 0)), seconds
+        return run_ipopt(self.solver, x0, {"lbg": self.lbg, "ubg": self.ubg})
 
 
 def default_ladder(harmonics: int) -> list[int]:
@@ -231,70 +243,87 @@ def optimise_fourier(
     rng = np.random.default_rng(settings.seed)
     records: list[StartRecord] = []
     rungs: list[dict[str, Any]] = []
-    warm: np.ndarray | None = None
+    warm: np.ndarray | None = None  # best usable point of the last rung that had one
     solve_seconds = build_seconds = 0.0
     iterations = 0
-    best_x: np.ndarray | None = None
-    best_value = -np.inf
     best_raw: np.ndarray | None = None
     rung_strokes: dict[int, FourierStroke] = {}
     final_status = Status.SOLVER_ERROR
-    for harmonics in ladder:
-        nlp = FourierNLP(swimmer, settings, limits, harmonics)
-        build_seconds += nlp.build_seconds
-        # `starts` solves per rung; above the first rung one of them is the warm start from the lower K
-        n_random = settings.starts if warm is None else settings.starts - 1
-        starts: list[tuple[str, np.ndarray]] = [("random", nlp.random_start(rng)) for _ in range(n_random)]
-        if warm is not None:
-            starts.insert(0, ("warm", to_vector(from_vector(warm, swimmer.n_arms).with_harmonics(harmonics))))
-        if initial is not None:
-            starts.insert(0, ("initial", to_vector(initial.with_harmonics(harmonics))))
-        rung_best_x, rung_best = None, -np.inf
-        statuses = []
-        for index, (kind, x0) in enumerate(starts):
-            x_raw, status, ret, iters, secs = nlp.solve(x0)
-            solve_seconds += secs
-            iterations += iters
-            raw_value = nlp.value(x_raw)
-            scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * nlp.points)
-            x = x_raw * scale
-            value = nlp.value(x)
-            if kind == "warm" and value < nlp.value(x0):
-                x, value = x0, nlp.value(x0)  # keep the lower-K optimum: never decrease
-            records.append(StartRecord(harmonics, index, kind, status, ret, value, iters, secs, raw_value, scale))
-            statuses.append(status)
-            if (status.success or status == Status.NOT_CONVERGED) and value > rung_best:
-                rung_best_x, rung_best = x, value
-                if harmonics == ladder[-1]:
-                    best_raw = x_raw
-        rung_status = best(statuses)
-        rungs.append(
-            {
-                "harmonics": harmonics,
-                "value": rung_best if rung_best_x is not None else None,
-                "status": str(rung_status),
-                "collocation_points": nlp.points,
-            }
-        )
-        if rung_best_x is not None:
-            warm = rung_best_x
-            rung_strokes[harmonics] = _orient(from_vector(rung_best_x, swimmer.n_arms), swimmer)
-        best_x, best_value, final_status = rung_best_x, rung_best, rung_status
-    if best_x is None:
-        stroke = FourierStroke(
-            np.zeros((swimmer.n_arms, settings.harmonics)), np.zeros((swimmer.n_arms, settings.harmonics))
-        )
-        best_value = 0.0
+    final_x: np.ndarray | None = None
+    final_value = 0.0
+    interrupted = False
+    with interrupt.watch():
+        for harmonics in ladder:
+            nlp = FourierNLP(swimmer, settings, limits, harmonics)
+            build_seconds += nlp.build_seconds
+            # `starts` solves per rung; above the first rung one of them is the warm start from the lower K
+            n_random = settings.starts if warm is None else settings.starts - 1
+            starts: list[tuple[str, np.ndarray]] = [("random", nlp.random_start(rng)) for _ in range(n_random)]
+            if warm is not None:
+                starts.insert(0, ("warm", to_vector(from_vector(warm, swimmer.n_arms).with_harmonics(harmonics))))
+            if initial is not None:
+                starts.insert(0, ("initial", to_vector(initial.with_harmonics(harmonics))))
+            rung_best_x, rung_best = None, -np.inf
+            fallback_x, fallback_value = None, -np.inf  # best feasible point of any start, failed ones too
+            statuses = []
+            for index, (kind, x0) in enumerate(starts):
+                x_raw, status, ret, iters, secs = nlp.solve(x0)
+                if interrupt.requested():
+                    status, interrupted = Status.INTERRUPTED, True
+                solve_seconds += secs
+                iterations += iters
+                if not np.all(np.isfinite(x_raw)):
+                    x_raw = x0  # a failed solve may return garbage: keep the (feasible) start
+                raw_value = nlp.value(x_raw)
+                scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * nlp.points)
+                x = x_raw * scale
+                value = nlp.value(x)
+                if kind == "warm" and value < nlp.value(x0):
+                    x, value = x0, nlp.value(x0)  # keep the lower-K optimum: never decrease
+                records.append(StartRecord(harmonics, index, kind, status, ret, value, iters, secs, raw_value, scale))
+                statuses.append(status)
+                if value > fallback_value:
+                    fallback_x, fallback_value = x, value
+                if (status.success or status == Status.NOT_CONVERGED) and value > rung_best:
+                    rung_best_x, rung_best = x, value
+                    if harmonics == ladder[-1]:
+                        best_raw = x_raw
+                if interrupted:
+                    break
+            rung_status = Status.INTERRUPTED if interrupted else best(statuses)
+            rungs.append(
+                {
+                    "harmonics": harmonics,
+                    "value": rung_best if rung_best_x is not None else None,
+                    "status": str(rung_status),
+                    "collocation_points": nlp.points,
+                }
+            )
+            final_status = rung_status
+            if rung_best_x is not None:
+                warm = rung_best_x
+                rung_strokes[harmonics] = _orient(from_vector(rung_best_x, swimmer.n_arms), swimmer)
+                final_x, final_value = rung_best_x, rung_best
+            elif warm is not None:  # nothing usable at this K: keep the lower-K optimum, padded
+                final_x = to_vector(from_vector(warm, swimmer.n_arms).with_harmonics(harmonics))
+                final_value = nlp.value(final_x)
+            elif fallback_x is not None:
+                final_x, final_value = fallback_x, fallback_value
+            if interrupted:
+                break
+    k_final = settings.harmonics
+    if final_x is None:
+        zeros = np.zeros((swimmer.n_arms, k_final))
+        stroke = FourierStroke(zeros, zeros)
+        final_value = 0.0
     else:
-        stroke = _orient(from_vector(best_x, swimmer.n_arms), swimmer)
-        if not any(r.status.success for r in records if r.harmonics == ladder[-1]):
-            final_status = best([r.status for r in records if r.harmonics == ladder[-1]])
-    points = settings.collocation_points_for(settings.harmonics)
+        stroke = _orient(from_vector(final_x, swimmer.n_arms), swimmer).with_harmonics(k_final)
+    points = settings.collocation_points_for(k_final)
     check = check_limits(swimmer, stroke, limits, FINE_FACTOR * points).to_dict()
     check["collocation_points"] = points
     result = OptimisationResult(
         settings.objective,
-        float(best_value),
+        float(final_value),
         final_status,
         stroke,
         limits,
@@ -306,7 +335,7 @@ def optimise_fourier(
         iterations,
     )
     result.extra["rung_strokes"] = rung_strokes
-    if best_raw is not None:
+    if best_raw is not None and final_status.success:
         raw_stroke = from_vector(best_raw, swimmer.n_arms)
         result.extra["collocation_optimum"] = raw_stroke
         objective = velocity_coefficient if settings.objective == "velocity" else efficiency_coefficient
@@ -354,12 +383,7 @@ class PhaseNLP:
 
     def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
         """One IPOPT solve from phases ``x0``."""
-        t0 = time.perf_counter()
-        sol = self.solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
-        seconds = time.perf_counter() - t0
-        stats = self.solver.stats()
-        ret = str(stats.get("return_status", "unknown"))
-        return np.array(sol["x"]).ravel(), from_ipopt(ret), ret, int(stats.get("iter_count", 0)), seconds
+        return run_ipopt(self.solver, x0, {"lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg, "ubg": self.ubg})
 
 
 def wrap_phase(x: np.ndarray) -> np.ndarray:
@@ -380,17 +404,24 @@ def optimise_phases(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisatio
     records, best_phi, best_value, statuses = [], None, -np.inf, []
     seconds = 0.0
     iterations = 0
-    for index in range(settings.starts):
-        x0 = rng.uniform(0, 2 * np.pi, swimmer.n_arms)
-        x0[-1] = 0.0
-        x, status, ret, iters, secs = nlp.solve(x0)
-        seconds += secs
-        iterations += iters
-        value = nlp.value(x)
-        records.append(StartRecord(1, index, "random", status, ret, value, iters, secs))
-        statuses.append(status)
-        if (status.success or status == Status.NOT_CONVERGED) and value > best_value:
-            best_phi, best_value = x, value
+    with interrupt.watch():
+        for index in range(settings.starts):
+            x0 = rng.uniform(0, 2 * np.pi, swimmer.n_arms)
+            x0[-1] = 0.0
+            x, status, ret, iters, secs = nlp.solve(x0)
+            if interrupt.requested():
+                status = Status.INTERRUPTED
+            seconds += secs
+            iterations += iters
+            value = nlp.value(x)
+            records.append(StartRecord(1, index, "random", status, ret, value, iters, secs))
+            statuses.append(status)
+            if (status.success or status == Status.NOT_CONVERGED) and value > best_value:
+                best_phi, best_value = x, value
+            if status == Status.INTERRUPTED:
+                break
+    if interrupt.requested() or Status.INTERRUPTED in statuses:
+        statuses = [Status.INTERRUPTED]
     if best_phi is None:
         best_phi, best_value = np.zeros(swimmer.n_arms), 0.0
     stroke = harmonic_stroke(best_phi, amp)

@@ -8,14 +8,20 @@ optimisation (scipy BFGS) from the best grid point.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from optstroke import interrupt
+from optstroke.output import write_text_atomic
 from optstroke.problem import SweepSettings
 from optstroke.stroke import phases_from_differences
 from optstroke.swimmer import Swimmer
@@ -103,6 +109,38 @@ def amplitude_rows(settings: SweepSettings) -> np.ndarray:
     return rows
 
 
+def fingerprint(task: SweepTask, chunk: int) -> str:
+    """Hash of everything that determines the grid values (guards checkpoint reuse)."""
+    payload = json.dumps(
+        [task.radii, task.arms, [a.tolist() for a in task.axes], task.amplitudes.tolist(), chunk], sort_keys=True
+    )
+    return hashlib.sha256(payload.encode()).hexdigest()
+
+
+def _save_checkpoint(path: Path, key: str, v: np.ndarray, p: np.ndarray, done: np.ndarray) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez(tmp, v=v, p=p, done=done, key=np.array(key))
+    os.replace(tmp, path)
+    info = {
+        "status": "interrupted",
+        "partial": True,
+        "done_chunks": int(done.sum()),
+        "total_chunks": int(done.size),
+        "note": "a partial sweep; re-run the same command to resume from here",
+    }
+    write_text_atomic(path.with_name("partial.json"), json.dumps(info, indent=2))
+
+
+@dataclass(frozen=True)
+class GridValues:
+    """``v`` and ``p`` on the grid (shape ``resolution + (R,)``), and the chunks reused from a checkpoint."""
+
+    velocity: np.ndarray
+    power: np.ndarray
+    resumed_chunks: int
+
+
 def run_grid(
     swimmer: Swimmer,
     settings: SweepSettings,
@@ -111,22 +149,84 @@ def run_grid(
     progress: Callable[[int], None] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``v`` and ``p`` over the whole grid, chunk by chunk; shape ``resolution + (R,)``."""
+    values = grid_values(swimmer, settings, workers, dask_address, progress)
+    return values.velocity, values.power
+
+
+def grid_values(
+    swimmer: Swimmer,
+    settings: SweepSettings,
+    workers: int = 1,
+    dask_address: str | None = None,
+    progress: Callable[[int], None] | None = None,
+    checkpoint: Path | None = None,
+    checkpoint_seconds: float = 10.0,
+) -> GridValues:
+    """``v`` and ``p`` over the whole grid, chunk by chunk, with optional checkpoints.
+
+    With ``checkpoint``, finished chunks are saved there every ``checkpoint_seconds`` and
+    on SIGINT/SIGTERM (then :class:`~optstroke.interrupt.Interrupted` is raised); a later
+    call with the same problem resumes from the saved chunks.
+    """
     axes = grid_axes(settings)
     amps = amplitude_rows(settings)
     task = SweepTask(swimmer.radii, swimmer.arms, tuple(axes), amps)
     shape = tuple(a.size for a in axes) + (amps.shape[0],)
     total = math.prod(shape)
+    ranges = list(chunks(total, settings.chunk))
+    key = fingerprint(task, settings.chunk)
     v = np.empty(total)
     p = np.empty(total)
-    ranges = list(chunks(total, settings.chunk))
+    done = np.zeros(len(ranges), dtype=bool)
+    if checkpoint is not None and checkpoint.exists():
+        try:
+            with np.load(checkpoint) as saved:
+                if str(saved["key"]) == key and saved["done"].size == done.size:
+                    v, p, done = saved["v"].copy(), saved["p"].copy(), saved["done"].copy()
+        except (OSError, ValueError, KeyError):
+            pass  # unreadable checkpoint: start afresh
+    resumed = int(done.sum())
+    if progress is not None and resumed:
+        progress(sum(b - a for (a, b), d in zip(ranges, done, strict=True) if d))
+    last_save = time.monotonic()
 
     def store(result: tuple[int, np.ndarray, np.ndarray]) -> None:
+        nonlocal last_save
         start, cv, cp = result
         v[start : start + cv.size] = cv
         p[start : start + cp.size] = cp
+        done[start // settings.chunk] = True
         if progress is not None:
             progress(cv.size)
+        if checkpoint is not None and time.monotonic() - last_save > checkpoint_seconds:
+            _save_checkpoint(checkpoint, key, v, p, done)
+            last_save = time.monotonic()
 
+    todo = [r for r, d in zip(ranges, done, strict=True) if not d]
+    try:
+        with interrupt.watch():
+            _evaluate(task, todo, store, workers, dask_address)
+    except KeyboardInterrupt:
+        if checkpoint is not None:
+            _save_checkpoint(checkpoint, key, v, p, done)
+        raise interrupt.Interrupted(
+            f"sweep interrupted after {int(done.sum())} of {done.size} chunks"
+            + (f"; saved to {checkpoint.parent}, re-run the same command to resume" if checkpoint else ""),
+            partial=checkpoint,
+        ) from None
+    return GridValues(v.reshape(shape), p.reshape(shape), resumed)
+
+
+def _evaluate(
+    task: SweepTask,
+    ranges: list[tuple[int, int]],
+    store: Callable[[tuple[int, np.ndarray, np.ndarray]], None],
+    workers: int,
+    dask_address: str | None,
+) -> None:
+    """Evaluate the chunks locally, in processes, or on Dask, handing each result to ``store``."""
+    if not ranges:
+        return
     if dask_address is not None:
         from distributed import Client, as_completed
 
@@ -144,7 +244,6 @@ def run_grid(
     else:
         for a, b in ranges:
             store(evaluate_chunk(task, a, b))
-    return v.reshape(shape), p.reshape(shape)
 
 
 def refine_maximum(
@@ -175,10 +274,12 @@ def run_sweep(
     workers: int = 1,
     dask_address: str | None = None,
     progress: Callable[[int], None] | None = None,
+    checkpoint: Path | None = None,
 ) -> SweepResult:
     """Sweep the phase differences, then find and refine the maxima of ``v`` and ``e``."""
     t0 = time.perf_counter()
-    v, p = run_grid(swimmer, settings, workers, dask_address, progress)
+    values = grid_values(swimmer, settings, workers, dask_address, progress, checkpoint)
+    v, p, resumed = values.velocity, values.power, values.resumed_chunks
     with np.errstate(divide="ignore", invalid="ignore"):
         e = np.where(p > 0, swimmer.rho * v**2 / np.where(p > 0, p, 1.0), 0.0)
     seconds = time.perf_counter() - t0
@@ -212,4 +313,5 @@ def run_sweep(
         seconds,
         refine_seconds,
         None if squeeze else np.asarray(settings.ratios),
+        extra={"resumed_chunks": resumed},
     )

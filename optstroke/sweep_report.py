@@ -37,9 +37,13 @@ def paper_values(problem: Problem) -> dict[str, Any] | None:
 
 
 def sweep_problem(
-    problem: Problem, workers: int = 1, dask_address: str | None = None, show_progress: bool = False
+    problem: Problem,
+    workers: int = 1,
+    dask_address: str | None = None,
+    show_progress: bool = False,
+    checkpoint: Path | None = None,
 ) -> tuple[dict[str, Any], SweepResult]:
-    """Run the sweep of a problem and build its JSON summary."""
+    """Run the sweep of a problem and build its JSON summary (resuming from ``checkpoint`` if it matches)."""
     settings = problem.require_sweep()
     bar = None
     progress = None
@@ -51,7 +55,7 @@ def sweep_problem(
         progress = bar.update
     t0 = time.perf_counter()
     try:
-        result = run_sweep(problem.swimmer, settings, workers, dask_address, progress)
+        result = run_sweep(problem.swimmer, settings, workers, dask_address, progress, checkpoint)
     finally:
         if bar is not None:
             bar.close()
@@ -69,6 +73,7 @@ def sweep_problem(
         "seconds_total": time.perf_counter() - t0,
         "workers": workers,
         "dask": dask_address,
+        "resumed_chunks": result.extra.get("resumed_chunks", 0),
     }
     paper = paper_values(problem)
     if paper is not None:

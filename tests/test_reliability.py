@@ -1,0 +1,214 @@
+"""Reliability: solver faults, interruption and resume, determinism."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from clihelp import ROOT
+from test_fuzz import run_main
+
+from optstroke import Swimmer
+from optstroke.limits import check_limits
+from optstroke.optimise import FourierNLP, optimise
+from optstroke.problem import OptimiseSettings
+from optstroke.status import Status, from_cvxpy, from_ipopt
+
+PROBLEM = """
+[swimmer]
+radii = [1.0, 1.0, 1.0]
+arms = [1.0, 1.0]
+[optimise]
+objective = "velocity"
+harmonics = 3
+amplitude = 1.0
+rate = 1.2732
+starts = 2
+"""
+
+
+def test_status_mapping_is_total():
+    assert from_ipopt("Solve_Succeeded") is Status.OPTIMAL
+    assert from_ipopt("Solved_To_Acceptable_Level") is Status.OPTIMAL_INACCURATE
+    assert from_ipopt("Maximum_Iterations_Exceeded") is Status.NOT_CONVERGED
+    assert from_ipopt("Infeasible_Problem_Detected") is Status.INFEASIBLE
+    assert from_ipopt("Invalid_Number_Detected") is Status.SOLVER_ERROR
+    assert from_ipopt("anything else") is Status.SOLVER_ERROR
+    assert from_cvxpy("optimal_inaccurate") is Status.OPTIMAL_INACCURATE
+    assert from_cvxpy("infeasible") is Status.INFEASIBLE
+    assert from_cvxpy("unbounded") is Status.SOLVER_ERROR
+
+
+def test_ipopt_failure_keeps_best_feasible_point(monkeypatch):
+    calls = {"n": 0}
+    original = FourierNLP.solve
+
+    def failing(self, x0):
+        calls["n"] += 1
+        if self.harmonics == 3:  # the final rung fails outright
+            return np.full_like(x0, np.nan), Status.SOLVER_ERROR, "Invalid_Number_Detected", 3, 0.01
+        return original(self, x0)
+
+    monkeypatch.setattr(FourierNLP, "solve", failing)
+    sw = Swimmer.equal(3)
+    settings = OptimiseSettings(harmonics=3, amplitude=(1.0, 1.0), rate=(1.2732, 1.2732), starts=2)
+    r = optimise(sw, settings)
+    assert r.status is Status.SOLVER_ERROR
+    assert r.value == pytest.approx(7 / 36, rel=1e-6)  # the K = 1 optimum, kept and padded
+    assert r.stroke.harmonics == 3
+    assert check_limits(sw, r.stroke, r.limits, 1000).largest_violation <= 1e-12
+    assert calls["n"] >= 3
+
+
+def test_ipopt_failure_through_cli_exits_3(monkeypatch, tmp_path):
+    monkeypatch.setattr(
+        FourierNLP, "solve", lambda self, x0: (x0, Status.SOLVER_ERROR, "Error_In_Step_Computation", 1, 0.0)
+    )
+    path = tmp_path / "p.toml"
+    path.write_text(PROBLEM)
+    code, _, stderr = run_main(["solve", str(path), "--out", str(tmp_path / "o"), "--no-cross-check"])
+    assert code == 3 and "solver_error" in stderr and "optimise.seed" in stderr
+    data = json.loads((tmp_path / "o" / "result.json").read_text())
+    assert data["status"] == "solver_error" and data["success"] is False
+    assert data["constraint_check"]["largest_violation"] <= 1e-12  # the feasible start was kept
+
+
+def test_cvxpy_solver_error_is_reported(monkeypatch, tmp_path):
+    import cvxpy as cp
+
+    def broken(self, *args, **kwargs):
+        raise cp.error.SolverError("injected failure")
+
+    monkeypatch.setattr(cp.Problem, "solve", broken)
+    path = tmp_path / "p.toml"
+    path.write_text(PROBLEM)
+    code, _, stderr = run_main(["solve", str(path), "--out", str(tmp_path / "o")])
+    assert code == 3 and "cross-check" in stderr and "--no-cross-check" in stderr
+    data = json.loads((tmp_path / "o" / "result.json").read_text())
+    assert data["cross_checks"]["block_ascent"]["status"] == "solver_error"
+    assert data["status"] == "optimal"  # IPOPT's own result stands, labelled unconfirmed by the exit status
+
+
+def _signal_after(args: list[str], sig: int, delay: float, timeout: float = 60) -> tuple[int, str, float]:
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "optstroke.cli", *args],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(delay)
+    sent = time.monotonic()
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=timeout)
+    return proc.returncode, err, time.monotonic() - sent
+
+
+LONG_SOLVE = """
+[swimmer]
+radii = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+arms = [1.0, 1.0, 1.0, 1.0, 1.0]
+[optimise]
+objective = "velocity"
+harmonics = 12
+amplitude = 1.0
+rate = 1.3
+starts = 40
+"""
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_interrupted_solve_stops_and_labels_partial(tmp_path, sig):
+    path = tmp_path / "long.toml"
+    path.write_text(LONG_SOLVE)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "earlier.txt").write_text("earlier result")
+    code, err, took = _signal_after(["solve", str(path), "--out", str(out), "--force"], sig, delay=4.0)
+    assert code == 130, err
+    assert took < 10, took
+    assert "Traceback" not in err and "interrupted" in err
+    assert (out / "earlier.txt").read_text() == "earlier result"  # untouched
+    assert not (out / "result.json").exists()
+    partial = json.loads((tmp_path / "out.partial" / "result.json").read_text())
+    assert partial["status"] == "interrupted" and partial["success"] is False and partial["partial"] is True
+
+
+LONG_SWEEP = """
+[swimmer]
+radii = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+arms = [1.0, 1.0, 1.0, 1.0, 1.0]
+[sweep]
+resolution = 28
+chunk = 24
+"""
+
+
+def test_interrupted_sweep_resumes(tmp_path):
+    path = tmp_path / "sweep.toml"
+    path.write_text(LONG_SWEEP)
+    out = tmp_path / "out"
+    code, err, took = _signal_after(["sweep", str(path), "--out", str(out)], signal.SIGTERM, delay=3.0)
+    assert code == 130, err
+    assert took < 10 and "resume" in err and "Traceback" not in err
+    assert not out.exists()
+    info = json.loads((tmp_path / "out.partial" / "partial.json").read_text())
+    assert info["partial"] is True and 0 < info["done_chunks"] < info["total_chunks"]
+    proc = subprocess.run(
+        [sys.executable, "-m", "optstroke.cli", "sweep", str(path), "--out", str(out), "--json"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert data["resumed_chunks"] == info["done_chunks"]
+    assert not (tmp_path / "out.partial").exists()
+    # the resumed arrays equal a fresh evaluation at sampled points
+    from optstroke.problem import load_problem
+    from optstroke.stroke import phases_from_differences
+    from optstroke.sweep import grid_axes
+    from optstroke.theory import harmonic_coefficients
+
+    problem = load_problem(path)
+    saved = np.load(out / "sweep.npz")
+    axes = grid_axes(problem.sweep)
+    rng = np.random.default_rng(0)
+    idx = [tuple(int(rng.integers(len(a))) for a in axes) for _ in range(200)]
+    diffs = np.array([[axes[j][i[j]] for j in range(len(axes))] for i in idx])
+    v, _ = harmonic_coefficients(problem.swimmer, phases_from_differences(diffs))
+    np.testing.assert_array_equal(np.array([saved["velocity"][i] for i in idx]), v)
+
+
+TIMING_KEYS = {"seconds", "build_seconds", "seconds_total", "solver_seconds", "refine_seconds"}
+
+
+def _strip_timing(value):
+    if isinstance(value, dict):
+        return {k: _strip_timing(v) for k, v in value.items() if k not in TIMING_KEYS and k != "path"}
+    if isinstance(value, list):
+        return [_strip_timing(v) for v in value]
+    return value
+
+
+@pytest.mark.parametrize("extra", ["", "objective = 'efficiency'\n"], ids=["velocity", "efficiency"])
+def test_same_problem_and_seed_give_same_result(tmp_path, extra):
+    path = tmp_path / "p.toml"
+    path.write_text(PROBLEM.replace('objective = "velocity"\n', extra or 'objective = "velocity"\n'))
+    results = []
+    for i in range(2):
+        proc = subprocess.run(
+            [sys.executable, "-m", "optstroke.cli", "solve", str(path), "--out", str(tmp_path / f"o{i}"), "--json"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+        )
+        assert proc.returncode == 0, proc.stderr
+        results.append(_strip_timing(json.loads(proc.stdout)))
+    assert results[0] == results[1]
