@@ -84,3 +84,16 @@ def staged_output_dir(out: Path, force: bool) -> Iterator[Path]:
         shutil.rmtree(old, ignore_errors=True)
     else:
         os.replace(stage, out)
+
+
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    """A GitHub-flavoured markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def write_summary(stage: Path, data: dict[str, Any], markdown: list[str]) -> None:
+    """``result.json`` and ``README.md`` of a reproduction, in its staging folder."""
+    write_text_atomic(stage / "result.json", to_json(data))
+    write_text_atomic(stage / "README.md", "\n".join(markdown) + "\n")

@@ -15,7 +15,7 @@ import numpy as np
 
 from optstroke import __version__
 from optstroke.figures import pyplot
-from optstroke.output import staged_output_dir, to_json, write_text_atomic
+from optstroke.output import markdown_table, staged_output_dir, to_json, write_text_atomic
 from optstroke.paper import PRINTED_MAXIMA
 from optstroke.problem import Problem
 from optstroke.sweep import SweepResult, run_sweep
@@ -240,33 +240,28 @@ def write_sweep(problem: Problem, data: dict[str, Any], result: SweepResult, out
             header += ["paper", "paper phases", "comparison"]
         rows = maxima_table(data)
         title = problem.title or "phase sweep"
-        md = [
-            f"# {title}",
-            "",
+        intro = (
             f"Harmonic strokes, amplitudes {list(problem.require_sweep().amplitudes)}, over "
             f"{data['grid_points']} grid points of ({', '.join(data['axes'])}); maxima refined by BFGS from the best"
             " grid point. `v`: velocity coefficient (`V0 = eps^2 delta v`), `e`: efficiency coefficient"
-            " (`E = eps^2 delta^2 e`).",
-            "",
-            "| " + " | ".join(header) + " |",
-            "|" + "---|" * len(header),
-            *["| " + " | ".join(r) + " |" for r in rows],
-            "",
+            " (`E = eps^2 delta^2 e`)."
+        )
+        timing = (
             f"Grid evaluation {data['seconds']:.3f} s, refinement {data['refine_seconds']:.3f} s"
-            f" (optstroke {data['version']}).",
-            "",
-            *[f"![{img}]({img})\n" for img in images],
-        ]
+            f" (optstroke {data['version']})."
+        )
+        md = [f"# {title}", "", intro, "", markdown_table(header, rows), "", timing, ""]
+        md += [f"![{img}]({img})\n" for img in images]
         write_text_atomic(stage / "report.md", "\n".join(md) + "\n")
         body = [
             f"<h1>{html.escape(title)}</h1>",
-            f"<p>{html.escape(md[2])}</p>",
+            f"<p>{html.escape(intro)}</p>",
             "<table border='1' cellpadding='4'>",
             "<tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>",
         ]
         body += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows]
         body.append("</table>")
-        body.append(f"<p>{html.escape(md[len(rows) + 7])}</p>")
+        body.append(f"<p>{html.escape(timing)}</p>")
         for img in images:
             b64 = base64.b64encode((stage / img).read_bytes()).decode()
             body.append(f"<h2>{html.escape(img[:-4])}</h2><img alt='{img}' src='data:image/png;base64,{b64}'>")

@@ -16,7 +16,7 @@ from optstroke import __version__
 from optstroke.exact import MODELS, mean_velocity_and_power
 from optstroke.figures import pyplot
 from optstroke.optimise import optimise
-from optstroke.output import staged_output_dir, to_json, write_text_atomic
+from optstroke.output import markdown_table, staged_output_dir, write_summary
 from optstroke.problem import OptimiseSettings
 from optstroke.stroke import FourierStroke
 from optstroke.swimmer import Swimmer
@@ -132,9 +132,7 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
         "to 0.3. The observed order is the least-squares slope of `log |ratio - 1|` against `log h` on",
         "`eps = delta = h` over the four smallest h: 1 means the relative error is O(eps) + O(delta).",
         "",
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-        *["| " + " | ".join(r) + " |" for r in table],
+        markdown_table(header, table),
         "",
         "Reading: all three models agree with the leading order at first order. The friction form of the",
         "paper (eq. exact-1-dless) carries a large O(delta) correction, while the Oseen and RPY mobility forms",
@@ -147,8 +145,7 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
         "![ratio maps](ratio-maps.png)",
     ]
     with staged_output_dir(out, force) as stage:
-        write_text_atomic(stage / "result.json", to_json(summary))
-        write_text_atomic(stage / "README.md", "\n".join(md) + "\n")
+        write_summary(stage, summary, md)
         plt = pyplot()
         fig, axs = plt.subplots(1, 3, figsize=(14, 4.2), sharey=True)
         for ax, model in zip(axs, MODELS, strict=True):
@@ -252,9 +249,7 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
         "are the model's coefficients `V / (eps^2 delta)` and `E / (eps^2 delta^2)`. 'Stroke moved' is the",
         "RMS change of `lt(tau)` relative to the leading-order stroke, minimised over time shifts.",
         "",
-        "| " + " | ".join(header) + " |",
-        "|" + "---|" * len(header),
-        *["| " + " | ".join(r) + " |" for r in table],
+        markdown_table(header, table),
         "",
         *_reading(rows),
         "",
@@ -262,8 +257,7 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
         f" {summary['seconds']:.0f} s.",
     ]
     with staged_output_dir(out, force) as stage:
-        write_text_atomic(stage / "result.json", to_json(summary))
-        write_text_atomic(stage / "README.md", "\n".join(md) + "\n")
+        write_summary(stage, summary, md)
     return summary
 
 
