@@ -209,3 +209,52 @@ def block_ascent(
     return BlockAscentResult(
         from_vector(x, swimmer.n_arms), history[-1], status, sweeps, solves, time.perf_counter() - t0, history
     )
+
+
+def block_power_descent(
+    swimmer: Swimmer, limits: Limits, start: FourierStroke, points: int, target: float, sweeps: int = 50
+) -> BlockAscentResult:
+    """Minimise ``p`` arm by arm (a QP per arm, cvxpy) keeping ``v`` at its value at ``start`` (>= target).
+
+    With the other arms fixed, ``v`` is affine in the free arm, so ``v = t`` is one linear
+    equality; a cross-check of IPOPT's least-power stroke.
+    """
+    t0 = time.perf_counter()
+    harmonics = start.harmonics
+    qv, qp = velocity_form(swimmer, harmonics), power_form(swimmer, harmonics)
+    x = to_vector(start).copy()
+    level = max(target, float(x @ qv @ x))
+    sub = ArmSubproblem(harmonics, points, with_power=False, sense="power")
+    low, high = limits.amplitude_interval()
+    rate = limits.rate if limits.rate is not None else np.full(swimmer.n_arms, 1e6)
+    k2 = np.concatenate([np.arange(1, harmonics + 1)] * 2).astype(float) ** 2
+    history = [float(x @ qp @ x)]
+    status, solves, done = Status.OPTIMAL, 0, 0
+    for sweep in range(1, sweeps + 1):
+        done = sweep
+        for a, sl in enumerate(_arm_slices(swimmer.n_arms, harmonics)):
+            rest = x.copy()
+            rest[sl] = 0.0
+            sub.c.value = 2.0 * (qv[sl] @ rest)
+            sub.target.value = level - float(rest @ qv @ rest)
+            sub.low.value = np.full(points, low[a])
+            sub.high.value = np.full(points, high[a])
+            sub.rate.value = float(rate[a])
+            sub.power_scale.value = float(np.sqrt(qp[sl, sl][0, 0] / k2[0]))
+            sub.power_linear.value = 2.0 * (qp[sl] @ rest)
+            sub.power_budget.value = 0.0
+            y, st = sub.solve()
+            solves += 1
+            if y is None:
+                status = st
+                break
+            candidate = x.copy()
+            candidate[sl] = y
+            if candidate @ qp @ candidate <= x @ qp @ x:
+                x = candidate
+        history.append(float(x @ qp @ x))
+        if status in (Status.SOLVER_ERROR, Status.INFEASIBLE) or history[-2] - history[-1] <= 1e-10 * history[-1]:
+            break
+    return BlockAscentResult(
+        from_vector(x, swimmer.n_arms), history[-1], status, done, solves, time.perf_counter() - t0, history
+    )

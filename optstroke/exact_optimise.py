@@ -145,6 +145,8 @@ def optimise_exact(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisation
         raise ProblemError("swimmer.eps", f"model {settings.model!r} needs swimmer.eps and swimmer.delta")
     if settings.phase_only:
         raise ProblemError("optimise.phase_only", "finite-amplitude models optimise Fourier strokes; set it to false")
+    if settings.objective == "power":
+        raise ProblemError("optimise.objective", "'power' is available at leading order only; use model = 'leading'")
     leading_settings = replace(settings, model="leading")
     leading = optimise(swimmer, leading_settings)
     limits = leading.limits

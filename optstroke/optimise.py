@@ -447,12 +447,133 @@ def optimise_phases(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisatio
     )
 
 
+def optimise_min_power(swimmer: Swimmer, settings: OptimiseSettings) -> OptimisationResult:
+    """Least-power stroke with velocity coefficient at least ``settings.target_velocity``.
+
+    Without active limits the optimum is exact: the generalised eigenvector of ``(Q_v, Q_p)``
+    scaled to the target, with ``p = v / lambda_max`` (:func:`optstroke.convex.min_power_stroke`).
+    When that stroke breaks a limit, IPOPT minimises ``p`` subject to ``v >= target`` and the
+    collocation limits, from the eigen stroke (scaled into the limits) and random starts.
+    """
+    import casadi as ca
+
+    from optstroke.convex import min_power_stroke
+
+    target = settings.target_velocity
+    assert target is not None
+    k = settings.harmonics
+    limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, None)
+    points = settings.collocation_points_for(k)
+    eigen, p_exact = min_power_stroke(swimmer, target)
+    eigen = eigen.with_harmonics(k)
+    fine = FINE_FACTOR * points
+    check = check_limits(swimmer, eigen, limits, fine)
+    records: list[StartRecord] = []
+    if check.largest_violation <= 0.0:
+        result = OptimisationResult(
+            "power",
+            p_exact,
+            Status.OPTIMAL,
+            eigen,
+            limits,
+            records,
+            [{"harmonics": k, "value": p_exact, "status": "optimal"}],
+            {**check.to_dict(), "collocation_points": points},
+            0.0,
+            0.0,
+            0,
+        )
+        result.extra["method"] = "generalised eigenvalue (exact; no limit is active)"
+        return result
+    t0 = time.perf_counter()
+    qv, qp = velocity_form(swimmer, k), power_form(swimmer, k)
+    a, lbg, ubg = linear_constraints(limits, k, points)
+    x = ca.MX.sym("x", qv.shape[0])
+    g = ca.vertcat(ca.mtimes(ca.DM(a), x), ca.bilin(ca.DM(qv), x, x))
+    solver = ca.nlpsol(
+        "power", "ipopt", {"x": x, "f": ca.bilin(ca.DM(qp), x, x), "g": g}, _ipopt_options(settings, False)
+    )
+    build = time.perf_counter() - t0
+    bounds = {"lbg": np.append(lbg, target), "ubg": np.append(ubg, np.inf)}
+    rng = np.random.default_rng(settings.seed)
+    starts = [("eigen, scaled into the limits", to_vector(eigen.scaled(feasible_scale(swimmer, eigen, limits, fine))))]
+    for _ in range(settings.starts - 1):
+        s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
+        starts.append(("random", to_vector(_orient(s, swimmer).scaled(0.5 * feasible_scale(swimmer, s, limits, fine)))))
+    best_x, best_p, statuses, seconds, iterations = None, np.inf, [], 0.0, 0
+    with interrupt.watch():
+        for index, (kind, x0) in enumerate(starts):
+            xs, status, ret, iters, secs = run_ipopt(solver, x0, bounds)
+            if interrupt.requested():
+                status = Status.INTERRUPTED
+            seconds += secs
+            iterations += iters
+            p_val = float(xs @ qp @ xs) if np.all(np.isfinite(xs)) else np.inf
+            records.append(StartRecord(k, index, kind, status, ret, p_val, iters, secs))
+            statuses.append(status)
+            if status.success and p_val < best_p:
+                best_x, best_p = xs, p_val
+            if status == Status.INTERRUPTED:
+                break
+    final = Status.INTERRUPTED if Status.INTERRUPTED in statuses else best(statuses)
+    # the limits hold on the collocation points; tighten them by the overshoot found between
+    # points and re-solve warm until they hold on the fine grid too (a few rounds at most)
+    shrink = 1.0
+    for _ in range(6):
+        if best_x is None or final != Status.OPTIMAL:
+            break
+        over = check_limits(swimmer, from_vector(best_x, swimmer.n_arms), limits, fine).largest_violation
+        if over <= 1e-9:
+            break
+        shrink /= 1.0 + 1.2 * over
+        tight = {"lbg": np.append(lbg * shrink, target), "ubg": np.append(ubg * shrink, np.inf)}
+        xs, status, ret, iters, secs = run_ipopt(solver, best_x, tight)
+        seconds += secs
+        iterations += iters
+        records.append(
+            StartRecord(k, len(records), f"tightened x{shrink:.6f}", status, ret, float(xs @ qp @ xs), iters, secs)
+        )
+        if not status.success:
+            final = status
+            break
+        best_x, best_p = xs, float(xs @ qp @ xs)
+    stroke = from_vector(best_x, swimmer.n_arms) if best_x is not None else eigen
+    value = best_p if best_x is not None else p_exact
+    check = check_limits(swimmer, stroke, limits, fine)
+    if final == Status.OPTIMAL and check.largest_violation > 1e-6:
+        final = Status.OPTIMAL_INACCURATE  # the limits hold on the collocation points, not quite between them
+    result = OptimisationResult(
+        "power",
+        float(value),
+        final,
+        stroke,
+        limits,
+        records,
+        [{"harmonics": k, "value": float(value), "status": str(final)}],
+        {**check.to_dict(), "collocation_points": points},
+        seconds,
+        build,
+        iterations,
+    )
+    result.extra["method"] = "ipopt: minimise p subject to v >= target and the limits"
+    result.extra["unconstrained_minimum_power"] = p_exact
+    result.extra["collocation_limits"] = Limits(
+        limits.amplitude * shrink,
+        None if limits.rate is None else limits.rate * shrink,
+        None,
+        None if limits.lowest is None else limits.lowest * shrink,
+    )
+    return result
+
+
 def optimise(swimmer: Swimmer, settings: OptimiseSettings, ladder: list[int] | None = None) -> OptimisationResult:
     """Best stroke of the problem at leading order (phase-only or Fourier)."""
     if settings.model != "leading":
         from optstroke.exact_optimise import optimise_exact
 
         return optimise_exact(swimmer, settings)
+    if settings.objective == "power":
+        return optimise_min_power(swimmer, settings)
     if settings.phase_only:
         return optimise_phases(swimmer, settings)
     return optimise_fourier(swimmer, settings, ladder)

@@ -19,7 +19,7 @@ from optstroke.errors import ProblemError
 from optstroke.stroke import MAX_HARMONICS, FourierStroke, harmonic_stroke
 from optstroke.swimmer import Swimmer
 
-OBJECTIVES = ("velocity", "efficiency")
+OBJECTIVES = ("velocity", "efficiency", "power")
 MODELS = ("leading", "friction", "oseen", "rpy")
 #: Largest number of points per sweep axis, and of grid points in one sweep (documented limits).
 MAX_RESOLUTION = 4096
@@ -45,6 +45,7 @@ _OPTIMISE_KEYS = (
     "continuation",
     "samples",
     "ladder",
+    "target_velocity",
 )
 _SWEEP_KEYS = ("resolution", "ranges", "amplitudes", "ratio_arm", "ratios", "chunk")
 
@@ -197,6 +198,8 @@ class OptimiseSettings:
         Quadrature samples for finite-amplitude models.
     ladder
         Optional increasing list of K for continuation, ending at ``harmonics``.
+    target_velocity
+        With ``objective = "power"``: the velocity coefficient ``v`` to reach with least power.
     """
 
     objective: str = "velocity"
@@ -214,6 +217,7 @@ class OptimiseSettings:
     continuation: bool = True
     samples: int = 64
     ladder: tuple[int, ...] | None = None
+    target_velocity: float | None = None
 
     def collocation_points_for(self, harmonics: int) -> int:
         """Collocation points used at ``harmonics`` harmonics (default ``max(16 K, 128)``)."""
@@ -244,6 +248,19 @@ def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
     amplitude = _per_arm("optimise.amplitude", table.get("amplitude", 1.0), n_arms)
     rate = None if "rate" not in table else _per_arm("optimise.rate", table["rate"], n_arms)
     power = None if "power" not in table else _number("optimise.power", table["power"], positive=True)
+    target = table.get("target_velocity")
+    if objective == "power":
+        if target is None:
+            raise ProblemError("optimise.target_velocity", "objective = 'power' needs the velocity to reach; add it")
+        target = _number("optimise.target_velocity", target, positive=True)
+        if phase_only:
+            raise ProblemError("optimise.phase_only", "objective = 'power' optimises Fourier strokes; set it to false")
+        if "power" in table:
+            raise ProblemError("optimise.power", "a power bound and objective = 'power' conflict; drop optimise.power")
+    elif target is not None:
+        raise ProblemError(
+            "optimise.target_velocity", "only applies to objective = 'power'; drop it or change objective"
+        )
     ladder = table.get("ladder")
     if ladder is not None:
         if not isinstance(ladder, list) or not ladder:
@@ -272,6 +289,7 @@ def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
         continuation=_boolean("optimise.continuation", table.get("continuation", True)),
         samples=_integer("optimise.samples", table.get("samples", 64), 8, 4096),
         ladder=ladder,
+        target_velocity=target,
     )
 
 

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from optstroke import __version__
-from optstroke.convex import block_ascent, velocity_per_power_bound
+from optstroke.convex import block_ascent, block_power_descent, velocity_per_power_bound
 from optstroke.evaluation import evaluation_block
 from optstroke.optimise import OptimisationResult, optimise
 from optstroke.output import staged_output_dir, to_json, write_text_atomic
@@ -38,6 +38,17 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
         "velocity_per_power": v / p if p > 0 else 0.0,
     }
     settings = problem.require_optimise()
+    if settings.objective == "power" and result.status.success and "unconstrained_minimum_power" in result.extra:
+        points = settings.collocation_points_for(settings.harmonics)
+        assert settings.target_velocity is not None
+        # the same (tightened) collocation limits that IPOPT solved with
+        limits = result.extra["collocation_limits"]
+        polish = block_power_descent(swimmer, limits, result.stroke, points, settings.target_velocity)
+        block = polish.to_dict()
+        block["start_value"] = result.value
+        block["relative_gain"] = (result.value - polish.value) / result.value
+        block["agrees"] = bool(block["relative_gain"] <= 1e-6)
+        out["block_descent"] = block
     start = result.extra.get("collocation_optimum")  # only for leading-order Fourier solves
     if settings.objective == "velocity" and not settings.phase_only and start is not None:
         points = settings.collocation_points_for(settings.harmonics)
@@ -75,6 +86,10 @@ def solve_problem(
         "success": result.status.success,
         "stroke": result.stroke.to_dict(),
     }
+    if "method" in result.extra:
+        data["method"] = result.extra["method"]
+        data["target_velocity"] = settings.target_velocity
+        data["unconstrained_minimum_power"] = result.extra.get("unconstrained_minimum_power", result.value)
     if "collocation_value" in result.extra:
         # the collocation problem relaxes the limits between points: its optimum bounds the
         # K-harmonic optimum from above, while `value` (rescaled to hold on the fine grid) is feasible

@@ -98,7 +98,9 @@ INVALID = {
     ("stroke", "amplitudes"): st.one_of(
         number_list(2), st.lists(st.floats(-5, -0.01), min_size=3, max_size=3), non_finite, text
     ),
-    ("optimise", "objective"): st.one_of(st.integers(), text.filter(lambda s: s not in ("velocity", "efficiency"))),
+    ("optimise", "objective"): st.one_of(
+        st.integers(), text.filter(lambda s: s not in ("velocity", "efficiency", "power"))
+    ),
     ("optimise", "harmonics"): st.one_of(
         st.integers(max_value=0), st.integers(65, 10**12), st.floats(1.5, 9.5), text, st.booleans()
     ),

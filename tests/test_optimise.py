@@ -179,3 +179,55 @@ def test_limits_for_swimmer_includes_no_contact():
     sw = Swimmer.equal(3, eps=0.5, delta=0.6)
     lim = Limits.for_swimmer(sw, (1.0, 1.0))
     assert lim.lowest is not None and np.all(lim.lowest > -1.0)
+
+
+def test_min_power_without_active_limits_is_the_exact_eigen_stroke():
+    sw = Swimmer((1.0, 1.5, 0.8, 1.2), (1.0, 1.2, 0.9))
+    r = optimise(sw, _settings(3, objective="power", harmonics=2, amplitude=(10.0,) * 3, target_velocity=0.3))
+    lam = velocity_per_power_bound(sw).velocity_per_power
+    assert r.status == Status.OPTIMAL and "eigenvalue" in r.extra["method"]
+    assert r.value == pytest.approx(0.3 / lam, rel=1e-12)
+    assert float(velocity_coefficient(sw, r.stroke)) == pytest.approx(0.3, rel=1e-12)
+
+
+def test_min_power_with_active_limits_ipopt_and_cvxpy_agree():
+    from optstroke.convex import block_power_descent
+
+    sw = Swimmer((1.0, 1.5, 0.8, 1.2), (1.0, 1.2, 0.9))
+    values = {}
+    for k in (1, 3):
+        settings = _settings(3, objective="power", harmonics=k, amplitude=(0.9,) * 3, target_velocity=0.3, starts=4)
+        r = optimise(sw, settings)
+        assert r.status == Status.OPTIMAL
+        assert float(velocity_coefficient(sw, r.stroke)) >= 0.3 * (1 - 1e-7)
+        assert check_limits(sw, r.stroke, r.limits, 10 * settings.collocation_points_for(k)).largest_violation <= 1e-9
+        assert r.value > r.extra["unconstrained_minimum_power"]  # the limits are active
+        polish = block_power_descent(
+            sw, r.extra["collocation_limits"], r.stroke, settings.collocation_points_for(k), 0.3
+        )
+        assert polish.value >= r.value * (1 - 1e-6)
+        values[k] = r.value
+    assert values[3] <= values[1] * (1 + 1e-6)  # more harmonics never need more power
+
+
+def test_min_power_unreachable_target_is_infeasible():
+    sw = Swimmer((1.0, 1.5, 0.8, 1.2), (1.0, 1.2, 0.9))
+    r = optimise(sw, _settings(3, objective="power", harmonics=1, amplitude=(0.6,) * 3, target_velocity=0.3, starts=2))
+    assert r.status == Status.INFEASIBLE
+
+
+@pytest.mark.parametrize(
+    ("table", "fragment"),
+    [
+        ({"objective": "power"}, "optimise.target_velocity"),
+        ({"objective": "velocity", "target_velocity": 0.2, "rate": 1.0}, "optimise.target_velocity"),
+        ({"objective": "power", "target_velocity": -1.0}, "optimise.target_velocity"),
+        ({"objective": "power", "target_velocity": 0.1, "power": 1.0}, "optimise.power"),
+    ],
+)
+def test_min_power_settings_are_validated(table, fragment):
+    from optstroke.errors import ProblemError
+    from optstroke.problem import parse_optimise
+
+    with pytest.raises(ProblemError, match=fragment.replace(".", r"\.")):
+        parse_optimise(table, 3)
