@@ -1,11 +1,19 @@
-"""Shipped problems: listing and small factory functions shared by tests, examples and the CLI."""
+"""Shipped problems: listing, and small factory functions shared by tests, examples and reproductions.
+
+Each factory returns a validated :class:`~optstroke.problem.Problem`, the same object
+``load_problem`` builds from a TOML file; the files in ``problems/`` are the same problems
+written out for the CLI.
+"""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from optstroke.errors import ProblemError
-from optstroke.problem import load_problem
+from optstroke.problem import Problem, load_problem, problem_from_dict
+
+RATE_FOR_SQUARE = 4 / math.pi  # amplitude 1: the square loop run once at uniform speed
 
 
 def list_problems(folder: Path) -> list[tuple[str, str]]:
@@ -20,3 +28,40 @@ def list_problems(folder: Path) -> list[tuple[str, str]]:
             title = f"(invalid: {exc})"
         out.append((str(path), title))
     return out
+
+
+def _equal(n: int) -> dict[str, list[float]]:
+    return {"radii": [1.0] * n, "arms": [1.0] * (n - 1)}
+
+
+def two_over_pi(harmonics: int = 15, starts: int = 1, ladder: list[int] | None = None) -> Problem:
+    """Fastest stroke of three equal spheres under ``|lt| <= 1`` and ``|d lt/d tau| <= 4/pi`` (2/pi optimum)."""
+    optimise: dict[str, object] = {
+        "objective": "velocity",
+        "harmonics": harmonics,
+        "amplitude": 1.0,
+        "rate": RATE_FOR_SQUARE,
+        "starts": starts,
+        "seed": 0,
+    }
+    if ladder is not None:
+        optimise["ladder"] = ladder
+    return problem_from_dict({"title": f"2/pi optimum, K = {harmonics}", "swimmer": _equal(3), "optimise": optimise})
+
+
+def paper_example(n: int, objective: str, starts: int = 16) -> Problem:
+    """The paper's example: N equal spheres, harmonic strokes of unit amplitude, phases free."""
+    return problem_from_dict(
+        {
+            "title": f"paper example, N = {n}, maximum {objective}",
+            "swimmer": _equal(n),
+            "optimise": {"objective": objective, "phase_only": True, "amplitude": 1.0, "starts": starts, "seed": 0},
+        }
+    )
+
+
+def paper_sweep(n: int, resolution: int = 96) -> Problem:
+    """The paper's phase sweep for N equal spheres."""
+    return problem_from_dict(
+        {"title": f"paper sweep, N = {n}", "swimmer": _equal(n), "sweep": {"resolution": resolution, "amplitudes": 1.0}}
+    )

@@ -167,6 +167,9 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
     if "block_ascent" in cc:
         b = cc["block_ascent"]
         lines.append(f"  block ascent (cvxpy) {b['value']:.10g} from {b['start_value']:.10g}: agrees = {b['agrees']}")
+    if "block_descent" in cc:
+        b = cc["block_descent"]
+        lines.append(f"  block descent (cvxpy) {b['value']:.10g} from {b['start_value']:.10g}: agrees = {b['agrees']}")
     if cc:
         lines.append(f"  v/p = {cc['velocity_per_power']:.6g} <= bound {cc['velocity_per_power_bound']:.6g}")
     lines.append(f"  written to {out}")
