@@ -13,6 +13,7 @@ import shutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from optstroke import __version__, interrupt
 from optstroke.errors import OptstrokeError, OutputExistsError, ProblemError, SolverError
@@ -30,7 +31,7 @@ exit status: 0 ok, 2 bad input, 3 solver trouble, 4 internal error, 130 interrup
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # one line, exit 2
+    def error(self, message: str) -> NoReturn:  # one line, exit 2
         self.exit(EXIT_INPUT, f"{self.prog}: error: {message} (see --help)\n")
 
 

@@ -88,7 +88,7 @@ class ArmSubproblem:
         if sense == "velocity":
             if with_power:
                 cons.append(power <= self.power_budget)
-            objective = cp.Maximize(self.c @ self.y)
+            objective: cp.Maximize | cp.Minimize = cp.Maximize(self.c @ self.y)
         else:
             cons.append(self.c @ self.y == self.target)
             objective = cp.Minimize(power)

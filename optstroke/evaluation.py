@@ -20,7 +20,7 @@ def evaluation_block(swimmer: Swimmer, stroke: FourierStroke, samples: int = 102
         exact_block: dict[str, Any] = {}
         for model in MODELS:
             r = exact(swimmer, stroke, model, samples)
-            block = r.to_dict()
+            block: dict[str, Any] = dict(r.to_dict())
             block["ratio_to_leading_order"] = {
                 "velocity": r.velocity / lo.velocity if lo.velocity else None,
                 "power": r.power / lo.power if lo.power else None,

@@ -16,7 +16,7 @@ import numpy as np
 
 from optstroke import interrupt
 from optstroke.errors import IllPosedError, ProblemError
-from optstroke.limits import Limits, arm_matrices, check_limits, feasible_scale, linear_constraints
+from optstroke.limits import Limits, check_limits, feasible_scale, linear_constraints
 from optstroke.problem import OptimiseSettings
 from optstroke.status import Status, best, from_ipopt
 from optstroke.stroke import FourierStroke, harmonic_stroke
@@ -25,7 +25,6 @@ from optstroke.theory import (
     efficiency_coefficient,
     from_vector,
     harmonic_coefficients,
-    power_coefficient,
     power_form,
     to_vector,
     velocity_coefficient,
@@ -579,13 +578,12 @@ def optimise(swimmer: Swimmer, settings: OptimiseSettings, ladder: list[int] | N
     return optimise_fourier(swimmer, settings, ladder)
 
 
-def summary_values(swimmer: Swimmer, stroke: FourierStroke) -> dict[str, float]:
-    """v, p, e of a stroke (for cross-checks)."""
-    return {
-        "velocity_coefficient": float(velocity_coefficient(swimmer, stroke)),
-        "power_coefficient": float(power_coefficient(swimmer, stroke)),
-        "efficiency_coefficient": float(efficiency_coefficient(swimmer, stroke)),
-    }
-
-
-__all__ = ["FourierNLP", "OptimisationResult", "PhaseNLP", "arm_matrices", "optimise"]
+__all__ = [
+    "FourierNLP",
+    "OptimisationResult",
+    "PhaseNLP",
+    "optimise",
+    "optimise_fourier",
+    "optimise_min_power",
+    "optimise_phases",
+]

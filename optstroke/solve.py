@@ -44,21 +44,25 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
         # the same (tightened) collocation limits that IPOPT solved with
         limits = result.extra["collocation_limits"]
         polish = block_power_descent(swimmer, limits, result.stroke, points, settings.target_velocity)
-        block = polish.to_dict()
-        block["start_value"] = result.value
-        block["relative_gain"] = (result.value - polish.value) / result.value
-        block["agrees"] = bool(block["relative_gain"] <= 1e-6)
-        out["block_descent"] = block
+        gain = (result.value - polish.value) / result.value
+        out["block_descent"] = {
+            **polish.to_dict(),
+            "start_value": result.value,
+            "relative_gain": gain,
+            "agrees": bool(gain <= 1e-6),
+        }
     start = result.extra.get("collocation_optimum")  # only for leading-order Fourier solves
     if settings.objective == "velocity" and not settings.phase_only and start is not None:
         points = settings.collocation_points_for(settings.harmonics)
         polish = block_ascent(swimmer, result.limits, start, points)
         start_value = float(velocity_coefficient(swimmer, start))
-        block = polish.to_dict()
-        block["start_value"] = start_value
-        block["relative_gain"] = (polish.value - start_value) / max(abs(start_value), 1e-300)
-        block["agrees"] = bool(block["relative_gain"] <= 1e-6)
-        out["block_ascent"] = block
+        gain = (polish.value - start_value) / max(abs(start_value), 1e-300)
+        out["block_ascent"] = {
+            **polish.to_dict(),
+            "start_value": start_value,
+            "relative_gain": gain,
+            "agrees": bool(gain <= 1e-6),
+        }
     return out
 
 

@@ -8,6 +8,7 @@ with ``a = A cos(phi)``, ``b = -A sin(phi)``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -59,7 +60,7 @@ class FourierStroke:
         """``k = 1..K`` as floats."""
         return np.arange(1, self.harmonics + 1, dtype=float)
 
-    def __getitem__(self, index: object) -> FourierStroke:
+    def __getitem__(self, index: Any) -> FourierStroke:
         """Select strokes from a batch (index over the leading dimensions)."""
         return FourierStroke(self.cos[index], self.sin[index])
 

@@ -289,8 +289,8 @@ def run_sweep(
     maxima: dict[str, Any] = {}
     # e is even under time reversal (phases -> -phases, v -> -v): report the forward-swimming twin
     forward_e = np.where(v >= 0, e, -np.inf)
-    for objective, values in (("velocity", v), ("efficiency", forward_e)):
-        gval, gdiff, ridx = grid_maximum(values, axes)
+    for objective, field_values in (("velocity", v), ("efficiency", forward_e)):
+        gval, gdiff, ridx = grid_maximum(field_values, axes)
         diff, value = refine_maximum(swimmer, amps[ridx], np.array(gdiff), objective)
         entry: dict[str, Any] = {
             "value": value,

@@ -226,7 +226,7 @@ def write_sweep(problem: Problem, data: dict[str, Any], result: SweepResult, out
     if "paper" in data:
         data["explanations"] = _explanations(problem, data)
     with staged_output_dir(out, force) as stage:
-        arrays = {f"axis_{n}": a for n, a in zip(result.names, result.axes, strict=True)}
+        arrays: dict[str, Any] = {f"axis_{n}": a for n, a in zip(result.names, result.axes, strict=True)}
         if result.ratios is not None:
             arrays["axis_ratio"] = result.ratios
         np.savez_compressed(

@@ -21,8 +21,8 @@ MAX_SPHERES = 64
 def _positive_finite_vector(key: str, values: object, min_len: int) -> tuple[float, ...]:
     if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
         raise ProblemError(key, f"must be a list of numbers, got {type(values).__name__}")
-    out = []
-    for i, x in enumerate(values):  # type: ignore[union-attr]
+    out: list[float] = []
+    for i, x in enumerate(values):  # type: ignore[arg-type, var-annotated]
         if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
             raise ProblemError(f"{key}[{i}]", f"must be a number, got {type(x).__name__}")
         x = float(x)

@@ -193,7 +193,7 @@ def to_vector(stroke: FourierStroke) -> np.ndarray:
 def from_vector(x: ArrayLike, n_arms: int) -> FourierStroke:
     """Inverse of :func:`to_vector`."""
     arr = np.asarray(x, dtype=float)
-    arr = arr.reshape(arr.shape[:-1] + (n_arms, -1))
+    arr = arr.reshape((*arr.shape[:-1], n_arms, -1))
     k = arr.shape[-1] // 2
     return FourierStroke(arr[..., :k], arr[..., k:])
 

@@ -71,7 +71,8 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
     """Write ``results/asymptotics-validation``: ratios, observed orders and figures."""
     t0 = time.perf_counter()
     strokes = reference_strokes()
-    rows, grids = [], {}
+    rows: list[dict[str, Any]] = []
+    grids: dict[tuple[str, str], dict[str, np.ndarray]] = {}
     for name, sw, stroke in strokes:
         for model in MODELS:
             g = ratio_grid(sw, stroke, model)
@@ -98,7 +99,7 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
         "seconds": time.perf_counter() - t0,
         "ratios": {f"{k[0]}/{k[1]}": {q: v.tolist() for q, v in g.items()} for k, g in grids.items()},
     }
-    table = [
+    table: list[list[str]] = [
         [
             r["stroke"],
             r["model"],
@@ -161,9 +162,9 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
         plt.close(fig)
         fig, axs = plt.subplots(1, 3, figsize=(14, 4.2))
         for ax, model in zip(axs, MODELS, strict=True):
-            g = grids[("N4-velocity", model)]["velocity"]
-            mesh = ax.pcolormesh(GRID, GRID, g.T, shading="auto", cmap="coolwarm", vmin=0.5, vmax=1.5)
-            cs = ax.contour(GRID, GRID, g.T, [0.9, 0.95, 1.05, 1.1, 1.25], colors="k", linewidths=0.7)
+            vr = grids[("N4-velocity", model)]["velocity"]
+            mesh = ax.pcolormesh(GRID, GRID, vr.T, shading="auto", cmap="coolwarm", vmin=0.5, vmax=1.5)
+            cs = ax.contour(GRID, GRID, vr.T, [0.9, 0.95, 1.05, 1.1, 1.25], colors="k", linewidths=0.7)
             ax.clabel(cs, fontsize=7)
             ax.set_xscale("log")
             ax.set_yscale("log")
