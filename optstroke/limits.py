@@ -166,7 +166,11 @@ def check_limits(swimmer: Swimmer, stroke: FourierStroke, limits: Limits, points
 
 
 def feasible_scale(swimmer: Swimmer, stroke: FourierStroke, limits: Limits, points: int) -> float:
-    """Largest factor ``s <= 1`` such that ``s * stroke`` satisfies all limits on the fine grid."""
+    """Largest factor ``0 <= s <= 1`` such that ``s * stroke`` satisfies all limits on the fine grid.
+
+    Returns 0 when the no-contact bound excludes every zero-mean stroke (spheres within the
+    contact margin at rest).
+    """
     lt, dlt = stroke.evaluate(sample_times(points))
     scale = 1.0
     scale = min(scale, 1.0 / max(float(np.max(np.abs(lt) / limits.amplitude[:, None])), 1e-300))
@@ -177,9 +181,11 @@ def feasible_scale(swimmer: Swimmer, stroke: FourierStroke, limits: Limits, poin
         if p > limits.power:
             scale = min(scale, float(np.sqrt(limits.power / p)))
     if limits.lowest is not None:
-        # lowest < 0; s * lt >= lowest wherever lt < 0
+        if np.any(limits.lowest >= 0):
+            return 0.0  # no zero-mean stroke keeps these spheres apart: nothing but rest is near feasible
+        # lowest < 0: s * lt >= lowest wherever lt < 0
         neg = lt < 0
         if np.any(neg):
             ratio = np.where(neg, (limits.lowest[:, None]) / np.where(neg, lt, -1.0), np.inf)
             scale = min(scale, float(np.min(ratio)))
-    return scale
+    return max(0.0, scale)

@@ -231,3 +231,12 @@ def test_min_power_settings_are_validated(table, fragment):
 
     with pytest.raises(ProblemError, match=fragment.replace(".", r"\.")):
         parse_optimise(table, 3)
+
+
+def test_no_contact_conflicting_with_zero_mean_is_infeasible():
+    # spheres 5e-4 L apart at rest, inside the 1e-3 contact margin: lt >= 0.005 has no zero-mean solution
+    sw = Swimmer((1.0, 1.0, 1.0), (1.0, 1.0), 0.1, 0.749625)
+    r = optimise(sw, _settings(2, harmonics=2, rate=1.3, starts=2))
+    assert r.status == Status.INFEASIBLE
+    assert all(s.return_status == "Infeasible_Problem_Detected" for s in r.starts)
+    assert np.abs(r.stroke.cos).max() == 0 and r.value == 0.0  # nothing spurious is reported
