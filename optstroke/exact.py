@@ -91,6 +91,32 @@ def friction_matrices(radii: np.ndarray, arm_lengths: np.ndarray, delta: np.ndar
     return np.linalg.inv(mobility)
 
 
+def sphere_rates(
+    swimmer: Swimmer,
+    stroke: FourierStroke,
+    tau: np.ndarray,
+    eps: np.ndarray | float,
+    delta: np.ndarray | float,
+    model: str,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sphere velocities ``x_t`` (G, N, M) and friction matrices ``A`` (G, M, N, N).
+
+    Vectorised over G parameter values ``(eps, delta)`` and the M times ``tau``. The rigid
+    velocity is ``x_1t = -(I^T A S l_t) / (I^T A I)`` (force balance); ``x_t = x_1t I + S l_t``.
+    The caller checks contact.
+    """
+    eps_a = np.atleast_1d(np.asarray(eps, float))
+    delta_a = np.broadcast_to(np.atleast_1d(np.asarray(delta, float)), eps_a.shape)
+    lt, dlt = stroke.evaluate(tau)
+    lengths = swimmer.arm_array[:, None] + eps_a[:, None, None] * lt  # (G, N-1, M)
+    a = friction_matrices(swimmer.radius_array, lengths, delta_a, model)  # (G, M, N, N)
+    rate = eps_a[:, None, None] * dlt
+    shape_rate = np.concatenate([np.zeros((eps_a.size, 1, tau.size)), np.cumsum(rate, axis=1)], axis=1)  # S l_t
+    row = a.sum(axis=-2)  # I^T A: (G, M, N)
+    x1t = -np.einsum("gmn,gnm->gm", row, shape_rate) / row.sum(axis=-1)
+    return x1t[:, None, :] + shape_rate, a
+
+
 def mean_velocity_and_power(
     swimmer: Swimmer,
     stroke: FourierStroke,
@@ -99,36 +125,10 @@ def mean_velocity_and_power(
     model: str,
     samples: int = 1024,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Mean velocity ``<x_1t>`` and power ``<x_t^T A x_t>`` for arrays of ``eps`` and ``delta``.
-
-    Vectorised over the parameter values (shape G) and the ``samples`` times; the caller
-    checks contact.
-    """
-    eps_a = np.atleast_1d(np.asarray(eps, float))
-    delta_a = np.broadcast_to(np.atleast_1d(np.asarray(delta, float)), eps_a.shape)
-    tau = sample_times(samples)
-    lt, dlt = stroke.evaluate(tau)
-    lengths = swimmer.arm_array[:, None] + eps_a[:, None, None] * lt  # (G, N-1, M)
-    a = friction_matrices(swimmer.radius_array, lengths, delta_a, model)  # (G, M, N, N)
-    rate = eps_a[:, None, None] * dlt
-    shape_rate = np.concatenate([np.zeros((eps_a.size, 1, samples)), np.cumsum(rate, axis=1)], axis=1)  # (G, N, M)
-    row = a.sum(axis=-2)  # I^T A: (G, M, N)
-    x1t = -np.einsum("gmn,gnm->gm", row, shape_rate) / row.sum(axis=-1)
-    xt = x1t[:, None, :] + shape_rate  # (G, N, M)
+    """Mean velocity ``<x_1t>`` and power ``<x_t^T A x_t>`` (trapezoidal rule) for arrays of eps and delta."""
+    xt, a = sphere_rates(swimmer, stroke, sample_times(samples), eps, delta, model)
     power = np.einsum("gnm,gmnk,gkm->gm", xt, a, xt)
-    return x1t.mean(axis=-1), power.mean(axis=-1)
-
-
-def rates(swimmer: Swimmer, stroke: FourierStroke, tau: np.ndarray, model: str) -> tuple[np.ndarray, np.ndarray]:
-    """Sphere velocities ``x_t`` (N, M) and friction matrices (M, N, N) at times ``tau``."""
-    eps, delta = _scales(swimmer)
-    lt, dlt = stroke.evaluate(tau)
-    lengths = swimmer.arm_array[:, None] + eps * lt
-    a = friction_matrices(swimmer.radius_array, lengths, delta, model)
-    shape_rate = np.concatenate([np.zeros((1, tau.size)), np.cumsum(eps * dlt, axis=0)], axis=0)  # S l_t
-    row = a.sum(axis=1)  # I^T A, (M, N)
-    x1t = -np.einsum("mn,nm->m", row, shape_rate) / row.sum(axis=1)
-    return x1t[None, :] + shape_rate, a
+    return xt[:, 0, :].mean(axis=-1), power.mean(axis=-1)
 
 
 @dataclass(frozen=True)
@@ -173,11 +173,11 @@ def trajectories(
     from scipy.integrate import solve_ivp
 
     check_no_contact(swimmer, stroke)
-    eps, _ = _scales(swimmer)
+    eps, delta = _scales(swimmer)
 
     def rhs(t: float, _y: np.ndarray) -> np.ndarray:
-        xt, _ = rates(swimmer, stroke, np.array([t]), model)
-        return xt[0]
+        xt, _ = sphere_rates(swimmer, stroke, np.array([t]), eps, delta, model)
+        return xt[0, 0]
 
     t_eval = np.linspace(0.0, 2.0 * np.pi * periods, points)
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), [0.0], t_eval=t_eval, method="DOP853", rtol=1e-11, atol=1e-13)
