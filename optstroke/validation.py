@@ -190,7 +190,7 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
         ),
         "efficiency": OptimiseSettings(objective="efficiency", harmonics=3, amplitude=(1.0,) * 3, starts=2, samples=64),
     }
-    for model in ("rpy", "friction"):
+    for model in ("rpy", "oseen", "friction"):
         for objective, settings in base.items():
             for h in (0.1, 0.2, 0.3):
                 sw = Swimmer.equal(4, h, h)
