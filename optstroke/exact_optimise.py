@@ -157,10 +157,13 @@ def optimise_exact(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisation
     for _ in range(max(0, settings.starts - 1)):
         s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
         starts.append(("random", to_vector(s.scaled(0.5 * feasible_scale(swimmer, s, limits, 4 * nlp.points)))))
-    records, statuses = [], []
+    records: list[StartRecord] = []
+    statuses: list[Status] = []
+    if leading.status == Status.INTERRUPTED:  # stopped while finding the start: report it as it is
+        starts, statuses = [], [Status.INTERRUPTED]
     best_x, best_value = to_vector(leading.stroke), nlp.value(to_vector(leading.stroke))
     seconds, iterations = 0.0, 0
-    with interrupt.watch():
+    with interrupt.stoppable():
         for index, (kind, x0) in enumerate(starts):
             x_raw, status, ret, iters, secs = nlp.solve(x0)
             if interrupt.requested():
@@ -178,7 +181,7 @@ def optimise_exact(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisation
                 best_x, best_value = x, value
             if status == Status.INTERRUPTED:
                 break
-    if Status.INTERRUPTED in statuses:
+    if interrupt.requested() or Status.INTERRUPTED in statuses:
         statuses = [Status.INTERRUPTED]
     stroke = _orient(from_vector(best_x, swimmer.n_arms), swimmer)
     if settings.objective == "velocity" and model_coefficient(swimmer, stroke, settings.model, "velocity") < 0:

@@ -53,3 +53,16 @@ def watch() -> Iterator[None]:
         _state["depth"] -= 1
         for s, h in previous.items():
             signal.signal(s, h)
+
+
+@contextmanager
+def stoppable() -> Iterator[None]:
+    """:func:`watch`, ending the block quietly on SIGINT/SIGTERM wherever it lands.
+
+    The caller checks :func:`requested` afterwards and reports what it has so far.
+    """
+    with watch():
+        try:
+            yield
+        except KeyboardInterrupt:
+            _state["requested"] = True

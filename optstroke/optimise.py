@@ -251,7 +251,9 @@ def optimise_fourier(
     final_x: np.ndarray | None = None
     final_value = 0.0
     interrupted = False
-    with interrupt.watch():
+    rung_best_x: np.ndarray | None = None
+    rung_best = -np.inf
+    with interrupt.stoppable():
         for harmonics in ladder:
             nlp = FourierNLP(swimmer, settings, limits, harmonics)
             build_seconds += nlp.build_seconds
@@ -310,6 +312,10 @@ def optimise_fourier(
                 final_x, final_value = fallback_x, fallback_value
             if interrupted:
                 break
+    if interrupt.requested():  # wherever the signal landed, keep the best point so far
+        final_status = Status.INTERRUPTED
+        if rung_best_x is not None and rung_best > final_value:
+            final_x, final_value = rung_best_x, rung_best
     k_final = settings.harmonics
     if final_x is None:
         zeros = np.zeros((swimmer.n_arms, k_final))
@@ -403,7 +409,7 @@ def optimise_phases(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisatio
     records, best_phi, best_value, statuses = [], None, -np.inf, []
     seconds = 0.0
     iterations = 0
-    with interrupt.watch():
+    with interrupt.stoppable():
         for index in range(settings.starts):
             x0 = rng.uniform(0, 2 * np.pi, swimmer.n_arms)
             x0[-1] = 0.0
@@ -500,7 +506,7 @@ def optimise_min_power(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisa
         s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
         starts.append(("random", to_vector(_orient(s, swimmer).scaled(0.5 * feasible_scale(swimmer, s, limits, fine)))))
     best_x, best_p, statuses, seconds, iterations = None, np.inf, [], 0.0, 0
-    with interrupt.watch():
+    with interrupt.stoppable():
         for index, (kind, x0) in enumerate(starts):
             xs, status, ret, iters, secs = run_ipopt(solver, x0, bounds)
             if interrupt.requested():
@@ -514,7 +520,7 @@ def optimise_min_power(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisa
                 best_x, best_p = xs, p_val
             if status == Status.INTERRUPTED:
                 break
-    final = Status.INTERRUPTED if Status.INTERRUPTED in statuses else best(statuses)
+    final = Status.INTERRUPTED if interrupt.requested() or Status.INTERRUPTED in statuses else best(statuses)
     # the limits hold on the collocation points; tighten them by the overshoot found between
     # points and re-solve warm until they hold on the fine grid too (a few rounds at most)
     shrink = 1.0

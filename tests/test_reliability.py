@@ -212,3 +212,28 @@ def test_same_problem_and_seed_give_same_result(tmp_path, extra):
         assert proc.returncode == 0, proc.stderr
         results.append(_strip_timing(json.loads(proc.stdout)))
     assert results[0] == results[1]
+
+
+def test_interrupt_between_solves_keeps_best_point(monkeypatch):
+    """A signal that lands in Python code between IPOPT solves still yields an interrupted result."""
+    import signal as sig
+
+    from optstroke import optimise as opt_module
+
+    original = opt_module.feasible_scale
+    calls = {"n": 0}
+
+    def interrupting(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 6:  # after a few starts, raise the signal inside Python bookkeeping
+            sig.raise_signal(sig.SIGINT)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(opt_module, "feasible_scale", interrupting)
+    sw = Swimmer.equal(3)
+    settings = OptimiseSettings(harmonics=3, amplitude=(1.0, 1.0), rate=(1.2732, 1.2732), starts=3)
+    r = optimise(sw, settings)
+    assert r.status is Status.INTERRUPTED
+    assert r.value > 0.19  # at least the K = 1 optimum survived
+    assert check_limits(sw, r.stroke, r.limits, 1000).largest_violation <= 1e-12
+    assert sig.getsignal(sig.SIGINT) is sig.default_int_handler  # handlers restored
