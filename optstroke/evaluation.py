@@ -70,10 +70,8 @@ def format_evaluation(result: dict[str, Any]) -> str:
         for model in MODELS:
             r = result["exact"][model]
             ratio = r["ratio_to_leading_order"]["velocity"]
+            shown = "-" if ratio is None else f"{ratio:.4f}"
             lines.append(
-                f"  {model:9s}            {r['velocity']:13.6g} {r['power']:12.6g} {r['efficiency']:12.6g}"
-                f"   {ratio:.4f}"
-                if ratio is not None
-                else ""
+                f"  {model:9s}            {r['velocity']:13.6g} {r['power']:12.6g} {r['efficiency']:12.6g}   {shown}"
             )
     return "\n".join(lines)

@@ -131,3 +131,11 @@ def test_problems_lists_shipped_files():
     proc = run_cli("problems", cwd=ROOT)
     assert proc.returncode == 0
     assert "three-sphere-harmonic.toml" in proc.stdout
+
+
+def test_text_output_of_a_resting_stroke_shows_every_model(tmp_path):
+    text = GOOD.replace("amplitudes = [1.0, 1.0]", "amplitudes = [0.0, 0.0]")
+    proc = run_cli("evaluate", str(_write(tmp_path, text)))
+    assert proc.returncode == 0, proc.stderr
+    for model in ("friction", "oseen", "rpy"):
+        assert any(line.strip().startswith(model) for line in proc.stdout.splitlines())
