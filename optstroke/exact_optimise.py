@@ -18,18 +18,17 @@ from typing import Any
 
 import numpy as np
 
-from optstroke import interrupt
 from optstroke.errors import ProblemError
 from optstroke.exact import exact
 from optstroke.limits import Limits, check_limits, feasible_scale, linear_constraints, time_matrices
 from optstroke.optimise import (
     FINE_FACTOR,
     OptimisationResult,
-    StartRecord,
     _ipopt_options,
     _orient,
     optimise,
     run_ipopt,
+    run_starts,
 )
 from optstroke.problem import OptimiseSettings
 from optstroke.status import Status, best
@@ -157,32 +156,19 @@ def optimise_exact(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisation
     for _ in range(max(0, settings.starts - 1)):
         s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
         starts.append(("random", to_vector(s.scaled(0.5 * feasible_scale(swimmer, s, limits, 4 * nlp.points)))))
-    records: list[StartRecord] = []
-    statuses: list[Status] = []
     if leading.status == Status.INTERRUPTED:  # stopped while finding the start: report it as it is
-        starts, statuses = [], [Status.INTERRUPTED]
+        starts = []
+
+    def assess(kind: str, x0: np.ndarray, x_raw: np.ndarray) -> tuple:
+        scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * nlp.points)
+        return x_raw * scale, nlp.value(x_raw * scale), nlp.value(x_raw), scale
+
+    run = run_starts(starts, nlp.solve, assess, k)
+    records, seconds, iterations = run.records, run.seconds, run.iterations
+    statuses = [Status.INTERRUPTED] if leading.status == Status.INTERRUPTED else [run.status]
     best_x, best_value = to_vector(leading.stroke), nlp.value(to_vector(leading.stroke))
-    seconds, iterations = 0.0, 0
-    with interrupt.stoppable():
-        for index, (kind, x0) in enumerate(starts):
-            x_raw, status, ret, iters, secs = nlp.solve(x0)
-            if interrupt.requested():
-                status = Status.INTERRUPTED
-            seconds += secs
-            iterations += iters
-            if not np.all(np.isfinite(x_raw)):
-                x_raw = x0
-            scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * nlp.points)
-            x = x_raw * scale
-            value = nlp.value(x)
-            records.append(StartRecord(k, index, kind, status, ret, value, iters, secs, nlp.value(x_raw), scale))
-            statuses.append(status)
-            if (status.success or status == Status.NOT_CONVERGED) and value > best_value:
-                best_x, best_value = x, value
-            if status == Status.INTERRUPTED:
-                break
-    if interrupt.requested() or Status.INTERRUPTED in statuses:
-        statuses = [Status.INTERRUPTED]
+    if run.best_x is not None and run.best_value > best_value:
+        best_x, best_value = run.best_x, run.best_value
     stroke = _orient(from_vector(best_x, swimmer.n_arms), swimmer)
     if settings.objective == "velocity" and model_coefficient(swimmer, stroke, settings.model, "velocity") < 0:
         stroke = FourierStroke(stroke.cos, -stroke.sin)

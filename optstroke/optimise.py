@@ -9,6 +9,7 @@ warm-starts each K from the optimum at the lower K, so the optimum never decreas
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -200,6 +201,81 @@ class FourierNLP:
         return run_ipopt(self.solver, x0, {"lbg": self.lbg, "ubg": self.ubg})
 
 
+@dataclass
+class StartsOutcome:
+    """What a multistart produced: every start's record, the best usable point and the best of all."""
+
+    records: list[StartRecord] = field(default_factory=list)
+    statuses: list[Status] = field(default_factory=list)
+    best_x: np.ndarray | None = None  # best point of a converged (or iteration-limited) start
+    best_value: float = -np.inf
+    best_raw: np.ndarray | None = None  # the solver's point behind best_x, before assessment
+    fallback_x: np.ndarray | None = None  # best point of any start, failed ones too
+    fallback_value: float = -np.inf
+    seconds: float = 0.0
+    iterations: int = 0
+    interrupted: bool = False
+
+    @property
+    def status(self) -> Status:
+        """The combined status: interrupted, or the best start's."""
+        return Status.INTERRUPTED if self.interrupted else best(self.statuses)
+
+
+Assess = Callable[[str, np.ndarray, np.ndarray], tuple[np.ndarray, float, float | None, float]]
+
+
+def run_starts(
+    starts: list[tuple[str, np.ndarray]],
+    solve: Callable[[np.ndarray], tuple[np.ndarray, Status, str, int, float]],
+    assess: Assess,
+    harmonics: int,
+    sense: float = 1.0,
+    usable: Callable[[Status], bool] = lambda s: s.success or s == Status.NOT_CONVERGED,
+) -> StartsOutcome:
+    """Solve from every start and keep the best, stopping quietly on SIGINT/SIGTERM.
+
+    Parameters
+    ----------
+    starts
+        ``(kind, x0)`` pairs.
+    solve
+        One solve from ``x0``: point, status, solver status, iterations, seconds.
+    assess
+        ``(kind, x0, x) -> (reported point, value, collocation value, scale)``; a point that is
+        not finite is replaced by its start before assessment.
+    harmonics
+        K, for the records.
+    sense
+        +1 to maximise the value, -1 to minimise it.
+    usable
+        Which statuses may provide the best point.
+    """
+    out = StartsOutcome()
+    if sense < 0:
+        out.best_value = out.fallback_value = np.inf
+    with interrupt.stoppable():
+        for index, (kind, x0) in enumerate(starts):
+            x_raw, status, ret, iters, secs = solve(x0)
+            if interrupt.requested():
+                status = Status.INTERRUPTED
+            out.seconds += secs
+            out.iterations += iters
+            if not np.all(np.isfinite(x_raw)):
+                x_raw = x0  # a failed solve may return garbage: keep the (feasible) start
+            x, value, raw_value, scale = assess(kind, x0, x_raw)
+            out.records.append(StartRecord(harmonics, index, kind, status, ret, value, iters, secs, raw_value, scale))
+            out.statuses.append(status)
+            if sense * value > sense * out.fallback_value:
+                out.fallback_x, out.fallback_value = x, value
+            if usable(status) and sense * value > sense * out.best_value:
+                out.best_x, out.best_value, out.best_raw = x, value, x_raw
+            if status == Status.INTERRUPTED:
+                break
+    out.interrupted = out.interrupted or interrupt.requested()
+    return out
+
+
 def default_ladder(harmonics: int) -> list[int]:
     """Continuation ladder ending at K: K, (K-1)//2, ... down to 1, in increasing order."""
     ladder = [harmonics]
@@ -250,9 +326,6 @@ def optimise_fourier(
     final_status = Status.SOLVER_ERROR
     final_x: np.ndarray | None = None
     final_value = 0.0
-    interrupted = False
-    rung_best_x: np.ndarray | None = None
-    rung_best = -np.inf
     with interrupt.stoppable():
         for harmonics in ladder:
             nlp = FourierNLP(swimmer, settings, limits, harmonics)
@@ -264,58 +337,42 @@ def optimise_fourier(
                 starts.insert(0, ("warm", to_vector(from_vector(warm, swimmer.n_arms).with_harmonics(harmonics))))
             if initial is not None:
                 starts.insert(0, ("initial", to_vector(initial.with_harmonics(harmonics))))
-            rung_best_x, rung_best = None, -np.inf
-            fallback_x, fallback_value = None, -np.inf  # best feasible point of any start, failed ones too
-            statuses = []
-            for index, (kind, x0) in enumerate(starts):
-                x_raw, status, ret, iters, secs = nlp.solve(x0)
-                if interrupt.requested():
-                    status, interrupted = Status.INTERRUPTED, True
-                solve_seconds += secs
-                iterations += iters
-                if not np.all(np.isfinite(x_raw)):
-                    x_raw = x0  # a failed solve may return garbage: keep the (feasible) start
-                raw_value = nlp.value(x_raw)
+
+            def assess(kind: str, x0: np.ndarray, x_raw: np.ndarray, nlp: FourierNLP = nlp) -> tuple:
                 scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * nlp.points)
-                x = x_raw * scale
-                value = nlp.value(x)
+                value = nlp.value(x_raw * scale)
                 if kind == "warm" and value < nlp.value(x0):
-                    x, value = x0, nlp.value(x0)  # keep the lower-K optimum: never decrease
-                records.append(StartRecord(harmonics, index, kind, status, ret, value, iters, secs, raw_value, scale))
-                statuses.append(status)
-                if value > fallback_value:
-                    fallback_x, fallback_value = x, value
-                if (status.success or status == Status.NOT_CONVERGED) and value > rung_best:
-                    rung_best_x, rung_best = x, value
-                    if harmonics == ladder[-1]:
-                        best_raw = x_raw
-                if interrupted:
-                    break
-            rung_status = Status.INTERRUPTED if interrupted else best(statuses)
+                    return x0, nlp.value(x0), nlp.value(x_raw), 1.0  # keep the lower-K optimum: never decrease
+                return x_raw * scale, value, nlp.value(x_raw), scale
+
+            run = run_starts(starts, nlp.solve, assess, harmonics)
+            records += run.records
+            solve_seconds += run.seconds
+            iterations += run.iterations
+            final_status = run.status
             rungs.append(
                 {
                     "harmonics": harmonics,
-                    "value": rung_best if rung_best_x is not None else None,
-                    "status": str(rung_status),
+                    "value": run.best_value if run.best_x is not None else None,
+                    "status": str(run.status),
                     "collocation_points": nlp.points,
                 }
             )
-            final_status = rung_status
-            if rung_best_x is not None:
-                warm = rung_best_x
-                rung_strokes[harmonics] = _orient(from_vector(rung_best_x, swimmer.n_arms), swimmer)
-                final_x, final_value = rung_best_x, rung_best
+            if run.best_x is not None:
+                warm = run.best_x
+                rung_strokes[harmonics] = _orient(from_vector(run.best_x, swimmer.n_arms), swimmer)
+                final_x, final_value = run.best_x, run.best_value
+                if harmonics == ladder[-1]:
+                    best_raw = run.best_raw
             elif warm is not None:  # nothing usable at this K: keep the lower-K optimum, padded
                 final_x = to_vector(from_vector(warm, swimmer.n_arms).with_harmonics(harmonics))
                 final_value = nlp.value(final_x)
-            elif fallback_x is not None:
-                final_x, final_value = fallback_x, fallback_value
-            if interrupted:
+            elif run.fallback_x is not None:
+                final_x, final_value = run.fallback_x, run.fallback_value
+            if run.interrupted:
                 break
-    if interrupt.requested():  # wherever the signal landed, keep the best point so far
+    if interrupt.requested():  # also when the signal landed between rungs
         final_status = Status.INTERRUPTED
-        if rung_best_x is not None and rung_best > final_value:
-            final_x, final_value = rung_best_x, rung_best
     k_final = settings.harmonics
     if final_x is None:
         zeros = np.zeros((swimmer.n_arms, k_final))
@@ -406,27 +463,13 @@ def optimise_phases(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisatio
     limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
     nlp = PhaseNLP(swimmer, settings)
     rng = np.random.default_rng(settings.seed)
-    records, best_phi, best_value, statuses = [], None, -np.inf, []
-    seconds = 0.0
-    iterations = 0
-    with interrupt.stoppable():
-        for index in range(settings.starts):
-            x0 = rng.uniform(0, 2 * np.pi, swimmer.n_arms)
-            x0[-1] = 0.0
-            x, status, ret, iters, secs = nlp.solve(x0)
-            if interrupt.requested():
-                status = Status.INTERRUPTED
-            seconds += secs
-            iterations += iters
-            value = nlp.value(x)
-            records.append(StartRecord(1, index, "random", status, ret, value, iters, secs))
-            statuses.append(status)
-            if (status.success or status == Status.NOT_CONVERGED) and value > best_value:
-                best_phi, best_value = x, value
-            if status == Status.INTERRUPTED:
-                break
-    if interrupt.requested() or Status.INTERRUPTED in statuses:
-        statuses = [Status.INTERRUPTED]
+    starts = []
+    for _ in range(settings.starts):
+        x0 = rng.uniform(0, 2 * np.pi, swimmer.n_arms)
+        x0[-1] = 0.0
+        starts.append(("random", x0))
+    run = run_starts(starts, nlp.solve, lambda kind, x0, x: (x, nlp.value(x), None, 1.0), 1)
+    best_phi, best_value = run.best_x, run.best_value
     if best_phi is None:
         best_phi, best_value = np.zeros(swimmer.n_arms), 0.0
     stroke = harmonic_stroke(best_phi, amp)
@@ -439,15 +482,15 @@ def optimise_phases(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisatio
     return OptimisationResult(
         settings.objective,
         float(best_value),
-        best(statuses),
+        run.status,
         stroke,
         limits,
-        records,
-        [{"harmonics": 1, "value": float(best_value), "status": str(best(statuses))}],
+        run.records,
+        [{"harmonics": 1, "value": float(best_value), "status": str(run.status)}],
         check,
-        seconds,
+        run.seconds,
         nlp.build_seconds,
-        iterations,
+        run.iterations,
         phase_differences=diffs.tolist(),
     )
 
@@ -505,22 +548,16 @@ def optimise_min_power(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisa
     for _ in range(settings.starts - 1):
         s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
         starts.append(("random", to_vector(_orient(s, swimmer).scaled(0.5 * feasible_scale(swimmer, s, limits, fine)))))
-    best_x, best_p, statuses, seconds, iterations = None, np.inf, [], 0.0, 0
-    with interrupt.stoppable():
-        for index, (kind, x0) in enumerate(starts):
-            xs, status, ret, iters, secs = run_ipopt(solver, x0, bounds)
-            if interrupt.requested():
-                status = Status.INTERRUPTED
-            seconds += secs
-            iterations += iters
-            p_val = float(xs @ qp @ xs) if np.all(np.isfinite(xs)) else np.inf
-            records.append(StartRecord(k, index, kind, status, ret, p_val, iters, secs))
-            statuses.append(status)
-            if status.success and p_val < best_p:
-                best_x, best_p = xs, p_val
-            if status == Status.INTERRUPTED:
-                break
-    final = Status.INTERRUPTED if interrupt.requested() or Status.INTERRUPTED in statuses else best(statuses)
+    run = run_starts(
+        starts,
+        lambda x0: run_ipopt(solver, x0, bounds),
+        lambda kind, x0, xs: (xs, float(xs @ qp @ xs), None, 1.0),
+        k,
+        sense=-1.0,
+        usable=lambda st: st.success,
+    )
+    records, seconds, iterations = run.records, run.seconds, run.iterations
+    best_x, best_p, final = run.best_x, run.best_value, run.status
     # the limits hold on the collocation points; tighten them by the overshoot found between
     # points and re-solve warm until they hold on the fine grid too (a few rounds at most)
     shrink = 1.0
