@@ -94,6 +94,28 @@ class ArmSubproblem:
             objective = cp.Minimize(power)
         self.problem = cp.Problem(objective, cons)
         self.sense = sense
+        self.points = points
+
+    def load_arm(
+        self, limits: Limits, arm: int, sl: slice, qv: np.ndarray, qp: np.ndarray, x: np.ndarray
+    ) -> np.ndarray:
+        """Fix every arm but ``arm`` (coefficients ``x[sl]``) at ``x`` and load the free arm's data.
+
+        Returns ``x`` with the free arm zeroed.
+
+        ``v`` is affine in the free arm (``c``); ``p`` is ``power_scale^2 |diag(k) y|^2 +
+        power_linear . y + const``, since the block ``Q_p[arm, arm]`` is ``G_aa/2 diag(k^2, k^2)``.
+        """
+        rest = x.copy()
+        rest[sl] = 0.0
+        low, high = limits.amplitude_interval()
+        self.c.value = 2.0 * (qv[sl] @ rest)
+        self.low.value = np.full(self.points, low[arm])
+        self.high.value = np.full(self.points, high[arm])
+        self.rate.value = float(limits.rate[arm]) if limits.rate is not None else 1e6
+        self.power_scale.value = float(np.sqrt(qp[sl, sl][0, 0]))
+        self.power_linear.value = 2.0 * (qp[sl] @ rest)
+        return rest
 
     def solve(self) -> tuple[np.ndarray | None, Status]:
         """Solve with Clarabel; a cvxpy SolverError becomes ``solver_error``."""
@@ -164,29 +186,14 @@ def block_ascent(
     x = to_vector(start).copy()
     slices = _arm_slices(swimmer.n_arms, harmonics)
     sub = ArmSubproblem(harmonics, points, limits.power is not None)
-    low, high = limits.amplitude_interval()
-    rate = limits.rate if limits.rate is not None else np.full(swimmer.n_arms, 1e6)
-    k2 = np.concatenate([np.arange(1, harmonics + 1)] * 2).astype(float) ** 2
     history = [float(x @ qv @ x)]
     status = Status.OPTIMAL
     solves = sweeps = 0
     for sweep in range(1, max_sweeps + 1):
         sweeps = sweep
         for a, sl in enumerate(slices):
-            rest = x.copy()
-            rest[sl] = 0.0
-            sub.c.value = 2.0 * (qv[sl] @ rest)
-            sub.low.value = np.full(points, low[a])
-            sub.high.value = np.full(points, high[a])
-            sub.rate.value = float(rate[a])
-            if limits.power is not None:
-                sub.power_scale.value = float(np.sqrt(qp[sl, sl][0, 0] / k2[0]))
-                sub.power_linear.value = 2.0 * (qp[sl] @ rest)
-                sub.power_budget.value = float(limits.power - rest @ qp @ rest)
-            else:
-                sub.power_scale.value = 0.0
-                sub.power_linear.value = np.zeros(2 * harmonics)
-                sub.power_budget.value = 0.0
+            rest = sub.load_arm(limits, a, sl, qv, qp, x)
+            sub.power_budget.value = 0.0 if limits.power is None else float(limits.power - rest @ qp @ rest)
             y, st = sub.solve()
             solves += 1
             if y is None or not st.success:
@@ -225,23 +232,13 @@ def block_power_descent(
     x = to_vector(start).copy()
     level = max(target, float(x @ qv @ x))
     sub = ArmSubproblem(harmonics, points, with_power=False, sense="power")
-    low, high = limits.amplitude_interval()
-    rate = limits.rate if limits.rate is not None else np.full(swimmer.n_arms, 1e6)
-    k2 = np.concatenate([np.arange(1, harmonics + 1)] * 2).astype(float) ** 2
     history = [float(x @ qp @ x)]
     status, solves, done = Status.OPTIMAL, 0, 0
     for sweep in range(1, sweeps + 1):
         done = sweep
         for a, sl in enumerate(_arm_slices(swimmer.n_arms, harmonics)):
-            rest = x.copy()
-            rest[sl] = 0.0
-            sub.c.value = 2.0 * (qv[sl] @ rest)
+            rest = sub.load_arm(limits, a, sl, qv, qp, x)
             sub.target.value = level - float(rest @ qv @ rest)
-            sub.low.value = np.full(points, low[a])
-            sub.high.value = np.full(points, high[a])
-            sub.rate.value = float(rate[a])
-            sub.power_scale.value = float(np.sqrt(qp[sl, sl][0, 0] / k2[0]))
-            sub.power_linear.value = 2.0 * (qp[sl] @ rest)
             sub.power_budget.value = 0.0
             y, st = sub.solve()
             solves += 1
