@@ -29,6 +29,7 @@ from optstroke.optimise import (
     optimise,
     run_ipopt,
     run_starts,
+    scaled_assess,
 )
 from optstroke.problem import OptimiseSettings
 from optstroke.status import Status, best
@@ -159,11 +160,7 @@ def optimise_exact(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisation
     if leading.status == Status.INTERRUPTED:  # stopped while finding the start: report it as it is
         starts = []
 
-    def assess(kind: str, x0: np.ndarray, x_raw: np.ndarray) -> tuple:
-        scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * nlp.points)
-        return x_raw * scale, nlp.value(x_raw * scale), nlp.value(x_raw), scale
-
-    run = run_starts(starts, nlp.solve, assess, k)
+    run = run_starts(starts, nlp.solve, scaled_assess(swimmer, limits, nlp.points, nlp.value), k)
     records, seconds, iterations = run.records, run.seconds, run.iterations
     statuses = [Status.INTERRUPTED] if leading.status == Status.INTERRUPTED else [run.status]
     best_x, best_value = to_vector(leading.stroke), nlp.value(to_vector(leading.stroke))

@@ -225,6 +225,25 @@ class StartsOutcome:
 Assess = Callable[[str, np.ndarray, np.ndarray], tuple[np.ndarray, float, float | None, float]]
 
 
+def scaled_assess(
+    swimmer: Swimmer, limits: Limits, points: int, value: Callable[[np.ndarray], float], keep_warm: bool = False
+) -> Assess:
+    """Assessor for :func:`run_starts`: scale each point down until the limits hold on the fine grid, then score it.
+
+    With ``keep_warm``, a warm start that the solve made worse is kept as it was, so the
+    optimum never decreases along the continuation ladder.
+    """
+
+    def assess(kind: str, x0: np.ndarray, x_raw: np.ndarray) -> tuple[np.ndarray, float, float | None, float]:
+        scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * points)
+        scored = value(x_raw * scale)
+        if keep_warm and kind == "warm" and scored < value(x0):
+            return x0, value(x0), value(x_raw), 1.0
+        return x_raw * scale, scored, value(x_raw), scale
+
+    return assess
+
+
 def run_starts(
     starts: list[tuple[str, np.ndarray]],
     solve: Callable[[np.ndarray], tuple[np.ndarray, Status, str, int, float]],
@@ -338,13 +357,7 @@ def optimise_fourier(
             if initial is not None:
                 starts.insert(0, ("initial", to_vector(initial.with_harmonics(harmonics))))
 
-            def assess(kind: str, x0: np.ndarray, x_raw: np.ndarray, nlp: FourierNLP = nlp) -> tuple:
-                scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * nlp.points)
-                value = nlp.value(x_raw * scale)
-                if kind == "warm" and value < nlp.value(x0):
-                    return x0, nlp.value(x0), nlp.value(x_raw), 1.0  # keep the lower-K optimum: never decrease
-                return x_raw * scale, value, nlp.value(x_raw), scale
-
+            assess = scaled_assess(swimmer, limits, nlp.points, nlp.value, keep_warm=True)
             run = run_starts(starts, nlp.solve, assess, harmonics)
             records += run.records
             solve_seconds += run.seconds
