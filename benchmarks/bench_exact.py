@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from optstroke import FourierStroke, Swimmer
-from optstroke.exact import MODELS, exact
+from optstroke.physics.finite_amplitude import MODELS, exact
 
 
 def main() -> None:

@@ -13,8 +13,8 @@ Parameters
 Run from the project root: ``python examples/phase_sweep.py``.
 """
 
-from optstroke.problems import paper_sweep
-from optstroke.sweep import run_sweep
+from optstroke.studies.problems import paper_sweep
+from optstroke.studies.sweep import run_sweep
 
 
 def main() -> None:

@@ -18,8 +18,8 @@ Run from the project root: ``python examples/two_over_pi.py``.
 import math
 
 from optstroke.optimise import optimise
-from optstroke.problems import two_over_pi
-from optstroke.theory import correlation_matrix
+from optstroke.physics.leading_order import correlation_matrix
+from optstroke.studies.problems import two_over_pi
 
 
 def main() -> None:

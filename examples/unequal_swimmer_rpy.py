@@ -16,9 +16,9 @@ Run from the project root: ``python examples/unequal_swimmer_rpy.py``.
 
 from dataclasses import replace
 
-from optstroke.exact import exact
+from optstroke.io.problem import load_problem
 from optstroke.optimise import optimise
-from optstroke.problem import load_problem
+from optstroke.physics.finite_amplitude import exact
 
 
 def main() -> None:

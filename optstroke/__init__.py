@@ -2,9 +2,13 @@
 
 The leading-order theory follows V. A. Vladimirov, "On self-propulsion of N-sphere
 micro-robot"; conventions are those of the project's physics notes (see README).
+Public names are re-exported here and resolved lazily, so ``import optstroke`` is cheap.
 """
 
 from __future__ import annotations
+
+import importlib
+from typing import Any
 
 from optstroke.errors import (
     ContactError,
@@ -14,17 +18,35 @@ from optstroke.errors import (
     ProblemError,
     SolverError,
 )
-from optstroke.stroke import FourierStroke, harmonic_stroke
-from optstroke.swimmer import Swimmer
-from optstroke.theory import (
-    efficiency_coefficient,
-    power_coefficient,
-    velocity_coefficient,
-    velocity_coefficient_matrix,
-    velocity_coefficient_triplet,
-)
+from optstroke.physics.stroke import FourierStroke, harmonic_stroke
+from optstroke.physics.swimmer import Swimmer
+from optstroke.version import __version__
 
-__version__ = "0.1.0"
+#: public name -> module that defines it (imported on first use)
+_LAZY = {
+    "leading_order": "optstroke.physics.leading_order",
+    "velocity_coefficient": "optstroke.physics.leading_order",
+    "velocity_coefficient_triplet": "optstroke.physics.leading_order",
+    "velocity_coefficient_matrix": "optstroke.physics.leading_order",
+    "power_coefficient": "optstroke.physics.leading_order",
+    "efficiency_coefficient": "optstroke.physics.leading_order",
+    "exact": "optstroke.physics.finite_amplitude",
+    "trajectories": "optstroke.physics.finite_amplitude",
+    "Limits": "optstroke.optimise.limits",
+    "Status": "optstroke.optimise.status",
+    "OptimiseSettings": "optstroke.optimise.settings",
+    "OptimisationResult": "optstroke.optimise.result",
+    "velocity_per_power_bound": "optstroke.optimise.eigen",
+    "block_ascent": "optstroke.optimise.convex",
+    "Problem": "optstroke.io.problem",
+    "load_problem": "optstroke.io.problem",
+    "evaluate_problem": "optstroke.studies.evaluation",
+    "solve_problem": "optstroke.studies.solve",
+    "write_solution": "optstroke.studies.solve",
+    "run_sweep": "optstroke.studies.sweep",
+    "sweep_problem": "optstroke.studies.sweep_report",
+    "reproduce": "optstroke.studies.reproduce",
+}
 
 __all__ = [
     "ContactError",
@@ -36,10 +58,15 @@ __all__ = [
     "SolverError",
     "Swimmer",
     "__version__",
-    "efficiency_coefficient",
     "harmonic_stroke",
-    "power_coefficient",
-    "velocity_coefficient",
-    "velocity_coefficient_matrix",
-    "velocity_coefficient_triplet",
+    *sorted(_LAZY),
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name from its module on first use (PEP 562)."""
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'optstroke' has no attribute {name!r}")

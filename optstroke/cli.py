@@ -15,8 +15,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from optstroke import __version__, interrupt
+from optstroke import interrupt
 from optstroke.errors import OptstrokeError, OutputExistsError, ProblemError, SolverError
+from optstroke.version import __version__
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
 
@@ -41,9 +42,9 @@ def _fail(message: str, code: int) -> int:
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> int:
-    from optstroke.evaluation import evaluate_problem, format_evaluation
-    from optstroke.output import to_json
-    from optstroke.problem import load_problem
+    from optstroke.io.output import to_json
+    from optstroke.io.problem import load_problem
+    from optstroke.studies.evaluation import evaluate_problem, format_evaluation
 
     result = evaluate_problem(load_problem(args.problem))
     print(to_json(result) if args.json else format_evaluation(result))
@@ -53,10 +54,10 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def _cmd_solve(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from optstroke.optimise import check_well_posed
-    from optstroke.output import check_output_dir, to_json
-    from optstroke.problem import load_problem
-    from optstroke.solve import format_solution, solve_problem, write_solution
+    from optstroke.io.output import check_output_dir, to_json
+    from optstroke.io.problem import load_problem
+    from optstroke.optimise.settings import check_well_posed
+    from optstroke.studies.solve import format_solution, solve_problem, write_solution
 
     problem = load_problem(args.problem)
     settings = problem.require_optimise()
@@ -111,9 +112,9 @@ def _advice(status: str) -> str:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from optstroke.output import check_output_dir, to_json
-    from optstroke.problem import load_problem
-    from optstroke.sweep_report import sweep_problem, write_sweep
+    from optstroke.io.output import check_output_dir, to_json
+    from optstroke.io.problem import load_problem
+    from optstroke.studies.sweep_report import sweep_problem, write_sweep
 
     problem = load_problem(args.problem)
     problem.require_sweep()
@@ -139,7 +140,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_animate(args: argparse.Namespace) -> int:
-    from optstroke.animation import animate
+    from optstroke.io.animation import animate
 
     if not args.periods > 0 or args.periods > 50:
         raise ProblemError("--periods", f"must be in (0, 50], got {args.periods}")
@@ -150,7 +151,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from optstroke.reproduce import reproduce
+    from optstroke.studies.reproduce import reproduce
 
     seconds = reproduce(args.names, Path(args.problems), Path(args.results), args.force)
     for name, secs in seconds.items():
@@ -159,7 +160,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_problems(args: argparse.Namespace) -> int:
-    from optstroke.problems import list_problems
+    from optstroke.studies.problems import list_problems
 
     for path, title in list_problems(Path(args.folder)):
         print(f"{path}  {title}")

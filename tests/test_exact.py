@@ -7,8 +7,8 @@ import pytest
 from reference import random_stroke
 
 from optstroke import ContactError, Swimmer, harmonic_stroke
-from optstroke.exact import MODELS, exact, trajectories
-from optstroke.theory import leading_order
+from optstroke.physics.finite_amplitude import MODELS, exact, trajectories
+from optstroke.physics.leading_order import leading_order
 
 UNEQUAL = ((1.0, 2.0, 0.7, 1.3), (1.0, 1.4, 0.8))
 
@@ -39,7 +39,7 @@ def test_power_weights_each_sphere_by_its_radius():
     lo = leading_order(sw, stroke)
     assert r.power / lo.power == pytest.approx(1.0, abs=1e-3)
     b = sw.oscillation_map
-    from optstroke.stroke import sample_times
+    from optstroke.physics.stroke import sample_times
 
     _, dlt = stroke.evaluate(sample_times(64))
     unweighted = 1e-8 * np.mean(np.sum((b @ dlt) ** 2, axis=0))
@@ -86,7 +86,7 @@ def test_contact_is_refused_naming_arm():
 
 @pytest.mark.parametrize("model", MODELS)
 def test_batched_parameters_equal_one_by_one(model):
-    from optstroke.exact import mean_velocity_and_power
+    from optstroke.physics.finite_amplitude import mean_velocity_and_power
 
     stroke = random_stroke(np.random.default_rng(9), 3, 2).scaled(0.4)
     eps = np.array([0.01, 0.1, 0.2])

@@ -9,11 +9,11 @@ import pytest
 from clihelp import assert_refused, run_cli
 
 from optstroke import FourierStroke, Swimmer
-from optstroke.exact import exact
-from optstroke.exact_optimise import model_coefficient, optimise_exact, stroke_distance
-from optstroke.problem import OptimiseSettings
-from optstroke.status import Status
-from optstroke.stroke import sample_times
+from optstroke.optimise.finite_amplitude import model_coefficient, optimise_exact, stroke_distance
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.status import Status
+from optstroke.physics.finite_amplitude import exact
+from optstroke.physics.stroke import sample_times
 
 
 @pytest.mark.parametrize("model", ["friction", "rpy"])

@@ -8,8 +8,8 @@ import sys
 import pytest
 from clihelp import ROOT
 
-from optstroke.problem import load_problem
-from optstroke.problems import paper_example, paper_sweep, two_over_pi
+from optstroke.io.problem import load_problem
+from optstroke.studies.problems import paper_example, paper_sweep, two_over_pi
 
 
 @pytest.mark.parametrize("name", ["two_over_pi", "phase_sweep", "unequal_swimmer_rpy"])

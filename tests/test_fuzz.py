@@ -17,7 +17,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from optstroke import cli
-from optstroke.problem import _OPTIMISE_KEYS, _STROKE_KEYS, _SWEEP_KEYS, _SWIMMER_KEYS, _TOP_KEYS
+from optstroke.io.problem import OPTIMISE_KEYS, STROKE_KEYS, SWEEP_KEYS, SWIMMER_KEYS, TOP_KEYS
 
 BASE = {
     "title": "fuzz base",
@@ -26,7 +26,7 @@ BASE = {
     "optimise": {"objective": "velocity", "harmonics": 3, "amplitude": 1.0, "rate": 1.3, "starts": 1, "seed": 0},
     "sweep": {"resolution": 16, "amplitudes": 1.0},
 }
-ALLOWED = {"swimmer": _SWIMMER_KEYS, "stroke": _STROKE_KEYS, "optimise": _OPTIMISE_KEYS, "sweep": _SWEEP_KEYS}
+ALLOWED = {"swimmer": SWIMMER_KEYS, "stroke": STROKE_KEYS, "optimise": OPTIMISE_KEYS, "sweep": SWEEP_KEYS}
 
 
 def toml_value(value: object) -> str:
@@ -165,7 +165,7 @@ def bad_problem(draw: st.DrawFn) -> tuple[dict, str]:
         problem[table][new] = 1.0
         return problem, f"{table}."
     if kind == "table":
-        new = draw(misspelt("swimmer").filter(lambda k: k not in _TOP_KEYS and k.strip() == k and k != ""))
+        new = draw(misspelt("swimmer").filter(lambda k: k not in TOP_KEYS and k.strip() == k and k != ""))
         problem[new] = problem.pop("swimmer")
         return problem, ""
     if kind == "wrongtable":

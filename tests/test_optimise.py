@@ -10,13 +10,13 @@ import pytest
 from reference import random_swimmer
 
 from optstroke import IllPosedError, Swimmer
-from optstroke.convex import ArmSubproblem, block_ascent, min_power_stroke, velocity_per_power_bound
-from optstroke.limits import Limits, check_limits, feasible_scale
 from optstroke.optimise import optimise
-from optstroke.problem import OptimiseSettings
-from optstroke.status import Status
-from optstroke.stroke import FourierStroke, sample_times
-from optstroke.theory import (
+from optstroke.optimise.convex import ArmSubproblem, block_ascent
+from optstroke.optimise.eigen import min_power_stroke, velocity_per_power_bound
+from optstroke.optimise.limits import Limits, check_limits, feasible_scale
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.status import Status
+from optstroke.physics.leading_order import (
     correlation_matrix,
     efficiency_coefficient,
     power_coefficient,
@@ -24,6 +24,7 @@ from optstroke.theory import (
     to_vector,
     velocity_coefficient,
 )
+from optstroke.physics.stroke import FourierStroke, sample_times
 
 RATE = 4 / math.pi
 
@@ -114,7 +115,7 @@ def test_min_power_stroke_is_exact_and_blockwise_optimal():
     assert float(velocity_coefficient(sw, stroke)) == pytest.approx(target, rel=1e-10)
     assert float(power_coefficient(sw, stroke)) == pytest.approx(p_min, rel=1e-10)
     # cvxpy: with the other arms fixed, the least-power arm for the same velocity is this arm
-    from optstroke.theory import velocity_form
+    from optstroke.physics.leading_order import velocity_form
 
     qv, qp = velocity_form(sw, 1), power_form(sw, 1)
     x = to_vector(stroke)
@@ -191,7 +192,7 @@ def test_min_power_without_active_limits_is_the_exact_eigen_stroke():
 
 
 def test_min_power_with_active_limits_ipopt_and_cvxpy_agree():
-    from optstroke.convex import block_power_descent
+    from optstroke.optimise.convex import block_power_descent
 
     sw = Swimmer((1.0, 1.5, 0.8, 1.2), (1.0, 1.2, 0.9))
     values = {}
@@ -227,7 +228,7 @@ def test_min_power_unreachable_target_is_infeasible():
 )
 def test_min_power_settings_are_validated(table, fragment):
     from optstroke.errors import ProblemError
-    from optstroke.problem import parse_optimise
+    from optstroke.io.problem import parse_optimise
 
     with pytest.raises(ProblemError, match=fragment.replace(".", r"\.")):
         parse_optimise(table, 3)

@@ -14,10 +14,10 @@ from clihelp import ROOT
 from test_fuzz import run_main
 
 from optstroke import Swimmer
-from optstroke.limits import check_limits
 from optstroke.optimise import FourierNLP, optimise
-from optstroke.problem import OptimiseSettings
-from optstroke.status import Status, from_cvxpy, from_ipopt
+from optstroke.optimise.limits import check_limits
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.status import Status, from_cvxpy, from_ipopt
 
 PROBLEM = """
 [swimmer]
@@ -171,10 +171,10 @@ def test_interrupted_sweep_resumes(tmp_path):
     assert data["resumed_chunks"] == info["done_chunks"]
     assert not (tmp_path / "out.partial").exists()
     # the resumed arrays equal a fresh evaluation at sampled points
-    from optstroke.problem import load_problem
-    from optstroke.stroke import phases_from_differences
-    from optstroke.sweep import grid_axes
-    from optstroke.theory import harmonic_coefficients
+    from optstroke.io.problem import load_problem
+    from optstroke.physics.leading_order import harmonic_coefficients
+    from optstroke.physics.stroke import phases_from_differences
+    from optstroke.studies.sweep import grid_axes
 
     problem = load_problem(path)
     saved = np.load(out / "sweep.npz")
@@ -218,7 +218,7 @@ def test_interrupt_between_solves_keeps_best_point(monkeypatch):
     """A signal that lands in Python code between IPOPT solves still yields an interrupted result."""
     import signal as sig
 
-    from optstroke import optimise as opt_module
+    from optstroke.optimise import multistart as opt_module
 
     original = opt_module.feasible_scale
     calls = {"n": 0}

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 from clihelp import ROOT, run_cli
 
-from optstroke.problem import load_problem
-from optstroke.reproduce import paper_examples, paper_notes
+from optstroke.io.problem import load_problem
+from optstroke.studies.reproduce import paper_examples, paper_notes
 
 
 @pytest.mark.parametrize("path", sorted((ROOT / "problems").glob("*.toml")), ids=lambda p: p.name)

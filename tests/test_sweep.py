@@ -9,12 +9,13 @@ import pytest
 from clihelp import assert_refused, run_cli
 
 from optstroke import harmonic_stroke
+from optstroke.io.problem import problem_from_dict
 from optstroke.optimise import optimise
-from optstroke.problem import OptimiseSettings, problem_from_dict
-from optstroke.stroke import phases_from_differences
-from optstroke.sweep import grid_axes, run_grid, run_sweep
-from optstroke.sweep_report import sweep_problem, write_sweep
-from optstroke.theory import leading_order
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.physics.leading_order import leading_order
+from optstroke.physics.stroke import phases_from_differences
+from optstroke.studies.sweep import grid_axes, run_grid, run_sweep
+from optstroke.studies.sweep_report import sweep_problem, write_sweep
 
 
 def _problem(radii, arms, **sweep):

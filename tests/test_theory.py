@@ -16,8 +16,7 @@ from reference import (
 )
 
 from optstroke import FourierStroke, Swimmer, harmonic_stroke
-from optstroke.stroke import phases_from_differences, sample_times
-from optstroke.theory import (
+from optstroke.physics.leading_order import (
     correlation_matrix,
     efficiency_coefficient,
     from_vector,
@@ -31,6 +30,7 @@ from optstroke.theory import (
     velocity_coefficient_triplet,
     velocity_form,
 )
+from optstroke.physics.stroke import phases_from_differences, sample_times
 
 RTOL = 1e-12
 

@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from optstroke.stroke import FourierStroke, sample_times
-from optstroke.swimmer import Swimmer
-from optstroke.theory import velocity_coefficient
+from optstroke.physics.leading_order import velocity_coefficient
+from optstroke.physics.stroke import FourierStroke, sample_times
+from optstroke.physics.swimmer import Swimmer
 
 
 def pyplot() -> Any:
@@ -97,7 +97,7 @@ def positions_figure(swimmer: Swimmer, stroke: FourierStroke, path: Path, period
     """Sphere positions over a few periods (exact friction model when eps and delta are given)."""
     plt = pyplot()
     if swimmer.has_scales:
-        from optstroke.exact import trajectories
+        from optstroke.physics.finite_amplitude import trajectories
 
         tau, x = trajectories(swimmer, stroke, periods, "friction", 400)
         note = f"friction model, eps = {swimmer.eps:g}, delta = {swimmer.delta:g}"

@@ -16,20 +16,19 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import ProblemError
-from optstroke.stroke import MAX_HARMONICS, FourierStroke, harmonic_stroke
-from optstroke.swimmer import Swimmer
+from optstroke.optimise.settings import MODELS, OBJECTIVES, OptimiseSettings
+from optstroke.physics.stroke import MAX_HARMONICS, FourierStroke, harmonic_stroke
+from optstroke.physics.swimmer import Swimmer
 
-OBJECTIVES = ("velocity", "efficiency", "power")
-MODELS = ("leading", "friction", "oseen", "rpy")
 #: Largest number of points per sweep axis, and of grid points in one sweep (documented limits).
 MAX_RESOLUTION = 4096
 MAX_GRID_POINTS = 50_000_000
 MAX_STARTS = 1000
 
-_TOP_KEYS = ("title", "description", "swimmer", "stroke", "optimise", "sweep")
-_SWIMMER_KEYS = ("radii", "arms", "eps", "delta")
-_STROKE_KEYS = ("phases", "amplitudes", "cos", "sin")
-_OPTIMISE_KEYS = (
+TOP_KEYS = ("title", "description", "swimmer", "stroke", "optimise", "sweep")
+SWIMMER_KEYS = ("radii", "arms", "eps", "delta")
+STROKE_KEYS = ("phases", "amplitudes", "cos", "sin")
+OPTIMISE_KEYS = (
     "objective",
     "harmonics",
     "amplitude",
@@ -47,7 +46,7 @@ _OPTIMISE_KEYS = (
     "ladder",
     "target_velocity",
 )
-_SWEEP_KEYS = ("resolution", "ranges", "amplitudes", "ratio_arm", "ratios", "chunk")
+SWEEP_KEYS = ("resolution", "ranges", "amplitudes", "ratio_arm", "ratios", "chunk")
 
 
 def _unknown_keys(table: dict[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
@@ -129,7 +128,7 @@ def _matrix(key: str, value: Any, rows: int) -> np.ndarray:
 
 def parse_swimmer(table: dict[str, Any]) -> Swimmer:
     """Build a :class:`Swimmer` from the ``[swimmer]`` table."""
-    _unknown_keys(table, _SWIMMER_KEYS, "swimmer")
+    _unknown_keys(table, SWIMMER_KEYS, "swimmer")
     for key in ("radii", "arms"):
         if key not in table:
             raise ProblemError(f"swimmer.{key}", "missing; give a list of positive numbers")
@@ -138,7 +137,7 @@ def parse_swimmer(table: dict[str, Any]) -> Swimmer:
 
 def parse_stroke(table: dict[str, Any], n_arms: int) -> FourierStroke:
     """Build a stroke from the ``[stroke]`` table: harmonic (phases) or Fourier (cos, sin)."""
-    _unknown_keys(table, _STROKE_KEYS, "stroke")
+    _unknown_keys(table, STROKE_KEYS, "stroke")
     harmonic = "phases" in table
     fourier = "cos" in table or "sin" in table
     if harmonic and fourier:
@@ -165,76 +164,9 @@ def parse_stroke(table: dict[str, Any], n_arms: int) -> FourierStroke:
     return FourierStroke(a, b)
 
 
-@dataclass(frozen=True)
-class OptimiseSettings:
-    """Settings of ``[optimise]``, validated once.
-
-    Attributes
-    ----------
-    objective
-        ``"velocity"`` or ``"efficiency"``.
-    harmonics
-        Number of harmonics K.
-    amplitude
-        Bound ``|lt_alpha(tau)| <= amplitude_alpha``; with ``phase_only``, the fixed amplitudes.
-    rate
-        Optional bound ``|d lt_alpha / d tau| <= rate_alpha``.
-    power
-        Optional bound on the power coefficient ``p``.
-    phase_only
-        Optimise only the phases of harmonic strokes of the given amplitudes.
-    starts, seed
-        IPOPT starts per K of the continuation ladder (above the first K, one of them is
-        the warm start from the lower K), and the random seed.
-    collocation
-        Number of collocation points per period (default ``max(16 K, 128)``).
-    model
-        ``"leading"`` (the asymptotic theory) or a finite-amplitude model.
-    max_iter, tolerance
-        IPOPT iteration limit and tolerance.
-    continuation
-        Warm-start K from the optimum at lower K so that the optimum never decreases.
-    samples
-        Quadrature samples for finite-amplitude models.
-    ladder
-        Optional increasing list of K for continuation, ending at ``harmonics``.
-    target_velocity
-        With ``objective = "power"``: the velocity coefficient ``v`` to reach with least power.
-    """
-
-    objective: str = "velocity"
-    harmonics: int = 1
-    amplitude: tuple[float, ...] = (1.0,)
-    rate: tuple[float, ...] | None = None
-    power: float | None = None
-    phase_only: bool = False
-    starts: int = 8
-    seed: int = 0
-    collocation: int | None = None
-    model: str = "leading"
-    max_iter: int = 3000
-    tolerance: float = 1e-9
-    continuation: bool = True
-    samples: int = 64
-    ladder: tuple[int, ...] | None = None
-    target_velocity: float | None = None
-
-    def collocation_points_for(self, harmonics: int) -> int:
-        """Collocation points used at ``harmonics`` harmonics (default ``max(16 K, 128)``)."""
-        return self.collocation or max(16 * harmonics, 128)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain-data form."""
-        out = dict(self.__dict__)
-        out["amplitude"] = list(self.amplitude)
-        out["rate"] = None if self.rate is None else list(self.rate)
-        out["ladder"] = None if self.ladder is None else list(self.ladder)
-        return out
-
-
 def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
     """Validate the ``[optimise]`` table."""
-    _unknown_keys(table, _OPTIMISE_KEYS, "optimise")
+    _unknown_keys(table, OPTIMISE_KEYS, "optimise")
     objective = table.get("objective", "velocity")
     if objective not in OBJECTIVES:
         raise ProblemError("optimise.objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
@@ -334,7 +266,7 @@ class SweepSettings:
 
 def parse_sweep(table: dict[str, Any], n_arms: int) -> SweepSettings:
     """Validate the ``[sweep]`` table."""
-    _unknown_keys(table, _SWEEP_KEYS, "sweep")
+    _unknown_keys(table, SWEEP_KEYS, "sweep")
     axes = n_arms - 1
     res = table.get("resolution", 96)
     if isinstance(res, list):
@@ -420,7 +352,7 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem
     """Validate a problem given as nested dictionaries (the TOML structure)."""
     if not isinstance(raw, dict):
         raise ProblemError("", "a problem must be a table of tables")
-    _unknown_keys(raw, _TOP_KEYS, "")
+    _unknown_keys(raw, TOP_KEYS, "")
     title = raw.get("title", "")
     if not isinstance(title, str):
         raise ProblemError("title", "must be a string")
@@ -437,7 +369,7 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem
     sweep_table = _table(raw, "sweep")
     sweep = None if sweep_table is None else parse_sweep(sweep_table, n_arms)
     if stroke is not None and swimmer.has_scales:
-        from optstroke.exact import check_no_contact
+        from optstroke.physics.finite_amplitude import check_no_contact
 
         check_no_contact(swimmer, stroke)
     return Problem(swimmer, stroke, optimise, sweep, title, source, raw)

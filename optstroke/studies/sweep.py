@@ -21,11 +21,11 @@ from typing import Any
 import numpy as np
 
 from optstroke import interrupt
-from optstroke.output import write_text_atomic
-from optstroke.problem import SweepSettings
-from optstroke.stroke import phases_from_differences
-from optstroke.swimmer import Swimmer
-from optstroke.theory import harmonic_coefficients
+from optstroke.io.output import write_text_atomic
+from optstroke.io.problem import SweepSettings
+from optstroke.physics.leading_order import harmonic_coefficients
+from optstroke.physics.stroke import phases_from_differences
+from optstroke.physics.swimmer import Swimmer
 
 AXIS_NAMES = ("phi", "psi", "chi")
 

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from optstroke.stroke import FourierStroke, sample_times
-from optstroke.swimmer import Swimmer
-from optstroke.theory import power_coefficient
+from optstroke.physics.leading_order import power_coefficient
+from optstroke.physics.stroke import FourierStroke, sample_times
+from optstroke.physics.swimmer import Swimmer
 
 
 @dataclass(frozen=True)

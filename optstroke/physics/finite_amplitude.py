@@ -25,8 +25,8 @@ from typing import Literal
 import numpy as np
 
 from optstroke.errors import ContactError, ProblemError
-from optstroke.stroke import FourierStroke, sample_times
-from optstroke.swimmer import Swimmer
+from optstroke.physics.stroke import FourierStroke, sample_times
+from optstroke.physics.swimmer import Swimmer
 
 Model = Literal["friction", "oseen", "rpy"]
 MODELS: tuple[str, ...] = ("friction", "oseen", "rpy")

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from optstroke.stroke import FourierStroke, sample_times
-from optstroke.swimmer import Swimmer
+from optstroke.physics.stroke import FourierStroke, sample_times
+from optstroke.physics.swimmer import Swimmer
 
 
 def correlation(u_cos: np.ndarray, u_sin: np.ndarray, v_cos: np.ndarray, v_sin: np.ndarray) -> np.ndarray:

@@ -13,12 +13,12 @@ from typing import Any
 
 import numpy as np
 
-from optstroke import __version__
-from optstroke.figures import pyplot
-from optstroke.output import markdown_table, staged_output_dir, to_json, write_text_atomic
-from optstroke.paper import PRINTED_MAXIMA
-from optstroke.problem import Problem
-from optstroke.sweep import SweepResult, run_sweep
+from optstroke.io.figures import pyplot
+from optstroke.io.output import markdown_table, staged_output_dir, to_json, write_text_atomic
+from optstroke.io.problem import Problem
+from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
+from optstroke.studies.sweep import SweepResult, run_sweep
+from optstroke.version import __version__
 
 LABELS = {"velocity": "velocity coefficient v", "efficiency": "efficiency coefficient e"}
 
@@ -209,13 +209,12 @@ def maxima_table(data: dict[str, Any]) -> list[list[str]]:
 
 
 def _explanations(problem: Problem, data: dict[str, Any]) -> dict[str, str]:
-    from optstroke.reproduce import _explain
 
     out = {}
     n = problem.swimmer.n_spheres
     for objective in ("velocity", "efficiency"):
         m, pv = data["maxima"][objective], data["paper"][objective]
-        out[objective] = _explain(
+        out[objective] = explain_difference(
             n, objective, m["value"], m["phase_differences"], pv["value"], tuple(pv["phase_differences"])
         )[1]
     return out

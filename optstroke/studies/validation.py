@@ -12,15 +12,15 @@ from typing import Any
 
 import numpy as np
 
-from optstroke import __version__
-from optstroke.exact import MODELS, mean_velocity_and_power
-from optstroke.figures import pyplot
-from optstroke.optimise import optimise
-from optstroke.output import markdown_table, staged_output_dir, write_summary
-from optstroke.problem import OptimiseSettings
-from optstroke.stroke import FourierStroke
-from optstroke.swimmer import Swimmer
-from optstroke.theory import leading_order
+from optstroke.io.figures import pyplot
+from optstroke.io.output import markdown_table, staged_output_dir, write_summary
+from optstroke.optimise.dispatch import optimise
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.physics.finite_amplitude import MODELS, mean_velocity_and_power
+from optstroke.physics.leading_order import leading_order
+from optstroke.physics.stroke import FourierStroke
+from optstroke.physics.swimmer import Swimmer
+from optstroke.version import __version__
 
 GRID = np.geomspace(1e-3, 0.3, 9)
 
@@ -180,7 +180,7 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
 
 def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
     """Optimise on the models at eps = delta = 0.1, 0.2, 0.3 and compare with the leading-order stroke."""
-    from optstroke.exact_optimise import optimise_exact
+    from optstroke.optimise.finite_amplitude import optimise_exact
 
     t0 = time.perf_counter()
     rows = []

@@ -2,7 +2,7 @@
 the gain of non-harmonic strokes in efficiency; plus notes on where the paper differs.
 
 Every number is recomputed by the engine from the shipped problems; the paper's printed
-values (:mod:`optstroke.paper`) appear only beside them.
+values (:mod:`optstroke.studies.paper`) appear only beside them.
 """
 
 from __future__ import annotations
@@ -15,14 +15,14 @@ from typing import Any
 
 import numpy as np
 
-from optstroke import __version__
-from optstroke.output import markdown_table, staged_output_dir, write_summary
-from optstroke.paper import PRINTED_DIGITS, PRINTED_MAXIMA
-from optstroke.problem import load_problem
-from optstroke.solve import solve_problem
-from optstroke.stroke import harmonic_stroke, phases_from_differences
-from optstroke.swimmer import Swimmer
-from optstroke.theory import correlation_matrix, efficiency_coefficient, velocity_coefficient
+from optstroke.io.output import markdown_table, staged_output_dir, write_summary
+from optstroke.io.problem import load_problem
+from optstroke.physics.leading_order import correlation_matrix, velocity_coefficient
+from optstroke.physics.stroke import harmonic_stroke, phases_from_differences
+from optstroke.physics.swimmer import Swimmer
+from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
+from optstroke.studies.solve import solve_problem
+from optstroke.version import __version__
 
 TWO_OVER_PI = 2 / math.pi
 
@@ -45,7 +45,7 @@ def _run_record(name: str, data: dict[str, Any]) -> dict[str, Any]:
 
 def two_over_pi(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     """K against the correlation ``<lt_1 d lt_2/d tau> = 18 v / 7`` and its ratio to 2/pi."""
-    from optstroke.figures import loop_figure, pyplot
+    from optstroke.io.figures import loop_figure, pyplot
 
     data, result = _run(problems, "two-over-pi.toml")
     strokes = result.extra["rung_strokes"]
@@ -118,33 +118,6 @@ def two_over_pi(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     return summary
 
 
-def _explain(
-    n: int, objective: str, ours: float, phases: list[float], printed: float, printed_phases: tuple[float, ...]
-) -> tuple[bool, str]:
-    swimmer = Swimmer.equal(n)
-    stroke = harmonic_stroke(phases_from_differences(np.array(printed_phases)))
-    f = velocity_coefficient if objective == "velocity" else efficiency_coefficient
-    at_printed = float(f(swimmer, stroke))
-    half = 0.5 * 10 ** -PRINTED_DIGITS[(n, objective)]
-    value_ok = abs(ours - printed) <= half + 1e-12
-    phase_gap = max(abs(a - b) for a, b in zip(phases, printed_phases, strict=True))
-    phase_ok = phase_gap <= 0.01 + 1e-9
-    if value_ok and phase_ok:
-        return True, "agrees to the printed digits"
-    notes = []
-    if not value_ok:
-        notes.append(
-            f"the printed maximum {printed} is not attained: the global maximum is {ours:.4f}, and the paper's own"
-            f" closed form at its printed phases gives {at_printed:.4f}"
-        )
-    if not phase_ok:
-        notes.append(
-            f"the maximiser differs by {phase_gap:.3f} rad; at the printed phases the value is {at_printed:.5f}, "
-            f"only {100 * (ours - at_printed) / ours:.2f} % below the maximum, which is flat there"
-        )
-    return False, "; ".join(notes)
-
-
 def paper_examples(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     """Maximum v and e of harmonic strokes with free phases, N = 3, 4, 5, beside the paper's values."""
     rows, runs, table = [], [], []
@@ -155,7 +128,7 @@ def paper_examples(problems: Path, out: Path, force: bool) -> dict[str, Any]:
             printed, printed_phases = PRINTED_MAXIMA[(n, objective)]
             ours = data["value"]
             phases = data["phase_differences"]
-            agrees, note = _explain(n, objective, ours, phases, printed, printed_phases)
+            agrees, note = explain_difference(n, objective, ours, phases, printed, printed_phases)
             rows.append(
                 {
                     "N": n,
@@ -212,7 +185,7 @@ def paper_examples(problems: Path, out: Path, force: bool) -> dict[str, Any]:
 
 def nonharmonic_efficiency(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     """Efficiency of the best K-harmonic stroke under ``|lt| <= 1`` against the best harmonic stroke."""
-    from optstroke.figures import pyplot
+    from optstroke.io.figures import pyplot
 
     rows, runs, curves = [], [], {}
     for n in (3, 4, 5):
@@ -287,9 +260,9 @@ def nonharmonic_efficiency(problems: Path, out: Path, force: bool) -> dict[str, 
 
 def paper_notes(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     """Where the engine and the paper differ, each shown by a computation made now."""
-    from optstroke.exact import exact
-    from optstroke.stroke import FourierStroke, sample_times
-    from optstroke.theory import leading_order
+    from optstroke.physics.finite_amplitude import exact
+    from optstroke.physics.leading_order import leading_order
+    from optstroke.physics.stroke import FourierStroke, sample_times
 
     notes: dict[str, Any] = {"version": __version__}
     # 1. sign factor of eq. (M-1)
@@ -389,7 +362,7 @@ def paper_sweep(n: int) -> Callable[[Path, Path, bool], dict[str, Any]]:
     """The paper's phase sweep for N spheres (problems/paper-sweep-N{n}.toml)."""
 
     def run(problems: Path, out: Path, force: bool) -> dict[str, Any]:
-        from optstroke.sweep_report import sweep_problem, write_sweep
+        from optstroke.studies.sweep_report import sweep_problem, write_sweep
 
         problem = load_problem(problems / f"paper-sweep-N{n}.toml")
         data, result = sweep_problem(problem)
@@ -413,7 +386,7 @@ REPRODUCTIONS: dict[str, Callable[[Path, Path, bool], dict[str, Any]]] = {
 
 
 def _validation(name: str, out: Path, force: bool) -> dict[str, Any]:
-    from optstroke import validation
+    from optstroke.studies import validation
 
     return getattr(validation, name)(out, force)
 
@@ -426,7 +399,7 @@ def reproduce(names: list[str], problems: Path, results: Path, force: bool) -> d
     if unknown:
         raise ProblemError("reproduce", f"unknown reproduction {unknown[0]!r}; choose from {', '.join(REPRODUCTIONS)}")
     chosen = names or list(REPRODUCTIONS)
-    from optstroke.output import check_output_dir
+    from optstroke.io.output import check_output_dir
 
     for name in chosen:
         check_output_dir(results / name, force)

@@ -10,14 +10,16 @@ from typing import Any
 
 import numpy as np
 
-from optstroke import __version__
-from optstroke.convex import block_ascent, block_power_descent, velocity_per_power_bound
-from optstroke.evaluation import evaluation_block
-from optstroke.optimise import OptimisationResult, optimise
-from optstroke.output import staged_output_dir, to_json, write_text_atomic
-from optstroke.problem import Problem
-from optstroke.stroke import FourierStroke, sample_times
-from optstroke.theory import power_coefficient, velocity_coefficient
+from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
+from optstroke.io.problem import Problem
+from optstroke.optimise.convex import block_ascent, block_power_descent
+from optstroke.optimise.dispatch import optimise
+from optstroke.optimise.eigen import velocity_per_power_bound
+from optstroke.optimise.result import OptimisationResult
+from optstroke.physics.leading_order import power_coefficient, velocity_coefficient
+from optstroke.physics.stroke import FourierStroke, sample_times
+from optstroke.studies.evaluation import evaluation_block
+from optstroke.version import __version__
 
 
 def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]:
@@ -133,7 +135,7 @@ def stroke_csv(stroke: FourierStroke, points: int = 720) -> str:
 
 def write_solution(problem: Problem, data: dict[str, Any], result: OptimisationResult, out: Path, force: bool) -> None:
     """Write result.json, stroke.csv and the figures into ``out``, atomically."""
-    from optstroke.figures import arms_figure, loop_figure, positions_figure
+    from optstroke.io.figures import arms_figure, loop_figure, positions_figure
 
     with staged_output_dir(out, force) as stage:
         write_text_atomic(stage / "stroke.csv", stroke_csv(result.stroke))

@@ -1,12 +1,9 @@
-"""Convex subproblems with cvxpy, and the exact generalised-eigenvalue bound with scipy.
+"""Convex subproblems with cvxpy: block-coordinate methods, a second solver independent of IPOPT.
 
-* With every arm but one fixed, ``v`` is affine in the free arm's coefficients (the
-  coupling matrix has a zero diagonal). Maximising it is an LP under amplitude and rate
-  limits, or an SOCP with a power budget. Cycling over the arms is a block-coordinate
-  ascent, a second solver independent of IPOPT.
-* The minimum-power stroke for a target velocity, and the exact optimum of ``v / p``
-  (a generalised eigenvalue problem; it lies in the first harmonic because ``v`` scales
-  like k and ``p`` like k^2), which bounds ``v / p`` for every stroke.
+With every arm but one fixed, ``v`` is affine in the free arm's coefficients (the coupling
+matrix W has a zero diagonal; physics notes, "Structure"). Maximising it is an LP under
+amplitude and rate limits, or an SOCP with a power budget; cycling over the arms is a
+block-coordinate ascent. The same blocks give a block descent for least power.
 """
 
 from __future__ import annotations
@@ -15,47 +12,12 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
-from optstroke.limits import Limits, arm_matrices
-from optstroke.status import Status, from_cvxpy
-from optstroke.stroke import FourierStroke
-from optstroke.swimmer import Swimmer
-from optstroke.theory import from_vector, power_form, to_vector, velocity_form
-
-
-@dataclass(frozen=True)
-class EigenBound:
-    """Exact maximum of ``v / p`` over all strokes, and the stroke that attains it.
-
-    Attributes
-    ----------
-    velocity_per_power
-        ``lambda_max``: ``v <= lambda_max p`` for every stroke of any K.
-    stroke
-        First-harmonic stroke with ``p = 1`` and ``v = lambda_max``.
-    """
-
-    velocity_per_power: float
-    stroke: FourierStroke
-
-
-def velocity_per_power_bound(swimmer: Swimmer) -> EigenBound:
-    """Largest generalised eigenvalue of ``(Q_v, Q_p)`` at K = 1 (scipy ``eigh``)."""
-    qv, qp = velocity_form(swimmer, 1), power_form(swimmer, 1)
-    values, vectors = scipy.linalg.eigh(qv, qp)
-    x = vectors[:, -1]
-    x = x / np.sqrt(x @ qp @ x)
-    return EigenBound(float(values[-1]), from_vector(x, swimmer.n_arms))
-
-
-def min_power_stroke(swimmer: Swimmer, target_velocity: float) -> tuple[FourierStroke, float]:
-    """Stroke of least power with ``v = target_velocity`` (no other limits): exact, ``p = v / lambda_max``."""
-    bound = velocity_per_power_bound(swimmer)
-    stroke = bound.stroke.scaled(np.sqrt(abs(target_velocity) / bound.velocity_per_power))
-    if target_velocity < 0:
-        stroke = FourierStroke(stroke.cos, -stroke.sin)
-    return stroke, abs(target_velocity) / bound.velocity_per_power
+from optstroke.optimise.limits import Limits, arm_matrices
+from optstroke.optimise.status import Status, from_cvxpy
+from optstroke.physics.leading_order import from_vector, power_form, to_vector, velocity_form
+from optstroke.physics.stroke import FourierStroke
+from optstroke.physics.swimmer import Swimmer
 
 
 class ArmSubproblem:

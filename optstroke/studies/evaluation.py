@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from optstroke import __version__
-from optstroke.exact import MODELS, exact
-from optstroke.problem import Problem
-from optstroke.stroke import FourierStroke
-from optstroke.swimmer import Swimmer
-from optstroke.theory import leading_order
+from optstroke.io.problem import Problem
+from optstroke.physics.finite_amplitude import MODELS, exact
+from optstroke.physics.leading_order import leading_order
+from optstroke.physics.stroke import FourierStroke
+from optstroke.physics.swimmer import Swimmer
+from optstroke.version import __version__
 
 
 def evaluation_block(swimmer: Swimmer, stroke: FourierStroke, samples: int = 1024) -> dict[str, Any]:

@@ -1,6 +1,6 @@
 """Shipped problems: listing, and small factory functions shared by tests, examples and reproductions.
 
-Each factory returns a validated :class:`~optstroke.problem.Problem`, the same object
+Each factory returns a validated :class:`~optstroke.io.problem.Problem`, the same object
 ``load_problem`` builds from a TOML file; the files in ``problems/`` are the same problems
 written out for the CLI.
 """
@@ -11,7 +11,7 @@ import math
 from pathlib import Path
 
 from optstroke.errors import ProblemError
-from optstroke.problem import Problem, load_problem, problem_from_dict
+from optstroke.io.problem import Problem, load_problem, problem_from_dict
 
 RATE_FOR_SQUARE = 4 / math.pi  # amplitude 1: the square loop run once at uniform speed
 

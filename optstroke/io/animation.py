@@ -11,11 +11,11 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import OutputExistsError, ProblemError
-from optstroke.figures import leading_order_positions, pyplot
-from optstroke.output import FILE_MODE
-from optstroke.problem import parse_stroke, parse_swimmer
-from optstroke.stroke import FourierStroke
-from optstroke.swimmer import Swimmer
+from optstroke.io.figures import leading_order_positions, pyplot
+from optstroke.io.output import FILE_MODE
+from optstroke.io.problem import parse_stroke, parse_swimmer
+from optstroke.physics.stroke import FourierStroke
+from optstroke.physics.swimmer import Swimmer
 
 
 def load_result(path: Path) -> tuple[Swimmer, FourierStroke, dict[str, Any]]:
@@ -40,7 +40,7 @@ def positions(
 ) -> tuple[np.ndarray, np.ndarray, str]:
     """Times, sphere positions (N, frames) and a note on the model used."""
     if swimmer.has_scales:
-        from optstroke.exact import trajectories
+        from optstroke.physics.finite_amplitude import trajectories
 
         tau, x = trajectories(swimmer, stroke, periods, "rpy", frames)
         return tau, x, f"RPY model, eps = {swimmer.eps:g}, delta = {swimmer.delta:g}"

@@ -2,7 +2,7 @@
 
 The mean velocity and power are quadratures over ``samples`` equally spaced times of one
 period; at each time the rigid velocity follows from force balance (translation
-invariance), exactly as in :mod:`optstroke.exact`. CasADi builds the per-time map once in
+invariance), exactly as in :mod:`optstroke.physics.finite_amplitude`. CasADi builds the per-time map once in
 SX and maps it over the samples; IPOPT starts from the leading-order optimum (and from
 random points), under the same amplitude, rate and no-contact limits.
 
@@ -19,23 +19,16 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import ProblemError
-from optstroke.exact import exact
-from optstroke.limits import Limits, check_limits, feasible_scale, linear_constraints, time_matrices
-from optstroke.optimise import (
-    FINE_FACTOR,
-    OptimisationResult,
-    _ipopt_options,
-    _orient,
-    optimise,
-    run_ipopt,
-    run_starts,
-    scaled_assess,
-)
-from optstroke.problem import OptimiseSettings
-from optstroke.status import Status, best
-from optstroke.stroke import FourierStroke, sample_times
-from optstroke.swimmer import Swimmer
-from optstroke.theory import from_vector, to_vector
+from optstroke.optimise.fourier import optimise_fourier
+from optstroke.optimise.limits import Limits, check_limits, feasible_scale, linear_constraints, time_matrices
+from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts, scaled_assess
+from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, orient_forward
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.status import Status, best
+from optstroke.physics.finite_amplitude import exact
+from optstroke.physics.leading_order import from_vector, to_vector
+from optstroke.physics.stroke import FourierStroke, sample_times
+from optstroke.physics.swimmer import Swimmer
 
 
 def _sample_function(swimmer: Swimmer, model: str) -> Any:
@@ -113,12 +106,12 @@ class ExactNLP:
             g.append(p_mean / eps**2)
             self.lbg = np.append(self.lbg, -np.inf)
             self.ubg = np.append(self.ubg, limits.power)
-        opts = _ipopt_options(settings, False)
+        opts = ipopt_options(settings, False)
         self.solver = ca.nlpsol("exact", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, opts)
         self.build_seconds = time.perf_counter() - t0
 
     def value(self, xvec: np.ndarray, samples: int = 1024) -> float:
-        """The model coefficient of a coefficient vector, by the numpy quadrature of :mod:`optstroke.exact`."""
+        """The model coefficient of a coefficient vector (numpy quadrature of the physics layer)."""
         stroke = from_vector(xvec, self.swimmer.n_arms)
         return model_coefficient(self.swimmer, stroke, self.settings.model, self.settings.objective, samples)
 
@@ -148,7 +141,7 @@ def optimise_exact(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisation
     if settings.objective == "power":
         raise ProblemError("optimise.objective", "'power' is available at leading order only; use model = 'leading'")
     leading_settings = replace(settings, model="leading")
-    leading = optimise(swimmer, leading_settings)
+    leading = optimise_fourier(swimmer, leading_settings)
     limits = leading.limits
     nlp = ExactNLP(swimmer, settings, limits)
     rng = np.random.default_rng(settings.seed + 1)
@@ -166,7 +159,7 @@ def optimise_exact(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisation
     best_x, best_value = to_vector(leading.stroke), nlp.value(to_vector(leading.stroke))
     if run.best_x is not None and run.best_value > best_value:
         best_x, best_value = run.best_x, run.best_value
-    stroke = _orient(from_vector(best_x, swimmer.n_arms), swimmer)
+    stroke = orient_forward(from_vector(best_x, swimmer.n_arms), swimmer)
     if settings.objective == "velocity" and model_coefficient(swimmer, stroke, settings.model, "velocity") < 0:
         stroke = FourierStroke(stroke.cos, -stroke.sin)
     check = check_limits(swimmer, stroke, limits, FINE_FACTOR * nlp.points).to_dict()

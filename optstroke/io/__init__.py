@@ -1,0 +1,1 @@
+"""Input and output: problem files, atomic result folders, figures and animations."""

@@ -1,0 +1,36 @@
+"""Choose the formulation for a problem: the one entry point above the formulations.
+
+Leading order: Fourier (velocity or efficiency), phase-only, or least power; otherwise a
+finite-amplitude model. Nothing below this module imports it.
+"""
+
+from __future__ import annotations
+
+from optstroke.optimise.finite_amplitude import optimise_exact
+from optstroke.optimise.fourier import optimise_fourier
+from optstroke.optimise.least_power import optimise_min_power
+from optstroke.optimise.phase_only import optimise_phases
+from optstroke.optimise.result import OptimisationResult
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.physics.swimmer import Swimmer
+
+
+def optimise(swimmer: Swimmer, settings: OptimiseSettings, ladder: list[int] | None = None) -> OptimisationResult:
+    """Best stroke of the problem: leading order (Fourier, phase-only, least power) or a finite-amplitude model.
+
+    Parameters
+    ----------
+    swimmer
+        The swimmer.
+    settings
+        Objective, limits and solver settings.
+    ladder
+        Optional continuation ladder in K (Fourier strokes at leading order).
+    """
+    if settings.model != "leading":
+        return optimise_exact(swimmer, settings)
+    if settings.objective == "power":
+        return optimise_min_power(swimmer, settings)
+    if settings.phase_only:
+        return optimise_phases(swimmer, settings)
+    return optimise_fourier(swimmer, settings, ladder)

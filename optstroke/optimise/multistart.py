@@ -1,0 +1,156 @@
+"""IPOPT plumbing and the multistart loop shared by every formulation.
+
+``run_ipopt`` maps a CasADi ``nlpsol`` call onto a named status; ``run_starts`` solves from
+every start, keeps the best, and stops quietly on SIGINT/SIGTERM.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from optstroke import interrupt
+from optstroke.optimise.limits import Limits, feasible_scale
+from optstroke.optimise.result import FINE_FACTOR, StartRecord
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.status import Status, best, from_ipopt
+from optstroke.physics.leading_order import from_vector
+from optstroke.physics.swimmer import Swimmer
+
+
+def ipopt_options(settings: OptimiseSettings, constant: bool) -> dict[str, Any]:
+    """IPOPT options of the settings; ``constant`` declares a constant Hessian and Jacobians."""
+    opts: dict[str, Any] = {
+        "ipopt.print_level": 0,
+        "ipopt.sb": "yes",
+        "print_time": 0,
+        "record_time": True,
+        "ipopt.tol": settings.tolerance,
+        "ipopt.max_iter": settings.max_iter,
+        "ipopt.linear_solver": "mumps",
+    }
+    if constant:
+        opts.update({"ipopt.hessian_constant": "yes", "ipopt.jac_c_constant": "yes", "ipopt.jac_d_constant": "yes"})
+    return opts
+
+
+def run_ipopt(solver: Any, x0: np.ndarray, bounds: dict[str, Any]) -> tuple[np.ndarray, Status, str, int, float]:
+    """Call a CasADi ``nlpsol`` once; a CasADi exception becomes ``solver_error`` at the start point.
+
+    Returns the point, status, IPOPT return status, iterations and wall seconds.
+    """
+    t0 = time.perf_counter()
+    try:
+        sol = solver(x0=x0, **bounds)
+    except RuntimeError as exc:
+        return np.asarray(x0, float), Status.SOLVER_ERROR, f"exception: {exc}".splitlines()[0], 0, 0.0
+    seconds = time.perf_counter() - t0
+    stats = solver.stats()
+    ret = str(stats.get("return_status", "unknown"))
+    return np.array(sol["x"]).ravel(), from_ipopt(ret), ret, int(stats.get("iter_count", 0)), seconds
+
+
+@dataclass
+class StartsOutcome:
+    """What a multistart produced: every start's record, the best usable point and the best of all."""
+
+    records: list[StartRecord] = field(default_factory=list)
+    statuses: list[Status] = field(default_factory=list)
+    best_x: np.ndarray | None = None  # best point of a converged (or iteration-limited) start
+    best_value: float = -np.inf
+    best_raw: np.ndarray | None = None  # the solver's point behind best_x, before assessment
+    fallback_x: np.ndarray | None = None  # best point of any start, failed ones too
+    fallback_value: float = -np.inf
+    seconds: float = 0.0
+    iterations: int = 0
+    interrupted: bool = False
+
+    @property
+    def status(self) -> Status:
+        """The combined status: interrupted, or the best start's."""
+        return Status.INTERRUPTED if self.interrupted else best(self.statuses)
+
+
+Assess = Callable[[str, np.ndarray, np.ndarray], tuple[np.ndarray, float, float | None, float]]
+
+
+def scaled_assess(
+    swimmer: Swimmer, limits: Limits, points: int, value: Callable[[np.ndarray], float], keep_warm: bool = False
+) -> Assess:
+    """Assessor for :func:`run_starts`: scale each point down until the limits hold on the fine grid, then score it.
+
+    With ``keep_warm``, a warm start that the solve made worse is kept as it was, so the
+    optimum never decreases along the continuation ladder.
+    """
+
+    def assess(kind: str, x0: np.ndarray, x_raw: np.ndarray) -> tuple[np.ndarray, float, float | None, float]:
+        scale = feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, FINE_FACTOR * points)
+        scored = value(x_raw * scale)
+        if keep_warm and kind == "warm" and scored < value(x0):
+            return x0, value(x0), value(x_raw), 1.0
+        return x_raw * scale, scored, value(x_raw), scale
+
+    return assess
+
+
+def run_starts(
+    starts: list[tuple[str, np.ndarray]],
+    solve: Callable[[np.ndarray], tuple[np.ndarray, Status, str, int, float]],
+    assess: Assess,
+    harmonics: int,
+    sense: float = 1.0,
+    usable: Callable[[Status], bool] = lambda s: s.success or s == Status.NOT_CONVERGED,
+) -> StartsOutcome:
+    """Solve from every start and keep the best, stopping quietly on SIGINT/SIGTERM.
+
+    Parameters
+    ----------
+    starts
+        ``(kind, x0)`` pairs.
+    solve
+        One solve from ``x0``: point, status, solver status, iterations, seconds.
+    assess
+        ``(kind, x0, x) -> (reported point, value, collocation value, scale)``; a point that is
+        not finite is replaced by its start before assessment.
+    harmonics
+        K, for the records.
+    sense
+        +1 to maximise the value, -1 to minimise it.
+    usable
+        Which statuses may provide the best point.
+    """
+    out = StartsOutcome()
+    if sense < 0:
+        out.best_value = out.fallback_value = np.inf
+    with interrupt.stoppable():
+        for index, (kind, x0) in enumerate(starts):
+            x_raw, status, ret, iters, secs = solve(x0)
+            if interrupt.requested():
+                status = Status.INTERRUPTED
+            out.seconds += secs
+            out.iterations += iters
+            if not np.all(np.isfinite(x_raw)):
+                x_raw = x0  # a failed solve may return garbage: keep the (feasible) start
+            x, value, raw_value, scale = assess(kind, x0, x_raw)
+            out.records.append(StartRecord(harmonics, index, kind, status, ret, value, iters, secs, raw_value, scale))
+            out.statuses.append(status)
+            if sense * value > sense * out.fallback_value:
+                out.fallback_x, out.fallback_value = x, value
+            if usable(status) and sense * value > sense * out.best_value:
+                out.best_x, out.best_value, out.best_raw = x, value, x_raw
+            if status == Status.INTERRUPTED:
+                break
+    out.interrupted = out.interrupted or interrupt.requested()
+    return out
+
+
+def default_ladder(harmonics: int) -> list[int]:
+    """Continuation ladder ending at K: K, (K-1)//2, ... down to 1, in increasing order."""
+    ladder = [harmonics]
+    while ladder[-1] > 1:
+        ladder.append(max(1, (ladder[-1] - 1) // 2))
+    return sorted(set(ladder))

@@ -1,0 +1,78 @@
+"""What an optimiser returns: the best stroke, every start's record, and the limit check.
+
+Shared by every formulation; ``orient_forward`` applies the time-reversal symmetry of the
+physics notes (``b -> -b`` flips the sign of ``v`` and leaves ``e`` unchanged).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from optstroke.optimise.limits import Limits
+from optstroke.optimise.status import Status
+from optstroke.physics.leading_order import velocity_coefficient
+from optstroke.physics.stroke import FourierStroke
+from optstroke.physics.swimmer import Swimmer
+
+FINE_FACTOR = 10
+"""The limits are checked on a grid this many times finer than the collocation grid."""
+
+
+@dataclass
+class StartRecord:
+    """Outcome of one IPOPT start."""
+
+    harmonics: int
+    start: int
+    kind: str
+    status: Status
+    return_status: str
+    value: float
+    iterations: int
+    seconds: float
+    collocation_value: float | None = None
+    feasibility_scale: float = 1.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form."""
+        out = dict(self.__dict__)
+        out["status"] = str(self.status)
+        return out
+
+
+@dataclass
+class OptimisationResult:
+    """The best stroke found, with every start's outcome and the limit check."""
+
+    objective: str
+    value: float
+    status: Status
+    stroke: FourierStroke
+    limits: Limits
+    starts: list[StartRecord]
+    ladder: list[dict[str, Any]]
+    check: dict[str, Any]
+    seconds: float
+    build_seconds: float
+    iterations: int
+    phase_differences: list[float] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def solver_block(self) -> dict[str, Any]:
+        """The ``solver`` block of result.json."""
+        return {
+            "name": "ipopt (casadi)",
+            "seconds": self.seconds,
+            "build_seconds": self.build_seconds,
+            "iterations": self.iterations,
+            "starts": [s.to_dict() for s in self.starts],
+            "ladder": self.ladder,
+        }
+
+
+def orient_forward(stroke: FourierStroke, swimmer: Swimmer) -> FourierStroke:
+    """Time-reverse a stroke (``b -> -b``) if its velocity is negative; efficiency is unchanged."""
+    if velocity_coefficient(swimmer, stroke) < 0:
+        return FourierStroke(stroke.cos, -stroke.sin)
+    return stroke

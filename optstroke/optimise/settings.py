@@ -1,0 +1,105 @@
+"""Settings of an optimisation, validated once, and the well-posedness rule.
+
+``check_well_posed`` applies the physics notes' pitfall: amplitude bounds alone do not
+bound the velocity of strokes with more than one harmonic.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from optstroke.errors import IllPosedError
+
+OBJECTIVES = ("velocity", "efficiency", "power")
+MODELS = ("leading", "friction", "oseen", "rpy")
+
+
+@dataclass(frozen=True)
+class OptimiseSettings:
+    """Settings of ``[optimise]``, validated once.
+
+    Attributes
+    ----------
+    objective
+        ``"velocity"`` or ``"efficiency"``.
+    harmonics
+        Number of harmonics K.
+    amplitude
+        Bound ``|lt_alpha(tau)| <= amplitude_alpha``; with ``phase_only``, the fixed amplitudes.
+    rate
+        Optional bound ``|d lt_alpha / d tau| <= rate_alpha``.
+    power
+        Optional bound on the power coefficient ``p``.
+    phase_only
+        Optimise only the phases of harmonic strokes of the given amplitudes.
+    starts, seed
+        IPOPT starts per K of the continuation ladder (above the first K, one of them is
+        the warm start from the lower K), and the random seed.
+    collocation
+        Number of collocation points per period (default ``max(16 K, 128)``).
+    model
+        ``"leading"`` (the asymptotic theory) or a finite-amplitude model.
+    max_iter, tolerance
+        IPOPT iteration limit and tolerance.
+    continuation
+        Warm-start K from the optimum at lower K so that the optimum never decreases.
+    samples
+        Quadrature samples for finite-amplitude models.
+    ladder
+        Optional increasing list of K for continuation, ending at ``harmonics``.
+    target_velocity
+        With ``objective = "power"``: the velocity coefficient ``v`` to reach with least power.
+    """
+
+    objective: str = "velocity"
+    harmonics: int = 1
+    amplitude: tuple[float, ...] = (1.0,)
+    rate: tuple[float, ...] | None = None
+    power: float | None = None
+    phase_only: bool = False
+    starts: int = 8
+    seed: int = 0
+    collocation: int | None = None
+    model: str = "leading"
+    max_iter: int = 3000
+    tolerance: float = 1e-9
+    continuation: bool = True
+    samples: int = 64
+    ladder: tuple[int, ...] | None = None
+    target_velocity: float | None = None
+
+    def collocation_points_for(self, harmonics: int) -> int:
+        """Collocation points used at ``harmonics`` harmonics (default ``max(16 K, 128)``)."""
+        return self.collocation or max(16 * harmonics, 128)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-data form."""
+        out = dict(self.__dict__)
+        out["amplitude"] = list(self.amplitude)
+        out["rate"] = None if self.rate is None else list(self.rate)
+        out["ladder"] = None if self.ladder is None else list(self.ladder)
+        return out
+
+
+def check_well_posed(settings: OptimiseSettings) -> None:
+    """Refuse problems whose optimum is not finite (physics notes, "Pitfall").
+
+    Raises
+    ------
+    IllPosedError
+        For a velocity objective under amplitude bounds alone with more than one harmonic.
+    """
+    if (
+        settings.objective == "velocity"
+        and not settings.phase_only
+        and settings.harmonics > 1
+        and settings.rate is None
+        and settings.power is None
+    ):
+        raise IllPosedError(
+            "optimise",
+            "the velocity under amplitude bounds alone grows without limit as harmonics grow (a stroke can run"
+            " its loop K times per period); add optimise.rate (an actuator speed limit, e.g. 4*amplitude/pi)"
+            " or optimise.power (a power budget), or set harmonics = 1",
+        )

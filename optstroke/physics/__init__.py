@@ -1,0 +1,1 @@
+"""The physics: the swimmer, its strokes, the leading-order theory and the finite-amplitude models."""

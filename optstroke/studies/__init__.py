@@ -1,0 +1,1 @@
+"""Studies built on the optimisers: evaluation, solve, phase sweeps, validation, reproductions."""
