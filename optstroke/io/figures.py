@@ -117,3 +117,50 @@ def positions_figure(swimmer: Swimmer, stroke: FourierStroke, path: Path, period
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def design_figure(swimmers: list[tuple[str, Swimmer]], path: Path, title: str, note: str = "") -> None:
+    """Swimmers drawn to scale at rest, one row each: spheres of radius ``(2 delta / 3) R_i`` at the mean positions.
+
+    Lengths are in units of the mean arm L. Without ``delta`` the spheres are drawn at
+    ``delta = 0.3`` (the leading order holds for any small delta; the figure says so).
+    """
+    plt = pyplot()
+    from matplotlib.patches import Circle
+
+    fig, ax = plt.subplots(figsize=(8, 1.2 + 1.2 * len(swimmers)))
+    given = all(sw.delta is not None for _, sw in swimmers)
+    ys, labels, width = [], [], 0.0
+    for row, (label, swimmer) in enumerate(swimmers):
+        delta = swimmer.delta if swimmer.delta is not None else 0.3
+        y = -1.3 * row
+        x = np.concatenate([[0.0], np.cumsum(swimmer.arm_array)])
+        width = max(width, float(x[-1]))
+        a = (2.0 * delta / 3.0) * swimmer.radius_array
+        ax.plot([x[0], x[-1]], [y, y], color="0.4", lw=1.5, zorder=1)
+        for i, (xi, ai) in enumerate(zip(x, a, strict=True)):
+            ax.add_patch(Circle((xi, y), ai, color=f"C{row}", alpha=0.8, zorder=2))
+            ax.text(xi, y - max(a) - 0.08, f"{swimmer.radii[i]:.3g}", ha="center", va="top", fontsize=7)
+        for alpha in range(swimmer.n_arms):
+            ax.text(
+                (x[alpha] + x[alpha + 1]) / 2,
+                y + max(a) + 0.06,
+                f"{swimmer.arms[alpha]:.3g}",
+                ha="center",
+                va="bottom",
+                fontsize=7,
+                color="0.3",
+            )
+        ys.append(y)
+        labels.append(label)
+    ax.set_aspect("equal")
+    ax.set_xlim(-0.6, width + 0.6)
+    ax.set_ylim(-1.3 * (len(swimmers) - 1) - 0.75, 0.75)
+    ax.set_yticks(ys, labels, fontsize=8)
+    ax.set_xlabel("position at rest (units of the mean arm L); numbers: R_i below, L_alpha above", fontsize=8)
+    ax.set_title(title, fontsize=9)
+    scale = "sphere radii (2 delta/3) R_i" + ("" if given else " drawn at delta = 0.3 (delta not given)")
+    fig.text(0.01, 0.01, f"{scale}. {note}", fontsize=7, ha="left", va="bottom")
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

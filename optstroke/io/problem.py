@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import ProblemError
+from optstroke.optimise.design_settings import SIZES, TOTAL_LENGTHS, DesignSettings, check_design
 from optstroke.optimise.settings import MODELS, OBJECTIVES, OptimiseSettings
 from optstroke.physics.stroke import MAX_HARMONICS, FourierStroke, harmonic_stroke
 from optstroke.physics.swimmer import Swimmer
@@ -25,7 +26,7 @@ MAX_RESOLUTION = 4096
 MAX_GRID_POINTS = 50_000_000
 MAX_STARTS = 1000
 
-TOP_KEYS = ("title", "description", "swimmer", "stroke", "optimise", "sweep")
+TOP_KEYS = ("title", "description", "swimmer", "stroke", "optimise", "sweep", "design")
 SWIMMER_KEYS = ("radii", "arms", "eps", "delta")
 STROKE_KEYS = ("phases", "amplitudes", "cos", "sin")
 OPTIMISE_KEYS = (
@@ -47,6 +48,7 @@ OPTIMISE_KEYS = (
     "target_velocity",
 )
 SWEEP_KEYS = ("resolution", "ranges", "amplitudes", "ratio_arm", "ratios", "chunk")
+DESIGN_KEYS = ("radii", "arms", "total_length", "size", "starts")
 
 
 def _unknown_keys(table: dict[str, Any], allowed: tuple[str, ...], prefix: str) -> None:
@@ -303,6 +305,78 @@ def parse_sweep(table: dict[str, Any], n_arms: int) -> SweepSettings:
     return SweepSettings(resolution, tuple(ranges), amplitudes, ratio_arm, ratios, chunk)
 
 
+def _bounds(key: str, value: Any, count: int, kind: str) -> tuple[tuple[float, float], ...]:
+    """One entry per sphere (or arm): a fixed positive number, or ``[low, high]``."""
+    if not isinstance(value, list) or len(value) != count:
+        raise ProblemError(key, f"needs {count} entries (one per {kind}), each a number (fixed) or [low, high]")
+    out = []
+    for i, entry in enumerate(value):
+        name = f"{key}[{i}]"
+        if isinstance(entry, list):
+            if len(entry) != 2:
+                raise ProblemError(name, "must be a number (fixed) or a pair [low, high]")
+            for j, x in enumerate(entry):
+                if isinstance(x, bool) or not isinstance(x, (int, float)) or math.isnan(x):
+                    raise ProblemError(f"{name}[{j}]", f"must be a number, got {x!r}")
+            lo, hi = float(entry[0]), float(entry[1])
+            if kind == "sphere" and not (0 < lo and math.isfinite(hi)):
+                raise ProblemError(name, f"needs 0 < low and a finite high, got [{lo}, {hi}]")
+            if kind == "arm" and not (0 <= lo and math.isfinite(lo)):
+                raise ProblemError(name, f"needs a finite low >= 0 (0 means no lower bound), got [{lo}, {hi}]")
+            if not lo < hi:
+                raise ProblemError(name, f"needs low < high, got [{lo}, {hi}]; give a single number to fix it")
+            out.append((lo, hi))
+        else:
+            x = _number(name, entry, positive=True)
+            out.append((x, x))
+    return tuple(out)
+
+
+def parse_design(table: dict[str, Any], swimmer: Swimmer) -> DesignSettings:
+    """Validate the ``[design]`` table: which radii and arms are free, and the size normalisation.
+
+    A missing ``radii`` (or ``arms``) keeps every radius (arm) fixed at its ``[swimmer]`` value.
+    """
+    _unknown_keys(table, DESIGN_KEYS, "design")
+    n, na = swimmer.n_spheres, swimmer.n_arms
+    if "radii" in table:
+        radii = _bounds("design.radii", table["radii"], n, "sphere")
+    else:
+        radii = tuple((r, r) for r in swimmer.radii)
+    arms = _bounds("design.arms", table["arms"], na, "arm") if "arms" in table else tuple((a, a) for a in swimmer.arms)
+    size = table.get("size", "mean_radius")
+    if size not in SIZES:
+        raise ProblemError("design.size", f"must be one of {', '.join(SIZES)}, got {size!r}")
+    total = table.get("total_length", "fixed")
+    if total not in TOTAL_LENGTHS:
+        raise ProblemError("design.total_length", f"must be one of {', '.join(TOTAL_LENGTHS)}, got {total!r}")
+    starts = _integer("design.starts", table.get("starts", 4), 1, MAX_STARTS)
+    design = DesignSettings(radii, arms, total, size, starts)
+    if not (design.free_radii.any() or design.free_arms.any()):
+        raise ProblemError("design", "frees no radius and no arm; give design.radii or design.arms as [low, high]")
+    if design.size_constrained:
+        power = 3 if size == "volume" else 1
+        low = sum(lo**power for lo, _ in radii)
+        high = sum(hi**power for _, hi in radii)
+        what = "sum R_i^3" if size == "volume" else "sum R_i"
+        if not low <= n <= high:
+            raise ProblemError(
+                "design.radii",
+                f"bounds give {what} in [{low:g}, {high:g}], which misses N = {n} (design.size = {size!r});"
+                " widen the bounds or set design.size = 'none'",
+            )
+    if design.length_constrained:
+        low = sum(lo for lo, _ in arms)
+        high = sum(hi for _, hi in arms)
+        if not low <= na <= high:
+            raise ProblemError(
+                "design.arms",
+                f"bounds give sum L in [{low:g}, {high:g}], which misses N - 1 = {na} (total_length = 'fixed');"
+                " widen the bounds or set design.total_length = 'free'",
+            )
+    return design
+
+
 @dataclass(frozen=True)
 class Problem:
     """A validated problem file.
@@ -315,6 +389,8 @@ class Problem:
         The given stroke, if any (used by ``evaluate``).
     optimise, sweep
         Settings of ``solve`` and ``sweep``, if present.
+    design
+        Settings of ``[design]`` (geometry co-design with ``solve``), if present.
     source
         Path of the file, if read from one.
     raw
@@ -328,6 +404,7 @@ class Problem:
     title: str = ""
     source: str | None = None
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
+    design: DesignSettings | None = None
 
     def require_stroke(self) -> FourierStroke:
         """The stroke, or a ProblemError that says how to add one."""
@@ -372,7 +449,14 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem
         from optstroke.physics.finite_amplitude import check_no_contact
 
         check_no_contact(swimmer, stroke)
-    return Problem(swimmer, stroke, optimise, sweep, title, source, raw)
+    design_table = _table(raw, "design")
+    design = None
+    if design_table is not None:
+        if optimise is None:
+            raise ProblemError("design", "co-design needs an [optimise] table with the objective and limits; add one")
+        design = parse_design(design_table, swimmer)
+        check_design(swimmer, optimise, design)
+    return Problem(swimmer, stroke, optimise, sweep, title, source, raw, design)
 
 
 def load_problem(path: str | Path) -> Problem:

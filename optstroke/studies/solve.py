@@ -18,6 +18,7 @@ from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.optimise.result import OptimisationResult
 from optstroke.physics.leading_order import power_coefficient, velocity_coefficient
 from optstroke.physics.stroke import FourierStroke, sample_times
+from optstroke.physics.swimmer import Swimmer
 from optstroke.studies.evaluation import evaluation_block
 from optstroke.version import __version__
 
@@ -81,7 +82,16 @@ def solve_problem(
     if model is not None:
         settings = replace(settings, model=model)
     t0 = time.perf_counter()
-    result = optimise(problem.swimmer, settings)
+    design = None
+    if problem.design is not None:
+        from optstroke.optimise.design import optimise_design
+
+        design = optimise_design(problem.swimmer, settings, problem.design)
+        result = design.result
+        result.extra["design_swimmer"] = design.swimmer
+        problem = replace(problem, swimmer=design.swimmer)  # the optimal geometry, for the blocks below
+    else:
+        result = optimise(problem.swimmer, settings)
     data: dict[str, Any] = {
         "version": __version__,
         "problem": {"path": problem.source, "title": problem.title, "as_given": problem.raw},
@@ -114,6 +124,8 @@ def solve_problem(
         )
         data["leading_order_comparison"] = result.extra["leading_order"]
         data["quadrature_check"] = result.extra["quadrature_check"]
+    if design is not None:
+        data["design"] = design.to_dict()
     if cross_check:
         data["cross_checks"] = cross_checks(problem, result)
     data["seconds_total"] = time.perf_counter() - t0
@@ -135,15 +147,39 @@ def stroke_csv(stroke: FourierStroke, points: int = 720) -> str:
 
 def write_solution(problem: Problem, data: dict[str, Any], result: OptimisationResult, out: Path, force: bool) -> None:
     """Write result.json, stroke.csv and the figures into ``out``, atomically."""
-    from optstroke.io.figures import arms_figure, loop_figure, positions_figure
+    from optstroke.io.figures import arms_figure, design_figure, loop_figure, positions_figure
 
+    swimmer = result.extra.get("design_swimmer", problem.swimmer)
     with staged_output_dir(out, force) as stage:
         write_text_atomic(stage / "stroke.csv", stroke_csv(result.stroke))
         title = f"{data['objective']} optimum, value {data['value']:.6g} ({data['status']})"
         arms_figure(result.stroke, stage / "arms.png", title)
         loop_figure([("optimum", result.stroke)], stage / "loop.png", "loop in shape space")
-        positions_figure(problem.swimmer, result.stroke, stage / "positions.png")
+        positions_figure(swimmer, result.stroke, stage / "positions.png")
+        if "design" in data:
+            d = data["design"]
+            homogeneous = Swimmer.equal(swimmer.n_spheres, swimmer.eps, swimmer.delta)
+            design_figure(
+                [
+                    (f"co-designed: {data['objective']} {d['value']:.4g}", swimmer),
+                    (f"homogeneous: {data['objective']} {d['homogeneous']['value']:.4g}", homogeneous),
+                ],
+                stage / "design.png",
+                design_title(data),
+                "active: " + (", ".join(d["active_bounds"]) or "none"),
+            )
         write_text_atomic(stage / "result.json", to_json(data))
+
+
+def design_title(data: dict[str, Any]) -> str:
+    """Figure title of a co-design result: N, model, objective, K, the gain and its meaning."""
+    d = data["design"]
+    n = len(d["radii"])
+    settings = data["settings"]
+    return (
+        f"N = {n}, {data['model']} model, {data['objective']}, K = {settings['harmonics']}:"
+        f" gain x{d['gain']:.3f} over the homogeneous swimmer (size: {d['size']})"
+    )
 
 
 def format_solution(data: dict[str, Any], out: Path) -> str:
@@ -162,6 +198,14 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
             f"  on the {data['model']} model ({data['value_meaning']}): the leading-order optimum gives"
             f" {c['value_on_model']:.8g}; this stroke gains {100 * c['gain_on_model']:.3f} % and differs from it by"
             f" {100 * c['stroke_distance']:.2f} % (RMS, modulo time shift)"
+        )
+    if "design" in data:
+        d = data["design"]
+        lines.append("  radii " + ", ".join(f"{x:.5f}" for x in d["radii"]) + f"  (size {d['size']})")
+        lines.append("  arms  " + ", ".join(f"{x:.5f}" for x in d["arms"]) + f"  (total length {d['total_length']})")
+        lines.append(
+            f"  gain x{d['gain']:.5f} over the homogeneous swimmer ({d['homogeneous']['value']:.8g});"
+            f" active: {', '.join(d['active_bounds']) or 'none'}"
         )
     check = data["constraint_check"]
     lines.append(f"  fine-grid check on {check['points']} points: largest violation {check['largest_violation']:.3g}")

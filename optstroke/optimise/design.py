@@ -1,0 +1,531 @@
+"""Geometry co-design: the radii and mean arm lengths optimised together with the stroke.
+
+One IPOPT problem over the stroke coefficients and the free radii ``R_i`` and arms ``L_alpha``
+(physics notes, "Geometry co-design"): the triplet weights of eq. (G), the constraint matrix
+``C^-1`` of eq. (tilde-xC) and the drag-weighted power are written symbolically in CasADi, at
+leading order or on a finite-amplitude model, with multistart over the geometry and a start
+from the homogeneous swimmer's optimum (continuation).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from optstroke.errors import ProblemError
+from optstroke.optimise.design_settings import SIZE_MEANING, DesignSettings, check_design
+from optstroke.optimise.limits import Limits, check_limits, feasible_scale, linear_constraints, time_matrices
+from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts
+from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, StartRecord, orient_forward
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.status import Status
+from optstroke.physics.leading_order import efficiency_coefficient, from_vector, to_vector, velocity_coefficient
+from optstroke.physics.stroke import FourierStroke, sample_times
+from optstroke.physics.swimmer import Swimmer
+
+#: Gap kept between neighbouring spheres by the no-contact rule (units of L), as in :class:`Limits`.
+CONTACT_MARGIN = 1e-3
+#: A geometry variable within this relative distance of a bound counts as on the bound.
+ACTIVE_TOLERANCE = 1e-6
+#: Relative tilt of the homogeneous start geometry that breaks its mirror symmetry.
+SYMMETRY_TILT = 1e-2
+#: Iteration cap of one joint IPOPT solve (starts that stall near a saddle are cut short).
+MAX_JOINT_ITERATIONS = 500
+
+
+def oscillation_map_symbolic(r: Any) -> Any:
+    """``B``, the first N-1 columns of ``C^-1``, in closed form: ``B[i, a] = (P_a - rho [a >= i]) / rho``.
+
+    ``P_a = R_1 + ... + R_a`` and ``rho = sum R_i`` (0-based ``i``, ``a``; eq. M-1 without its
+    sign factor, results/paper-notes). Works on numpy arrays and CasADi symbols alike.
+    """
+    import casadi as ca
+
+    n = r.shape[0]
+    cum = ca.cumsum(r)
+    rho = cum[n - 1]
+    rows = []
+    for i in range(n):
+        rows.append(ca.horzcat(*[(cum[a] - (rho if a >= i else 0)) / rho for a in range(n - 1)]))
+    return ca.vertcat(*rows)
+
+
+def leading_order_symbolic(x: Any, r: Any, l: Any, harmonics: int) -> tuple[Any, Any, Any]:
+    """CasADi ``(v, p, rho)`` of the coefficient vector ``x`` for radii ``r`` and arms ``l``.
+
+    ``v = rho^-2 sum_{i<k<l} 2 R_i R_k R_l (1/L_ik^2 + 1/L_kl^2 - 1/L_il^2) <lt_ik d(lt_kl)/dtau>``
+    (eqs. vel-self-prop-final+, G), with the correlations of the sphere offsets
+    ``X_j = lt_1 + ... + lt_{j-1}`` in closed form; ``p = 1/2 sum_k k^2 sum_i R_i |B (a_k, b_k)|_i^2``.
+    """
+    import casadi as ca
+
+    n = r.shape[0]
+    na = n - 1
+    k = harmonics
+    coeff = ca.reshape(x, 2 * k, na).T  # row alpha: [a_1..a_K, b_1..b_K]
+    a, b = coeff[:, :k], coeff[:, k:]
+    offsets = ca.DM(np.tril(np.ones((n, na)), -1))
+    xa, xb = ca.mtimes(offsets, a), ca.mtimes(offsets, b)
+    kd = ca.DM(np.diag(np.arange(1.0, k + 1)))
+    corr = 0.5 * (ca.mtimes([xa, kd, xb.T]) - ca.mtimes([xb, kd, xa.T]))  # <X_j dX_m/dtau>
+    pos = [0]
+    for alpha in range(na):
+        pos.append(pos[-1] + l[alpha])
+    rho = ca.sum1(r)
+    v = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            for m in range(j + 1, n):
+                w = 1 / (pos[j] - pos[i]) ** 2 + 1 / (pos[m] - pos[j]) ** 2 - 1 / (pos[m] - pos[i]) ** 2
+                # <lt_ij d(lt_jm)/dtau> = <(X_j - X_i) d(X_m - X_j)/dtau>, and <X_j dX_j/dtau> = 0
+                v += 2 * r[i] * r[j] * r[m] * w * (corr[j, m] - corr[i, m] + corr[i, j])
+    v = v / rho**2
+    bmap = oscillation_map_symbolic(r)
+    ya, yb = ca.mtimes(bmap, a), ca.mtimes(bmap, b)
+    k2 = ca.DM(np.arange(1.0, k + 1) ** 2)
+    p = 0.5 * ca.sum1(r * ca.mtimes(ya**2 + yb**2, k2))
+    return v, p, rho
+
+
+def model_sample_function(n: int, eps: float, delta: float, model: str) -> Any:
+    """CasADi function ``(lt, dlt, R, L) -> (x_1t, power)`` at one time on a finite-amplitude model.
+
+    The same force balance as :mod:`optstroke.physics.finite_amplitude` (friction, Oseen or RPY
+    matrices), with the radii and mean arms as symbols so that IPOPT can differentiate them.
+    """
+    import casadi as ca
+
+    r = ca.SX.sym("r", n)
+    l = ca.SX.sym("l", n - 1)
+    lt = ca.SX.sym("lt", n - 1)
+    dlt = ca.SX.sym("dlt", n - 1)
+    pos = [ca.SX(0)]
+    rate = [ca.SX(0)]
+    for alpha in range(n - 1):
+        pos.append(pos[-1] + l[alpha] + eps * lt[alpha])
+        rate.append(rate[-1] + eps * dlt[alpha])
+    shape_rate = ca.vertcat(*rate)
+    if model == "friction":
+        a_mat = ca.SX(n, n)
+        for i in range(n):
+            for j in range(n):
+                a_mat[i, j] = r[i] if i == j else -delta * r[i] * r[j] / ca.fabs(pos[i] - pos[j])
+        row = ca.mtimes(ca.DM.ones(1, n), a_mat)
+        x1t = -ca.mtimes(row, shape_rate) / ca.sum2(row)
+        xt = x1t + shape_rate
+        power = ca.mtimes([xt.T, a_mat, xt])
+    else:
+        radius = (2 * delta / 3) * r
+        mob = ca.SX(n, n)
+        for i in range(n):
+            for j in range(n):
+                if i == j:
+                    mob[i, j] = 1 / r[i]
+                else:
+                    d = ca.fabs(pos[i] - pos[j])
+                    corr = 1 - (radius[i] ** 2 + radius[j] ** 2) / (3 * d**2) if model == "rpy" else 1
+                    mob[i, j] = delta / d * corr
+        w = ca.solve(mob, ca.DM.ones(n, 1))
+        x1t = -ca.mtimes(w.T, shape_rate) / ca.sum1(w)
+        xt = x1t + shape_rate
+        power = ca.mtimes(xt.T, ca.solve(mob, xt))
+    return ca.Function("sample", [lt, dlt, r, l], [x1t, power])
+
+
+class DesignNLP:
+    """The joint NLP over ``z = (x, R, L)``: stroke coefficients, radii and mean arms, built once.
+
+    Constraints: the amplitude and rate limits on the collocation grid; with eps and delta the
+    no-contact rule ``L_alpha + eps lt_alpha(tau_j) - (2 delta / 3)(R_alpha + R_{alpha+1}) >= margin``
+    (linear in ``z``); the power budget; and the size and total-length normalisations.
+    """
+
+    def __init__(self, swimmer: Swimmer, settings: OptimiseSettings, design: DesignSettings) -> None:
+        import casadi as ca
+
+        t0 = time.perf_counter()
+        self.swimmer, self.settings, self.design = swimmer, settings, design
+        n, na, k = swimmer.n_spheres, swimmer.n_arms, settings.harmonics
+        self.n_stroke = 2 * na * k
+        self.points = settings.collocation_points_for(k)
+        x = ca.MX.sym("x", self.n_stroke)
+        r = ca.MX.sym("r", n)
+        l = ca.MX.sym("l", na)
+        if settings.model == "leading":
+            xs, rs, ls = ca.SX.sym("x", self.n_stroke), ca.SX.sym("r", n), ca.SX.sym("l", na)
+            v_s, p_s, rho_s = leading_order_symbolic(xs, rs, ls, k)
+            v, p, rho = ca.Function("vp", [xs, rs, ls], [v_s, p_s, rho_s])(x, r, l)
+            velocity, power_coeff = v, p
+        else:
+            eps, delta = swimmer.eps, swimmer.delta
+            assert eps is not None and delta is not None
+            m = settings.samples
+            e, d = time_matrices(k, sample_times(m))
+            coeffs = ca.reshape(x, 2 * k, na)
+            lt = ca.mtimes(ca.DM(e), coeffs).T
+            dlt = ca.mtimes(ca.DM(d), coeffs).T
+            fmap = model_sample_function(n, eps, delta, settings.model).map(m)
+            x1t, pw = fmap(lt, dlt, ca.repmat(r, 1, m), ca.repmat(l, 1, m))
+            mean_v, mean_p = ca.sum2(x1t) / m, ca.sum2(pw) / m
+            rho = ca.sum1(r)
+            velocity = mean_v / (eps**2 * delta)
+            power_coeff = mean_p / eps**2
+        rate = None if settings.rate is None else np.asarray(settings.rate, float)
+        # amplitude and rate rows; the no-contact rows depend on the geometry and follow below
+        a_mat, lbg, ubg = linear_constraints(Limits(np.asarray(settings.amplitude, float), rate), k, self.points)
+        g = [ca.mtimes(ca.DM(a_mat), x)]
+        lb: list[Any] = [lbg]
+        ub: list[Any] = [ubg]
+        if swimmer.has_scales:
+            eps, delta = swimmer.eps, swimmer.delta
+            assert eps is not None and delta is not None
+            values = ca.DM(time_matrices(k, sample_times(self.points))[0])
+            for alpha in range(na):
+                lt_alpha = ca.mtimes(values, x[2 * k * alpha : 2 * k * (alpha + 1)])
+                g.append(eps * lt_alpha + l[alpha] - (2 * delta / 3) * (r[alpha] + r[alpha + 1]))
+                lb.append(np.full(self.points, CONTACT_MARGIN))
+                ub.append(np.full(self.points, np.inf))
+        if settings.power is not None:
+            g.append(power_coeff)
+            lb.append([-np.inf])
+            ub.append([settings.power])
+        if design.size_constrained:
+            g.append(ca.sum1(r) if design.size == "mean_radius" else ca.sum1(r**3))
+            lb.append([float(n)])
+            ub.append([float(n)])
+        if design.length_constrained:
+            g.append(ca.sum1(l))
+            lb.append([float(na)])
+            ub.append([float(na)])
+        f = -velocity if settings.objective == "velocity" else -rho * velocity**2 / power_coeff
+        z = ca.vertcat(x, r, l)
+        opts = ipopt_options(settings, False)
+        opts["ipopt.max_iter"] = min(settings.max_iter, MAX_JOINT_ITERATIONS)
+        self.solver = ca.nlpsol("design", "ipopt", {"x": z, "f": f, "g": ca.vertcat(*g)}, opts)
+        glo, ghi = design.bounds()
+        self.lbx = np.concatenate([np.full(self.n_stroke, -np.inf), glo])
+        self.ubx = np.concatenate([np.full(self.n_stroke, np.inf), ghi])
+        self.lbg, self.ubg = np.concatenate(lb), np.concatenate(ub)
+        self.build_seconds = time.perf_counter() - t0
+
+    def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(x, R, L)`` of a joint vector."""
+        n = self.swimmer.n_spheres
+        return z[: self.n_stroke], z[self.n_stroke : self.n_stroke + n], z[self.n_stroke + n :]
+
+    def solve(self, z0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
+        """One IPOPT solve from ``z0``."""
+        return run_ipopt(self.solver, z0, {"lbx": self.lbx, "ubx": self.ubx, "lbg": self.lbg, "ubg": self.ubg})
+
+
+def project_geometry(
+    values: np.ndarray, low: np.ndarray, high: np.ndarray, free: np.ndarray, target: float | None, power: int
+) -> np.ndarray:
+    """Clip to the bounds, then scale the free entries so that ``sum values^power = target`` (bisection)."""
+    out = np.clip(values, low, high)
+    if target is None or not free.any():
+        return out
+
+    def excess(s: float) -> float:
+        trial = out.copy()
+        trial[free] = np.clip(out[free] * s, low[free], high[free])
+        return float(np.sum(trial**power) - target)
+
+    lo_s, hi_s = 1e-6, 1e6
+    for _ in range(200):
+        mid = math.sqrt(lo_s * hi_s)
+        if excess(mid) > 0:
+            hi_s = mid
+        else:
+            lo_s = mid
+    out[free] = np.clip(out[free] * math.sqrt(lo_s * hi_s), low[free], high[free])
+    return out
+
+
+def objective_value(swimmer: Swimmer, stroke: FourierStroke, settings: OptimiseSettings, samples: int = 1024) -> float:
+    """The objective of ``settings``: ``v`` or ``e`` at leading order, else the model's coefficient."""
+    if settings.model == "leading":
+        f = velocity_coefficient if settings.objective == "velocity" else efficiency_coefficient
+        return float(f(swimmer, stroke))
+    from optstroke.optimise.finite_amplitude import model_coefficient
+
+    return model_coefficient(swimmer, stroke, settings.model, settings.objective, samples)
+
+
+@dataclass
+class DesignResult:
+    """The co-designed swimmer, its stroke, the homogeneous swimmer's optimum and the gain.
+
+    Attributes
+    ----------
+    swimmer
+        The optimal swimmer (radii and arms from the joint optimum, eps and delta as given).
+    result
+        The optimum at that geometry, in the form every optimiser returns.
+    homogeneous
+        The optimum of the homogeneous swimmer (all ``R_i = L_alpha = 1``) with the same limits.
+    gain
+        ``result.value / homogeneous.value``.
+    active_bounds
+        Geometry bounds and stroke limits that hold with equality at the optimum.
+    fixed_geometry
+        The standard optimiser re-run at the optimal geometry: its value and status, a check
+        that the joint optimum's stroke is optimal for its geometry.
+    """
+
+    design: DesignSettings
+    given: Swimmer
+    swimmer: Swimmer
+    result: OptimisationResult
+    homogeneous: OptimisationResult
+    gain: float
+    active_bounds: list[str]
+    fixed_geometry: dict[str, Any]
+    seconds: float
+    leading_order: dict[str, Any] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``design`` block of result.json."""
+        d = self.design
+        meaning = SIZE_MEANING[d.size] if d.free_radii.any() else "radii fixed as given in swimmer.radii"
+        out: dict[str, Any] = {
+            "radii": list(self.swimmer.radii),
+            "arms": list(self.swimmer.arms),
+            "size": d.size,
+            "size_meaning": meaning,
+            "total_length": d.total_length,
+            "active_bounds": self.active_bounds,
+            "value": self.result.value,
+            "homogeneous": {
+                "radii": [1.0] * self.swimmer.n_spheres,
+                "arms": [1.0] * self.swimmer.n_arms,
+                "value": self.homogeneous.value,
+                "status": str(self.homogeneous.status),
+            },
+            "gain": self.gain,
+            "gain_meaning": "value / homogeneous value, the same limits and model",
+            "fixed_geometry_check": self.fixed_geometry,
+            "given_swimmer": self.given.to_dict(),
+            "settings": d.to_dict(),
+            "seconds": self.seconds,
+        }
+        if self.leading_order is not None:
+            out["leading_order_design"] = self.leading_order
+        return out
+
+
+def _geometry_starts(
+    swimmer: Swimmer, design: DesignSettings, rng: np.random.Generator
+) -> list[tuple[str, np.ndarray]]:
+    """Homogeneous geometry, the given one, then random geometries, each projected onto the normalisations."""
+    n, na = swimmer.n_spheres, swimmer.n_arms
+    lo, hi = design.bounds()
+    free = np.concatenate([design.free_radii, design.free_arms])
+    r_target = float(n) if design.size_constrained else None
+    l_target = float(na) if design.length_constrained else None
+    power = 3 if design.size == "volume" else 1
+
+    def project(g: np.ndarray) -> np.ndarray:
+        r = project_geometry(g[:n], lo[:n], hi[:n], free[:n], r_target, power)
+        arms = project_geometry(g[n:], lo[n:], hi[n:], free[n:], l_target, 1)
+        return np.concatenate([r, arms])
+
+    given = np.concatenate([swimmer.radius_array, swimmer.arm_array])
+    fixed = ~free
+    base = np.ones(n + na)
+    # the homogeneous geometry is a stationary point by symmetry (e.g. N = 3: sum of 1/L^2 is least at
+    # equal arms): a small deterministic tilt lets IPOPT leave it
+    tilt = 1.0 + SYMMETRY_TILT * np.linspace(-1.0, 1.0, n + na)
+    base = np.where(fixed, given, base * tilt)
+    starts = [("homogeneous geometry (tilted 1 %)", project(base))]
+    if not np.allclose(given, 1.0):  # a given geometry that is not the homogeneous one
+        starts.append(("given geometry", project(given)))
+    high_eff = np.where(np.isfinite(hi), hi, np.maximum(3 * lo, 2.0))
+    while len(starts) < design.starts:
+        g = np.where(free, rng.uniform(lo, high_eff), given)
+        starts.append(("random geometry", project(g)))
+    return starts[: max(design.starts, 1)]
+
+
+def active_bounds(
+    swimmer: Swimmer, stroke: FourierStroke, limits: Limits, design: DesignSettings, points: int
+) -> list[str]:
+    """Names of the geometry bounds and stroke limits that are active (within a small tolerance)."""
+    out: list[str] = []
+    groups = (("radii", swimmer.radius_array, design.radii), ("arms", swimmer.arm_array, design.arms))
+    for name, values, bounds in groups:
+        for i, (value, (lo, hi)) in enumerate(zip(values, bounds, strict=True)):
+            if lo == hi:
+                continue
+            if value - lo <= ACTIVE_TOLERANCE * max(1.0, abs(lo)):
+                out.append(f"{name}[{i}] >= {lo:g}")
+            elif math.isfinite(hi) and hi - value <= ACTIVE_TOLERANCE * max(1.0, abs(hi)):
+                out.append(f"{name}[{i}] <= {hi:g}")
+    check = check_limits(swimmer, stroke, limits, points)
+    lt, dlt = stroke.evaluate(sample_times(points))
+    for alpha in range(swimmer.n_arms):
+        if np.max(np.abs(lt[alpha])) >= (1 - 1e-4) * limits.amplitude[alpha]:
+            out.append(f"amplitude arm {alpha}")
+        if limits.rate is not None and np.max(np.abs(dlt[alpha])) >= (1 - 1e-4) * limits.rate[alpha]:
+            out.append(f"rate arm {alpha}")
+        if limits.lowest is not None and np.min(lt[alpha]) <= limits.lowest[alpha] + 1e-4:
+            out.append(f"no-contact arm {alpha}")
+    if check.power_ratio is not None and check.power_ratio >= 1 - 1e-4:
+        out.append("power")
+    return out
+
+
+def optimise_design(swimmer: Swimmer, settings: OptimiseSettings, design: DesignSettings) -> DesignResult:
+    """Best geometry and stroke together (IPOPT on the joint NLP, multistart over the geometry).
+
+    Steps: the homogeneous swimmer's optimum (the standard optimiser); on a finite-amplitude
+    model also the leading-order co-design; the joint NLP from the homogeneous stroke on each
+    start geometry (and from the leading-order design); every point is scored after scaling
+    its stroke into the limits on the fine grid; finally the standard optimiser is re-run at
+    the best geometry as a check (its stroke is taken if it is better).
+    """
+    from optstroke.optimise.dispatch import optimise
+
+    check_design(swimmer, settings, design)
+    t_start = time.perf_counter()
+    n, na, k = swimmer.n_spheres, swimmer.n_arms, settings.harmonics
+    homogeneous_swimmer = Swimmer.equal(n, swimmer.eps, swimmer.delta)
+    homogeneous = optimise(homogeneous_swimmer, settings)
+    lead: DesignResult | None = None
+    if settings.model != "leading":
+        lead = optimise_design(swimmer, replace(settings, model="leading"), design)
+    nlp = DesignNLP(swimmer, settings, design)
+    fine = FINE_FACTOR * nlp.points
+    rng = np.random.default_rng(settings.seed)
+    x_base = to_vector(homogeneous.stroke)
+
+    def limits_of(sw: Swimmer) -> Limits:
+        return Limits.for_swimmer(sw, settings.amplitude, settings.rate, settings.power)
+
+    def at(geometry: np.ndarray) -> Swimmer | None:
+        try:
+            return Swimmer(tuple(geometry[:n]), tuple(geometry[n:]), swimmer.eps, swimmer.delta)
+        except ProblemError:  # spheres overlap at rest: not a usable geometry
+            return None
+
+    starts: list[tuple[str, np.ndarray]] = []
+    if lead is not None:
+        lead_z = [to_vector(lead.result.stroke), lead.swimmer.radius_array, lead.swimmer.arm_array]
+        starts.append(("leading-order co-design", np.concatenate(lead_z)))
+    for kind, geometry in _geometry_starts(swimmer, design, rng):
+        sw = at(geometry)
+        scale = 0.5 if sw is None else feasible_scale(sw, homogeneous.stroke, limits_of(sw), fine)
+        starts.append((kind, np.concatenate([x_base * max(scale, 1e-2), geometry])))
+    lo, hi = design.bounds()
+
+    def assess(kind: str, z0: np.ndarray, z_raw: np.ndarray) -> tuple[np.ndarray, float, float | None, float]:
+        x, r, arms = nlp.split(z_raw)
+        geometry = np.clip(np.concatenate([r, arms]), lo, hi)
+        sw = at(geometry)
+        if sw is None or not _normalised(geometry, n, design):
+            return np.concatenate([x, geometry]), -np.inf, None, 0.0
+        stroke = from_vector(x, na)
+        scale = feasible_scale(sw, stroke, limits_of(sw), fine)
+        try:
+            value = objective_value(sw, stroke.scaled(scale), settings)
+        except ProblemError:
+            return np.concatenate([x, geometry]), -np.inf, None, 0.0
+        return np.concatenate([x * scale, geometry]), value, None, scale
+
+    run = run_starts(starts, nlp.solve, assess, k)
+    status = run.status
+    z = run.best_x if run.best_x is not None else run.fallback_x
+    if z is None or not np.isfinite(run.best_value if run.best_x is not None else run.fallback_value):
+        z = np.concatenate([x_base, np.ones(n + na)])
+        status = Status.SOLVER_ERROR if status.success else status
+    x, r, arms = nlp.split(z)
+    best_swimmer = at(np.concatenate([r, arms])) or homogeneous_swimmer
+    limits = limits_of(best_swimmer)
+    stroke = from_vector(x, na)
+    if settings.model == "leading":
+        stroke = orient_forward(stroke, best_swimmer)
+    elif objective_value(best_swimmer, stroke, replace(settings, objective="velocity")) < 0:
+        stroke = FourierStroke(stroke.cos, -stroke.sin)  # time reversal: e unchanged, V > 0
+    value = objective_value(best_swimmer, stroke, settings)
+    # the standard optimiser at the optimal geometry: is the joint stroke optimal for it?
+    fixed = optimise(best_swimmer, settings)
+    improved = bool(fixed.status.success and fixed.value > value * (1 + 1e-7) + 1e-12)
+    fixed_check = {
+        "value": fixed.value,
+        "status": str(fixed.status),
+        "relative_difference": (fixed.value - value) / abs(value) if value else None,
+        "agrees": bool(abs(fixed.value - value) <= 1e-5 * max(abs(value), 1e-12)),
+        "stroke_replaced": improved,
+    }
+    if improved:
+        stroke, value = fixed.stroke, fixed.value
+    check = check_limits(best_swimmer, stroke, limits, fine).to_dict()
+    check["collocation_points"] = nlp.points
+    records: list[StartRecord] = run.records
+    result = OptimisationResult(
+        settings.objective,
+        float(value),
+        status,
+        stroke,
+        limits,
+        records,
+        [{"harmonics": k, "value": float(value), "status": str(status)}],
+        check,
+        run.seconds,
+        nlp.build_seconds,
+        run.iterations,
+    )
+    result.extra["method"] = "ipopt: joint stroke and geometry (co-design)"
+    if settings.model != "leading":
+        from optstroke.optimise.finite_amplitude import stroke_distance
+
+        # against the leading-order optimum at the same geometry (found by the fixed-geometry run)
+        lo_stroke = fixed.extra["leading_order_stroke"]
+        lo_on_model = objective_value(best_swimmer, lo_stroke, settings)
+        result.extra["leading_order"] = {
+            "value": fixed.extra["leading_order"]["value"],
+            "value_on_model": lo_on_model,
+            "gain_on_model": value / lo_on_model - 1 if lo_on_model else None,
+            "stroke_distance": stroke_distance(stroke, lo_stroke),
+        }
+        result.extra["quadrature_check"] = {
+            "samples": settings.samples,
+            "value_at_samples": objective_value(best_swimmer, stroke, settings, settings.samples),
+            "value_at_1024": value,
+        }
+    leading_block = None
+    if lead is not None:
+        leading_block = {
+            "radii": list(lead.swimmer.radii),
+            "arms": list(lead.swimmer.arms),
+            "value": lead.result.value,
+            "value_on_model": objective_value(lead.swimmer, lead.result.stroke, settings),
+            "gain": lead.gain,
+        }
+    return DesignResult(
+        design,
+        swimmer,
+        best_swimmer,
+        result,
+        homogeneous,
+        float(value / homogeneous.value) if homogeneous.value else math.nan,
+        active_bounds(best_swimmer, stroke, limits, design, fine),
+        fixed_check,
+        time.perf_counter() - t_start,
+        leading_block,
+    )
+
+
+def _normalised(geometry: np.ndarray, n: int, design: DesignSettings, tolerance: float = 1e-6) -> bool:
+    """True when the geometry meets the size and total-length normalisations."""
+    r, arms = geometry[:n], geometry[n:]
+    if design.size_constrained:
+        total = np.sum(r) if design.size == "mean_radius" else np.sum(r**3)
+        if abs(total - n) > tolerance * n:
+            return False
+    return not (design.length_constrained and abs(np.sum(arms) - (n - 1)) > tolerance * (n - 1))
