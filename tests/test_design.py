@@ -200,18 +200,18 @@ def test_design_parsing_refusals() -> None:
         _problem({"arms": [[0.0, 1.5], [0.5, 1.5]]}, {"radii": [1, 1, 1], "arms": [1, 1], "eps": 0.1, "delta": 0.1})
     )
     assert ok.design is not None and ok.design.free_arms.all()
-    with pytest.raises(ProblemError, match="design.radii"):
+    with pytest.raises(ProblemError, match=r"design\.radii"):
         problem_from_dict(_problem({"radii": [[0.5, 0.9], [0.5, 0.9], [0.5, 0.9]]}))  # sum R = 3 unreachable
-    with pytest.raises(ProblemError, match="design.size"):
+    with pytest.raises(ProblemError, match=r"design\.size"):
         problem_from_dict(_problem({"radii": [[0.5, 2]] * 3, "size": "mass"}))
-    with pytest.raises(ProblemError, match="design.sizes"):
+    with pytest.raises(ProblemError, match=r"design\.sizes"):
         problem_from_dict(_problem({"sizes": "volume"}))
     with pytest.raises(ProblemError, match="design"):
         problem_from_dict(_problem({"radii": [1.0, 1.0, 1.0]}))  # frees nothing
     bad = _problem({"radii": [[0.5, 2]] * 3})
     bad["optimise"]["objective"] = "power"
     bad["optimise"]["target_velocity"] = 0.1
-    with pytest.raises(ProblemError, match="optimise.objective"):
+    with pytest.raises(ProblemError, match=r"optimise\.objective"):
         problem_from_dict(bad)
 
 
@@ -230,7 +230,8 @@ def test_cli_solve_writes_design_block(tmp_path: Path) -> None:
     path = tmp_path / "p.toml"
     path.write_text(
         "[swimmer]\nradii = [1, 1, 1]\narms = [1, 1]\n[optimise]\nobjective = 'velocity'\nstarts = 1\n"
-        "[design]\nradii = [[0.5, 2], [0.5, 2], [0.5, 2]]\narms = [[0.5, 1.5], [0.5, 1.5]]\nsize = 'volume'\nstarts = 2\n"
+        "[design]\nradii = [[0.5, 2], [0.5, 2], [0.5, 2]]\narms = [[0.5, 1.5], [0.5, 1.5]]\n"
+        "size = 'volume'\nstarts = 2\n"
     )
     proc = run_cli("solve", str(path), "--out", str(tmp_path / "out"), "--no-cross-check")
     assert proc.returncode == 0, proc.stderr
