@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
 from optstroke import interrupt
-from optstroke.errors import OptstrokeError, OutputExistsError, ProblemError, SolverError
+from optstroke.errors import OptstrokeError, OutputError, ProblemError, SolverError
 from optstroke.version import __version__
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
@@ -54,13 +53,17 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def _cmd_solve(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from optstroke.io.output import check_output_dir, to_json
+    from optstroke.io.output import check_run_output, remove_owned, to_json
     from optstroke.io.problem import load_problem
-    from optstroke.optimise.settings import check_well_posed
-    from optstroke.studies.solve import format_solution, solve_problem, write_solution
 
     problem = load_problem(args.problem)
     settings = problem.require_optimise()
+    out = Path(args.out)
+    partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
+
+    from optstroke.optimise.settings import check_well_posed
+    from optstroke.studies.solve import format_solution, solve_problem, write_solution
+
     if args.model is not None:
         settings = replace(settings, model=args.model)
     check_well_posed(settings)
@@ -68,20 +71,19 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         raise ProblemError(
             "swimmer.eps", f"--model {settings.model} needs swimmer.eps and swimmer.delta in the problem"
         )
-    out = Path(args.out)
-    check_output_dir(out, args.force)
     data, result = solve_problem(problem, cross_check=not args.no_cross_check, model=args.model)
     if str(result.status) == "interrupted":
-        partial = partial_dir(out)
         data["partial"] = True
         write_solution(problem, data, result, partial, force=True)
         print(
-            f"error: interrupted; the best point so far is in {partial} (status 'interrupted', partial);"
-            " earlier results are untouched; re-run to finish",
+            f"error: interrupted; the best point so far is in {partial} (status 'interrupted', partial); {out} and"
+            " earlier results are untouched; a re-run starts afresh (to start from this point, add"
+            f' [stroke] from = "{partial / "result.json"}" to the problem)',
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
     write_solution(problem, data, result, out, args.force)
+    remove_owned(partial)  # the finished result supersedes an interrupted one
     print(to_json(data) if args.json else format_solution(data, out))
     if not result.status.success:
         print(f"error: solver status {result.status}; {_advice(str(result.status))}", file=sys.stderr)
@@ -97,38 +99,34 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def partial_dir(out: Path) -> Path:
-    """Where an interrupted run keeps its partial result: ``OUT.partial`` beside ``OUT``."""
-    return out.with_name(out.name + ".partial")
-
-
 def _advice(status: str) -> str:
     return {
         "not_converged": "raise optimise.max_iter or loosen optimise.tolerance; the best feasible point was kept",
         "infeasible": "the limits conflict (e.g. no-contact against amplitude); relax amplitude, eps or arms",
         "solver_error": "try other starts (optimise.seed, optimise.starts) or fewer harmonics",
-        "interrupted": "the run was stopped; re-run to finish",
+        "interrupted": "the run was stopped; a re-run starts afresh",
     }.get(status, "see result.json")
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from optstroke.io.output import check_output_dir, to_json
+    from optstroke.io.output import check_run_output, remove_owned, to_json
     from optstroke.io.problem import load_problem
-    from optstroke.studies.sweep_report import sweep_problem, write_sweep
 
     problem = load_problem(args.problem)
     problem.require_sweep()
     if args.workers < 1:
         raise ProblemError("--workers", f"must be at least 1, got {args.workers}")
     out = Path(args.out)
-    check_output_dir(out, args.force)
-    partial = partial_dir(out)
+    partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
+
+    from optstroke.studies.sweep_report import sweep_problem, write_sweep
+
     checkpoint = partial / "checkpoint.npz"
     if checkpoint.exists():
         print(f"resuming from {partial}", file=sys.stderr)
     data, result = sweep_problem(problem, args.workers, args.dask, sys.stderr.isatty(), checkpoint)
     write_sweep(problem, data, result, out, args.force)
-    shutil.rmtree(partial, ignore_errors=True)
+    remove_owned(partial)  # only a folder that optstroke wrote, holding nothing else
     if args.json:
         print(to_json(data))
     else:
@@ -278,7 +276,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with interrupt.watch():
             return int(args.func(args))
-    except (ProblemError, OutputExistsError) as exc:
+    except (ProblemError, OutputError) as exc:
         return _fail(str(exc), EXIT_INPUT)
     except SolverError as exc:
         return _fail(str(exc), EXIT_SOLVER)

@@ -37,7 +37,12 @@ class ContactError(ProblemError):
     """Two neighbouring spheres touch or overlap at some time of the stroke."""
 
 
-class OutputExistsError(OptstrokeError):
+class OutputError(OptstrokeError):
+    """An output path that optstroke may not write or replace: a file, a folder it did not write,
+    the current, home or problem folder, or a path that cannot be created (exit status 2)."""
+
+
+class OutputExistsError(OutputError):
     """The output folder exists and ``force`` was not given."""
 
 

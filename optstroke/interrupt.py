@@ -3,16 +3,20 @@
 While :func:`watch` is active (main thread only), SIGINT and SIGTERM set a flag and raise
 ``KeyboardInterrupt``. CasADi catches that inside IPOPT and returns at once, so the
 optimisers also poll :func:`requested` after every solve and stop with status
-``interrupted``; the sweep saves a checkpoint to resume from.
+``interrupted``; the sweep saves a checkpoint to resume from. While it is active, the
+warning lines that CasADi prints on an interrupted solve are kept off stderr, so the user
+sees only optstroke's one-line message.
 """
 
 from __future__ import annotations
 
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
+from typing import Any, TextIO
 
 _state = {"requested": False, "depth": 0}
 
@@ -23,6 +27,56 @@ class Interrupted(Exception):  # noqa: N818 - named after the status it reports
     def __init__(self, message: str, partial: object = None) -> None:
         super().__init__(message)
         self.partial = partial
+
+
+#: Start of the lines CasADi writes (through ``sys.stderr``) when a signal stops IPOPT.
+THIRD_PARTY_PREFIX = "CasADi - "
+
+
+class QuietStderr:
+    """``sys.stderr`` wrapper that drops CasADi's warning lines once an interrupt was requested.
+
+    CasADi writes its ``KeyboardInterruptException`` warning in many small pieces, so text that
+    starts a line with :data:`THIRD_PARTY_PREFIX` is held until its line ends; everything else
+    passes straight through (progress bars included).
+    """
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.pending = ""
+
+    def write(self, text: str) -> int:
+        """Pass ``text`` on, holding back a possible CasADi line until it ends."""
+        self.pending += text
+        out = []
+        while self.pending:
+            if self.pending.startswith(THIRD_PARTY_PREFIX):
+                end = self.pending.find("\n")
+                if end < 0:
+                    break
+                line, self.pending = self.pending[: end + 1], self.pending[end + 1 :]
+                if not (requested() and "WARNING" in line):
+                    out.append(line)
+            elif THIRD_PARTY_PREFIX.startswith(self.pending):
+                break  # may still become the prefix
+            else:
+                cut = [i for i in (self.pending.find("\n"), self.pending.find("\r")) if i >= 0]
+                end = min(cut) + 1 if cut else len(self.pending)
+                out.append(self.pending[:end])
+                self.pending = self.pending[end:]
+        if out:
+            self.stream.write("".join(out))
+        return len(text)
+
+    def flush(self) -> None:
+        """Write out anything held back, then flush the stream."""
+        if self.pending and not (requested() and self.pending.startswith(THIRD_PARTY_PREFIX)):
+            self.stream.write(self.pending)
+        self.pending = ""
+        self.stream.flush()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.stream, name)
 
 
 def _handler(signum: int, frame: FrameType | None) -> None:
@@ -46,6 +100,9 @@ def watch() -> Iterator[None]:
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     for s in previous:
         signal.signal(s, _handler)
+    quiet = None
+    if _state["depth"] == 0 and not isinstance(sys.stderr, QuietStderr):
+        quiet = sys.stderr = QuietStderr(sys.stderr)
     _state["depth"] += 1
     try:
         yield
@@ -53,6 +110,10 @@ def watch() -> Iterator[None]:
         _state["depth"] -= 1
         for s, h in previous.items():
             signal.signal(s, h)
+        if quiet is not None:
+            quiet.flush()
+            if sys.stderr is quiet:
+                sys.stderr = quiet.stream
 
 
 @contextmanager

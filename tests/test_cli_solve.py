@@ -7,6 +7,8 @@ import json
 import pytest
 from clihelp import assert_refused, run_cli
 
+from optstroke.io.output import write_marker
+
 BASE = """
 [swimmer]
 radii = [1.0, 1.5, 0.8, 1.2]
@@ -86,10 +88,11 @@ def test_force_replaces_output(tmp_path):
     path = _write(tmp_path, BASE.replace("harmonics = 3", "harmonics = 1"))
     out = tmp_path / "out"
     out.mkdir()
-    (out / "old.txt").write_text("old")
+    (out / "old.png").write_text("old")
+    write_marker(out, ["old.png"])  # an earlier result folder that optstroke wrote
     proc = run_cli("solve", str(path), "--out", str(out), "--force", "--no-cross-check")
     assert proc.returncode == 0, proc.stderr
-    assert not (out / "old.txt").exists() and (out / "result.json").exists()
+    assert not (out / "old.png").exists() and (out / "result.json").exists()
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no staging debris
 
 

@@ -14,6 +14,7 @@ from clihelp import ROOT
 from test_fuzz import run_main
 
 from optstroke import Swimmer
+from optstroke.io.output import ownership, write_marker
 from optstroke.optimise import FourierNLP, optimise
 from optstroke.optimise.limits import check_limits
 from optstroke.optimise.settings import OptimiseSettings
@@ -128,15 +129,19 @@ def test_interrupted_solve_stops_and_labels_partial(tmp_path, sig):
     path.write_text(LONG_SOLVE)
     out = tmp_path / "out"
     out.mkdir()
-    (out / "earlier.txt").write_text("earlier result")
+    (out / "stroke.csv").write_text("earlier result")
+    write_marker(out, ["stroke.csv"])  # an earlier result that --force may replace
     code, err, took = _signal_after(["solve", str(path), "--out", str(out), "--force"], sig, delay=4.0)
     assert code == 130, err
     assert took < 10, took
     assert "Traceback" not in err and "interrupted" in err
-    assert (out / "earlier.txt").read_text() == "earlier result"  # untouched
+    assert len(err.strip().splitlines()) == 1, err  # no CasADi warning, only the promised line
+    assert "re-run starts afresh" in err and "re-run to finish" not in err
+    assert (out / "stroke.csv").read_text() == "earlier result"  # untouched
     assert not (out / "result.json").exists()
     partial = json.loads((tmp_path / "out.partial" / "result.json").read_text())
     assert partial["status"] == "interrupted" and partial["success"] is False and partial["partial"] is True
+    assert ownership(tmp_path / "out.partial") is None  # marked, so that a later finished run removes it
 
 
 LONG_SWEEP = """
@@ -237,3 +242,44 @@ def test_interrupt_between_solves_keeps_best_point(monkeypatch):
     assert r.value > 0.19  # at least the K = 1 optimum survived
     assert check_limits(sw, r.stroke, r.limits, 1000).largest_violation <= 1e-12
     assert sig.getsignal(sig.SIGINT) is sig.default_int_handler  # handlers restored
+
+
+CASADI_PIECES = [  # how CasADi 3.8 writes its warning when a signal stops IPOPT (recorded)
+    "CasADi - ", "2026", "-", "12", "-", "15", " ", "02", ":", "50", ":", "54", ' WARNING("',
+    "KeyboardInterruptException", '") [', ".../casadi/interfaces/ipopt/ipopt_nlp.cpp:132", "]\n",
+]  # fmt: skip
+
+
+def test_casadi_interrupt_warning_is_kept_off_stderr(monkeypatch):
+    import io
+
+    from optstroke import interrupt
+
+    monkeypatch.setitem(interrupt._state, "requested", False)
+    sink = io.StringIO()
+    quiet = interrupt.QuietStderr(sink)
+    quiet.write("\rsolve K = 3  2/8 starts")  # a progress bar passes at once, without a newline
+    assert sink.getvalue() == "\rsolve K = 3  2/8 starts"
+    for piece in CASADI_PIECES:  # before any signal, CasADi's warnings are shown
+        quiet.write(piece)
+    assert sink.getvalue().endswith("ipopt_nlp.cpp:132]\n")
+    monkeypatch.setitem(interrupt._state, "requested", True)
+    sink.seek(0)
+    sink.truncate()
+    quiet.write("\r")
+    for piece in CASADI_PIECES:
+        quiet.write(piece)
+    quiet.write("error: interrupted; one line\n")
+    quiet.flush()
+    assert sink.getvalue() == "\rerror: interrupted; one line\n"
+
+
+def test_watch_installs_and_restores_the_filter():
+    from optstroke import interrupt
+
+    before = sys.stderr
+    with interrupt.watch():
+        assert isinstance(sys.stderr, interrupt.QuietStderr) and sys.stderr.stream is before
+        with interrupt.watch():  # nested: one filter
+            assert sys.stderr.stream is before
+    assert sys.stderr is before

@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from optstroke.errors import OutputExistsError, ProblemError
+from optstroke.errors import ProblemError
 from optstroke.io.figures import leading_order_positions, pyplot
-from optstroke.io.output import FILE_MODE
+from optstroke.io.output import FILE_MODE, check_output_file, mark_gif, note_written
 from optstroke.io.problem import parse_stroke, parse_swimmer
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
@@ -53,11 +53,10 @@ def animate(result_path: Path, out: Path, periods: float = 3.0, fps: int = 20, f
     from matplotlib.animation import FuncAnimation, PillowWriter
     from matplotlib.patches import Circle
 
-    if out.exists() and not force:
-        raise OutputExistsError(f"{out}: already exists; choose another --out or pass --force to replace it")
     if out.suffix.lower() != ".gif":
         raise ProblemError("--out", f"{out}: the animation is written as GIF; give a file name ending in .gif")
     swimmer, stroke, _ = load_result(result_path)
+    check_output_file(out, force, [(result_path, "the result file")])  # before any work
     frames = int(max(10, min(600, periods * 40)))
     tau, x, note = positions(swimmer, stroke, periods, frames)
     delta = swimmer.delta if swimmer.delta is not None else 0.1
@@ -96,8 +95,11 @@ def animate(result_path: Path, out: Path, periods: float = 3.0, fps: int = 20, f
     os.close(fd)
     try:
         anim.save(tmp, writer=PillowWriter(fps=fps))
+        mark_gif(Path(tmp))  # so that --force may replace it later
+        check_output_file(out, force, [(result_path, "the result file")])  # nothing foreign arrived meanwhile
         os.chmod(tmp, FILE_MODE)
         os.replace(tmp, out)
+        note_written(out)  # e.g. animation.gif inside the folder that solve wrote
     finally:
         Path(tmp).unlink(missing_ok=True)
         plt.close(fig)

@@ -401,8 +401,8 @@ def reproduce(names: list[str], problems: Path, results: Path, force: bool) -> d
     chosen = names or list(REPRODUCTIONS)
     from optstroke.io.output import check_output_dir
 
-    for name in chosen:
-        check_output_dir(results / name, force)
+    for name in chosen:  # every target is checked (and probed for writing) before any work
+        check_output_dir(results / name, force, [(problems, "the problems folder")], label="--results")
     seconds = {}
     for name in chosen:
         t0 = time.perf_counter()

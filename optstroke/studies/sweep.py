@@ -13,6 +13,7 @@ import json
 import math
 import os
 import time
+import zipfile
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from optstroke import interrupt
-from optstroke.io.output import write_text_atomic
+from optstroke.io.output import write_marker, write_text_atomic
 from optstroke.io.problem import SweepSettings
 from optstroke.physics.leading_order import harmonic_coefficients
 from optstroke.physics.stroke import phases_from_differences
@@ -130,6 +131,7 @@ def _save_checkpoint(path: Path, key: str, v: np.ndarray, p: np.ndarray, done: n
         "note": "a partial sweep; re-run the same command to resume from here",
     }
     write_text_atomic(path.with_name("partial.json"), json.dumps(info, indent=2))
+    write_marker(path.parent, [path.name, tmp.name, "partial.json"])  # a later finished run may remove it
 
 
 @dataclass(frozen=True)
@@ -183,7 +185,7 @@ def grid_values(
             with np.load(checkpoint) as saved:
                 if str(saved["key"]) == key and saved["done"].size == done.size:
                     v, p, done = saved["v"].copy(), saved["p"].copy(), saved["done"].copy()
-        except (OSError, ValueError, KeyError):
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
             pass  # unreadable checkpoint: start afresh
     resumed = int(done.sum())
     if progress is not None and resumed:

@@ -1,0 +1,243 @@
+"""Output that never destroys data (issue 10, item 1): what ``--force`` may replace, checked before any work."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import pytest
+from clihelp import assert_refused, run_cli
+from test_fuzz import run_main
+
+from optstroke.io import output
+from optstroke.io.output import MARKER, ownership, remove_owned, staged_output_dir, write_marker
+
+PROBLEM = """
+[swimmer]
+radii = [1.0, 1.0, 1.0]
+arms = [1.0, 1.0]
+[optimise]
+objective = "velocity"
+harmonics = 1
+amplitude = 1.0
+starts = 1
+[sweep]
+resolution = 8
+"""
+
+
+@pytest.fixture
+def problem(tmp_path: Path) -> Path:
+    path = tmp_path / "p.toml"
+    path.write_text(PROBLEM)
+    return path
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Fail loudly if a command gets as far as computing anything."""
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the computation started before --out was checked")
+
+    import optstroke.studies.reproduce as reproduce
+    import optstroke.studies.solve as solve
+    import optstroke.studies.sweep_report as sweep_report
+
+    monkeypatch.setattr(solve, "solve_problem", refuse)
+    monkeypatch.setattr(sweep_report, "sweep_problem", refuse)
+    for name in list(reproduce.REPRODUCTIONS):
+        monkeypatch.setitem(reproduce.REPRODUCTIONS, name, refuse)
+
+
+def _owned(folder: Path, files: dict[str, str]) -> Path:
+    """A folder as optstroke writes it: the files and the marker that lists them."""
+    folder.mkdir(parents=True)
+    for name, text in files.items():
+        (folder / name).parent.mkdir(parents=True, exist_ok=True)
+        (folder / name).write_text(text)
+    write_marker(folder, files)
+    return folder
+
+
+def _refused(code: int, stdout: str, stderr: str, *fragments: str) -> None:
+    lines = stderr.strip().splitlines()
+    assert code == 2, (code, stderr)
+    assert len(lines) == 1 and "Traceback" not in stderr and stdout == "", stderr
+    for fragment in fragments:
+        assert fragment in lines[0], (fragment, lines[0])
+
+
+@pytest.mark.parametrize("command", ["solve", "sweep"])
+def test_force_refuses_the_problem_file_and_its_folder(problem, command, no_work):
+    before = problem.read_bytes()
+    _refused(*run_main([command, str(problem), "--out", str(problem), "--force"]), "is the problem file")
+    _refused(*run_main([command, str(problem), "--out", str(problem.parent), "--force"]), "holds the problem file")
+    assert problem.read_bytes() == before and problem.is_file()
+
+
+@pytest.mark.parametrize("command", ["solve", "sweep"])
+def test_force_refuses_a_folder_of_other_files(tmp_path, problem, command, no_work):
+    precious = tmp_path / "precious"
+    precious.mkdir()
+    (precious / "a.txt").write_text("keep me")
+    _refused(*run_main([command, str(problem), "--out", str(precious), "--force"]), "precious", "did not write")
+    assert (precious / "a.txt").read_text() == "keep me"
+    # a folder that optstroke wrote, with one file added by hand, is not optstroke's alone any more
+    ours = _owned(tmp_path / "ours", {"result.json": "{}", "arms.png": ""})
+    (ours / "notes.txt").write_text("mine")
+    _refused(*run_main([command, str(problem), "--out", str(ours), "--force"]), "'notes.txt'")
+    assert (ours / "notes.txt").read_text() == "mine"
+
+
+def test_force_refuses_a_plain_file_and_a_symlink(tmp_path, problem, no_work):
+    plain = tmp_path / "data.csv"
+    plain.write_text("1,2\n")
+    _refused(*run_main(["solve", str(problem), "--out", str(plain), "--force"]), "is a file")
+    link = tmp_path / "link"
+    link.symlink_to(_owned(tmp_path / "ours", {"result.json": "{}"}))
+    _refused(*run_main(["solve", str(problem), "--out", str(link), "--force"]), "symbolic link")
+    assert plain.read_text() == "1,2\n" and (tmp_path / "ours" / "result.json").exists()
+
+
+@pytest.mark.parametrize("target", [".", "..", "cwd", "/", "home", "above-home"])
+def test_force_refuses_current_and_home_folders_and_above(tmp_path, problem, monkeypatch, target, no_work):
+    home = tmp_path / "home" / "user"
+    work = tmp_path / "work" / "here"
+    home.mkdir(parents=True)
+    work.mkdir(parents=True)
+    (work / "keep.txt").write_text("keep")
+    monkeypatch.setenv("HOME", str(home))
+    monkeypatch.chdir(work)
+    out = {"cwd": str(work), "home": "~", "above-home": str(home.parent)}.get(target, target)
+    code, stdout, stderr = run_main(["solve", str(problem), "--out", out, "--force"])
+    what = "the home folder" if "home" in target else "the current folder"
+    _refused(code, stdout, stderr, what, "choose a new folder")
+    assert (work / "keep.txt").read_text() == "keep"
+
+
+@pytest.mark.parametrize("out", ["/proc/x", "/dev/null/x", "/proc/x/y/z"])
+@pytest.mark.parametrize("command", ["solve", "sweep"])
+def test_unwritable_out_is_refused_before_any_work(problem, out, command, no_work):
+    t0 = time.perf_counter()
+    code, stdout, stderr = run_main([command, str(problem), "--out", out])
+    _refused(code, stdout, stderr, out, "cannot be written")
+    assert time.perf_counter() - t0 < 1.0  # in process: no solver, no figure was started
+
+
+def test_unwritable_out_is_refused_within_a_second_from_the_shell(problem):
+    t0 = time.perf_counter()
+    proc = run_cli("solve", str(problem), "--out", "/proc/x")
+    took = time.perf_counter() - t0
+    assert_refused(proc, "/proc/x", "cannot be written")
+    assert took < 3.0, took  # a fresh interpreter with numpy; about 0.7 s on an idle machine
+
+
+def test_probe_leaves_nothing_behind(tmp_path):
+    output.check_output_dir(tmp_path / "a" / "b" / "out", force=False)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_reproduce_checks_every_target_before_any_work(tmp_path, no_work):
+    results = tmp_path / "results"
+    (results / "paper-notes").mkdir(parents=True)
+    (results / "paper-notes" / "mine.txt").write_text("mine")
+    code, stdout, stderr = run_main(["reproduce", "--results", str(results), "--force"])
+    _refused(code, stdout, stderr, "--results", "paper-notes", "'mine.txt'")
+    _refused(*run_main(["reproduce", "paper-notes", "--results", "/proc/r"]), "cannot be written")
+    problems = results / "two-over-pi" / "problems"
+    problems.mkdir(parents=True)
+    code, stdout, stderr = run_main(
+        ["reproduce", "two-over-pi", "--results", str(results), "--problems", str(problems)]
+    )
+    _refused(code, stdout, stderr, "holds the problems folder")
+
+
+def test_force_replaces_a_folder_optstroke_wrote_and_removes_its_partial(tmp_path, problem):
+    out = _owned(tmp_path / "out", {"result.json": '{"version": "old"}', "figures/a.png": ""})
+    partial = _owned(tmp_path / "out.partial", {"result.json": "{}"})
+    code, _, stderr = run_main(["solve", str(problem), "--out", str(out), "--force", "--no-cross-check"])
+    assert code == 0, stderr
+    assert json.loads((out / "result.json").read_text())["status"] == "optimal"
+    assert not (out / "figures").exists() and not partial.exists()
+    marker = json.loads((out / MARKER).read_text())
+    assert marker["written_by"] == "optstroke" and set(marker["files"]) == {
+        p.name for p in out.iterdir() if p.name != MARKER
+    }
+    # and the new folder may itself be replaced
+    code, _, stderr = run_main(["solve", str(problem), "--out", str(out), "--force", "--no-cross-check"])
+    assert code == 0, stderr
+
+
+def test_a_foreign_partial_folder_is_refused_and_kept(tmp_path, problem, no_work):
+    partial = tmp_path / "out.partial"
+    partial.mkdir()
+    (partial / "thesis.tex").write_text("keep")
+    for command in ("solve", "sweep"):
+        _refused(*run_main([command, str(problem), "--out", str(tmp_path / "out")]), "out.partial", "'thesis.tex'")
+    assert (partial / "thesis.tex").read_text() == "keep"
+
+
+def test_sweep_removes_only_its_own_partial(tmp_path, problem):
+    out = tmp_path / "out"
+    partial = _owned(tmp_path / "out.partial", {"checkpoint.npz": "", "partial.json": '{"partial": true}'})
+    code, _, stderr = run_main(["sweep", str(problem), "--out", str(out), "--json"])
+    assert code == 0, stderr
+    assert (out / MARKER).exists() and not partial.exists()
+
+
+def test_ownership_rules(tmp_path):
+    ours = _owned(tmp_path / "ours", {"result.json": "{}", "sub/x.png": ""})
+    assert ownership(ours) is None
+    (ours / "sub" / "y.txt").write_text("")
+    assert "sub/y.txt" in (ownership(ours) or "")
+    (tmp_path / "empty").mkdir()
+    assert ownership(tmp_path / "empty") is None  # nothing to lose
+    legacy = tmp_path / "legacy"  # written before the marker: optstroke's result.json and its file names
+    legacy.mkdir()
+    (legacy / "result.json").write_text('{"version": "0.1.0"}')
+    (legacy / "arms.png").write_text("")
+    assert ownership(legacy) is None
+    (legacy / "arms-edited.png").write_text("")
+    assert "arms-edited.png" in (ownership(legacy) or "")
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "result.json").write_text('{"mine": 1}')
+    assert "no .optstroke-output.json" in (ownership(foreign) or "")
+    assert not remove_owned(foreign) and foreign.exists()
+
+
+def test_staged_output_rechecks_before_replacing(tmp_path):
+    out = _owned(tmp_path / "out", {"result.json": "{}"})
+    with pytest.raises(output.OutputError, match=r"late\.txt"):
+        with staged_output_dir(out, force=True) as stage:
+            (stage / "result.json").write_text("{}")
+            (out / "late.txt").write_text("arrived while computing")
+    assert (out / "late.txt").exists() and [p.name for p in tmp_path.iterdir()] == ["out"]
+
+
+def test_animate_replaces_only_its_own_gif(tmp_path):
+    from optstroke.io.output import is_optstroke_gif
+    from optstroke.physics.stroke import harmonic_stroke
+    from optstroke.version import __version__
+
+    result = tmp_path / "result.json"
+    stroke = harmonic_stroke([1.5708, 0.0])
+    swimmer = {"radii": [1.0, 1.0, 1.0], "arms": [1.0, 1.0]}
+    result.write_text(json.dumps({"version": __version__, "swimmer": swimmer, "stroke": stroke.to_dict()}))
+    gif = tmp_path / "swim.gif"
+    gif.write_bytes(b"GIF89a not ours")
+    _refused(*run_main(["animate", str(result), "--out", str(gif), "--force", "--periods", "0.3"]), "did not write")
+    assert gif.read_bytes() == b"GIF89a not ours"
+    gif.unlink()
+    code, _, stderr = run_main(["animate", str(result), "--out", str(gif), "--periods", "0.3"])
+    assert code == 0, stderr
+    assert is_optstroke_gif(gif)
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.n_frames >= 10  # the comment did not break the animation
+    code, _, stderr = run_main(["animate", str(result), "--out", str(gif), "--periods", "0.3", "--force"])
+    assert code == 0, stderr
+    _refused(*run_main(["animate", str(result), "--out", "/proc/a.gif"]), "cannot be written")
