@@ -137,6 +137,38 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_frontier(args: argparse.Namespace) -> int:
+    from optstroke.io.output import check_output_dir, to_json
+    from optstroke.io.problem import load_problem
+    from optstroke.studies.frontier import check_frontier, frontier_problem, write_frontier
+
+    problem = load_problem(args.problem)
+    check_frontier(problem)
+    if not 3 <= args.points <= 1000:
+        raise ProblemError("--points", f"must be from 3 to 1000, got {args.points}")
+    out = Path(args.out)
+    check_output_dir(out, args.force)
+    data, result = frontier_problem(problem, args.points)
+    write_frontier(problem, data, result, out, args.force)
+    if args.json:
+        print(to_json(data))
+    else:
+        f = data["frontier"]
+        print(
+            f"{len(f['velocity'])} points, v from 0 to {f['max_velocity']:.8g};"
+            f" p = v / {f['velocity_per_power_bound']:.8g} exactly up to v = {f['limit_active_from_velocity']:.6g}"
+            f" ({f['limit_active']} limit active above);"
+            f" status {data['status']}; written to {out}"
+        )
+    if not result.overall_status.success:
+        print(
+            f"error: solver status {result.overall_status} on part of the curve; see {out}/frontier.csv",
+            file=sys.stderr,
+        )
+        return EXIT_SOLVER
+    return EXIT_OK
+
+
 def _cmd_animate(args: argparse.Namespace) -> int:
     from optstroke.io.animation import animate
 
@@ -241,6 +273,23 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--periods", type=float, default=3.0, help="periods to show (default 3)")
     an.add_argument("--force", action="store_true", help="replace an existing file")
     an.set_defaults(func=_cmd_animate)
+
+    fr = sub.add_parser(
+        "frontier",
+        help="least power for each target velocity (speed against power)",
+        description="The trade-off curve at leading order: the least power coefficient p for each target"
+        " velocity v from 0 to the largest velocity the limits of [optimise] allow (least-power solver,"
+        " warm-started from the neighbouring point), beside the harmonic phase-only frontier. Writes"
+        " frontier.csv (v, p, e, status), frontier.png and result.json to --out.",
+        epilog="example:\n  optimise-stroke frontier problems/frontier-N4.toml --out runs/frontier4",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    fr.add_argument("problem", help="problem file (TOML) with an [optimise] table (harmonics and limits)")
+    fr.add_argument("--out", required=True, help="output folder (refused if it exists, unless --force)")
+    fr.add_argument("--points", type=int, default=21, help="points on the curve, 3..1000 (default 21)")
+    fr.add_argument("--json", action="store_true", help="print result.json on stdout")
+    fr.add_argument("--force", action="store_true", help="replace an existing output folder")
+    fr.set_defaults(func=_cmd_frontier)
 
     rp = sub.add_parser(
         "reproduce",

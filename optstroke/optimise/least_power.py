@@ -21,8 +21,12 @@ from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
 
 
-def optimise_min_power(swimmer: Swimmer, settings: OptimiseSettings) -> OptimisationResult:
+def optimise_min_power(
+    swimmer: Swimmer, settings: OptimiseSettings, initial: FourierStroke | None = None
+) -> OptimisationResult:
     """Least-power stroke with velocity coefficient at least ``settings.target_velocity``.
+
+    ``initial`` is an extra first start (e.g. the neighbouring point of a frontier).
 
     Without active limits the optimum is exact: the generalised eigenvector of ``(Q_v, Q_p)``
     scaled to the target, with ``p = v / lambda_max`` (:func:`optstroke.optimise.eigen.min_power_stroke`).
@@ -69,6 +73,8 @@ def optimise_min_power(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisa
     bounds = {"lbg": np.append(lbg, target), "ubg": np.append(ubg, np.inf)}
     rng = np.random.default_rng(settings.seed)
     starts = [("eigen, scaled into the limits", to_vector(eigen.scaled(feasible_scale(swimmer, eigen, limits, fine))))]
+    if initial is not None:
+        starts.insert(0, ("initial", to_vector(initial.with_harmonics(k))))
     for _ in range(settings.starts - 1):
         s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
         scale = 0.5 * feasible_scale(swimmer, s, limits, fine)
