@@ -169,6 +169,8 @@ def test_animate_refuses_bad_result(tmp_path):
     bad = tmp_path / "r.json"
     bad.write_text("{not json")
     assert_refused(run_cli("animate", str(bad), "--out", str(tmp_path / "a.gif")), "JSON")
-    bad.write_text('{"swimmer": {"radii": [1, 1], "arms": [1]}, "stroke": {"cos": [[1]], "sin": [[0]]}}')
+    bad.write_text(
+        '{"version": "0.1", "swimmer": {"radii": [1, 1], "arms": [1]}, "stroke": {"cos": [[1]], "sin": [[0]]}}'
+    )
     assert_refused(run_cli("animate", str(bad), "--out", str(tmp_path / "a.gif")), "swimmer.radii")
     assert not (tmp_path / "a.gif").exists()

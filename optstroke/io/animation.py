@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import tempfile
 from pathlib import Path
@@ -13,26 +12,17 @@ import numpy as np
 from optstroke.errors import ProblemError
 from optstroke.io.figures import leading_order_positions, pyplot
 from optstroke.io.output import FILE_MODE, check_output_file, mark_gif, note_written
-from optstroke.io.problem import parse_stroke, parse_swimmer
+from optstroke.io.problem import problem_from_result
+from optstroke.io.results import read_result
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
 
 
 def load_result(path: Path) -> tuple[Swimmer, FourierStroke, dict[str, Any]]:
-    """Swimmer and stroke of a result.json written by ``solve`` (or any JSON with both blocks)."""
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ProblemError("", f"{path}: no such file; give the result.json written by solve") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ProblemError("", f"{path}: not a readable JSON result ({exc}); give the result.json of solve") from None
-    if not isinstance(data, dict) or "swimmer" not in data or "stroke" not in data:
-        raise ProblemError("", f"{path}: needs 'swimmer' and 'stroke' blocks; give the result.json written by solve")
-    if not isinstance(data["swimmer"], dict) or not isinstance(data["stroke"], dict):
-        raise ProblemError("swimmer", "the 'swimmer' and 'stroke' blocks must be objects")
-    swimmer = parse_swimmer(data["swimmer"])
-    stroke = parse_stroke({k: data["stroke"][k] for k in ("cos", "sin") if k in data["stroke"]}, swimmer.n_arms)
-    return swimmer, stroke, data
+    """Swimmer, stroke and dictionary of a result.json written by ``solve``."""
+    problem = problem_from_result(path)
+    assert problem.stroke is not None
+    return problem.swimmer, problem.stroke, read_result(path)
 
 
 def positions(

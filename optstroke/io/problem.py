@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import ProblemError
+from optstroke.io.results import read_result
 from optstroke.optimise.design_settings import SIZES, TOTAL_LENGTHS, DesignSettings, check_design
 from optstroke.optimise.settings import MODELS, OBJECTIVES, OptimiseSettings
 from optstroke.physics.stroke import MAX_HARMONICS, FourierStroke, harmonic_stroke
@@ -28,7 +29,7 @@ MAX_STARTS = 1000
 
 TOP_KEYS = ("title", "description", "swimmer", "stroke", "optimise", "sweep", "design")
 SWIMMER_KEYS = ("radii", "arms", "eps", "delta")
-STROKE_KEYS = ("phases", "amplitudes", "cos", "sin")
+STROKE_KEYS = ("phases", "amplitudes", "cos", "sin", "from")
 OPTIMISE_KEYS = (
     "objective",
     "harmonics",
@@ -137,9 +138,35 @@ def parse_swimmer(table: dict[str, Any]) -> Swimmer:
     return Swimmer(table["radii"], table["arms"], table.get("eps"), table.get("delta"))
 
 
-def parse_stroke(table: dict[str, Any], n_arms: int) -> FourierStroke:
-    """Build a stroke from the ``[stroke]`` table: harmonic (phases) or Fourier (cos, sin)."""
+def stored_stroke(path: Path, n_arms: int, key: str = "stroke.from") -> FourierStroke:
+    """The stroke of a result.json written by ``solve``, for a swimmer with ``n_arms`` arms."""
+    data = read_result(path, key)
+    rows = data["stroke"]["cos"]
+    if not isinstance(rows, list) or len(rows) != n_arms:
+        got = len(rows) if isinstance(rows, list) else "no"
+        raise ProblemError(
+            key, f"{path} holds a stroke for {got} arms, but the swimmer has {n_arms}; give a result of this swimmer"
+        )
+    return parse_stroke({k: data["stroke"][k] for k in ("cos", "sin")}, n_arms)
+
+
+def parse_stroke(table: dict[str, Any], n_arms: int, folder: Path | None = None) -> FourierStroke:
+    """Build a stroke from the ``[stroke]`` table: harmonic (phases), Fourier (cos, sin) or stored (from).
+
+    ``from`` names a result.json written by ``solve``, relative to ``folder`` (the problem
+    file's folder; default the current folder).
+    """
     _unknown_keys(table, STROKE_KEYS, "stroke")
+    if "from" in table:
+        others = [k for k in table if k != "from"]
+        if others:
+            raise ProblemError(f"stroke.{others[0]}", "give either from (a stored stroke) or phases/cos/sin, not both")
+        if not isinstance(table["from"], str) or not table["from"]:
+            raise ProblemError("stroke.from", 'must be the path of a result.json, e.g. from = "runs/k15/result.json"')
+        path = Path(table["from"]).expanduser()
+        if not path.is_absolute() and folder is not None:
+            path = folder / path
+        return stored_stroke(path, n_arms)
     harmonic = "phases" in table
     fourier = "cos" in table or "sin" in table
     if harmonic and fourier:
@@ -440,7 +467,8 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem
     swimmer = parse_swimmer(swimmer_table)
     n_arms = swimmer.n_arms
     stroke_table = _table(raw, "stroke")
-    stroke = None if stroke_table is None else parse_stroke(stroke_table, n_arms)
+    folder = None if source is None else Path(source).parent
+    stroke = None if stroke_table is None else parse_stroke(stroke_table, n_arms, folder)
     optimise_table = _table(raw, "optimise")
     optimise = None if optimise_table is None else parse_optimise(optimise_table, n_arms)
     sweep_table = _table(raw, "sweep")
@@ -459,8 +487,29 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem
     return Problem(swimmer, stroke, optimise, sweep, title, source, raw, design)
 
 
+def problem_from_result(path: Path) -> Problem:
+    """The swimmer and stroke of a result.json written by ``solve``, as a problem to evaluate.
+
+    Raises
+    ------
+    ProblemError
+        For a missing, unreadable or foreign file, or a result that holds no stroke.
+    """
+    data = read_result(path)
+    block = data["swimmer"]
+    swimmer = parse_swimmer({k: block[k] for k in SWIMMER_KEYS if k in block})
+    stroke = stored_stroke(path, swimmer.n_arms, "")
+    if swimmer.has_scales:
+        from optstroke.physics.finite_amplitude import check_no_contact
+
+        check_no_contact(swimmer, stroke)
+    given = data.get("problem")
+    title = given.get("title", "") if isinstance(given, dict) else ""
+    return Problem(swimmer, stroke, title=title if isinstance(title, str) else "", source=str(path))
+
+
 def load_problem(path: str | Path) -> Problem:
-    """Read and validate a TOML problem file.
+    """Read and validate a TOML problem file, or the result.json of a solve (``*.json``: its swimmer and stroke).
 
     Raises
     ------
@@ -468,6 +517,8 @@ def load_problem(path: str | Path) -> Problem:
         For a missing or unreadable file, broken TOML, or any invalid key.
     """
     p = Path(path)
+    if p.suffix.lower() == ".json":
+        return problem_from_result(p)
     try:
         data = p.read_bytes()
     except FileNotFoundError:

@@ -12,10 +12,16 @@ from optstroke.optimise.least_power import optimise_min_power
 from optstroke.optimise.phase_only import optimise_phases
 from optstroke.optimise.result import OptimisationResult
 from optstroke.optimise.settings import OptimiseSettings
+from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
 
 
-def optimise(swimmer: Swimmer, settings: OptimiseSettings, ladder: list[int] | None = None) -> OptimisationResult:
+def optimise(
+    swimmer: Swimmer,
+    settings: OptimiseSettings,
+    ladder: list[int] | None = None,
+    initial: FourierStroke | None = None,
+) -> OptimisationResult:
     """Best stroke of the problem: leading order (Fourier, phase-only, least power) or a finite-amplitude model.
 
     Parameters
@@ -26,11 +32,13 @@ def optimise(swimmer: Swimmer, settings: OptimiseSettings, ladder: list[int] | N
         Objective, limits and solver settings.
     ladder
         Optional continuation ladder in K (Fourier strokes at leading order).
+    initial
+        Optional extra first start, e.g. a stored stroke (``[stroke] from``); kind ``initial``.
     """
     if settings.model != "leading":
-        return optimise_exact(swimmer, settings)
+        return optimise_exact(swimmer, settings, initial)
     if settings.objective == "power":
-        return optimise_min_power(swimmer, settings)
+        return optimise_min_power(swimmer, settings, initial)
     if settings.phase_only:
-        return optimise_phases(swimmer, settings)
-    return optimise_fourier(swimmer, settings, ladder)
+        return optimise_phases(swimmer, settings, initial)
+    return optimise_fourier(swimmer, settings, ladder, initial)

@@ -132,8 +132,10 @@ def model_coefficient(
     return r.efficiency / (eps**2 * delta**2)
 
 
-def optimise_exact(swimmer: Swimmer, settings: OptimiseSettings) -> OptimisationResult:
-    """Best stroke on a finite-amplitude model, started from the leading-order optimum."""
+def optimise_exact(
+    swimmer: Swimmer, settings: OptimiseSettings, initial: FourierStroke | None = None
+) -> OptimisationResult:
+    """Best stroke on a finite-amplitude model, started from the leading-order optimum (and ``initial``)."""
     if not swimmer.has_scales:
         raise ProblemError("swimmer.eps", f"model {settings.model!r} needs swimmer.eps and swimmer.delta")
     if settings.phase_only:
@@ -141,12 +143,14 @@ def optimise_exact(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisation
     if settings.objective == "power":
         raise ProblemError("optimise.objective", "'power' is available at leading order only; use model = 'leading'")
     leading_settings = replace(settings, model="leading")
-    leading = optimise_fourier(swimmer, leading_settings)
+    leading = optimise_fourier(swimmer, leading_settings, initial=initial)
     limits = leading.limits
     nlp = ExactNLP(swimmer, settings, limits)
     rng = np.random.default_rng(settings.seed + 1)
     starts: list[tuple[str, np.ndarray]] = [("leading-order optimum", to_vector(leading.stroke))]
     k = settings.harmonics
+    if initial is not None:
+        starts.insert(0, ("initial", to_vector(initial.with_harmonics(k))))
     for _ in range(max(0, settings.starts - 1)):
         s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
         starts.append(("random", to_vector(s.scaled(0.5 * feasible_scale(swimmer, s, limits, 4 * nlp.points)))))

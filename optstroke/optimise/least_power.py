@@ -31,7 +31,7 @@ def optimise_min_power(
     Without active limits the optimum is exact: the generalised eigenvector of ``(Q_v, Q_p)``
     scaled to the target, with ``p = v / lambda_max`` (:func:`optstroke.optimise.eigen.min_power_stroke`).
     When that stroke breaks a limit, IPOPT minimises ``p`` subject to ``v >= target`` and the
-    collocation limits, from the eigen stroke (scaled into the limits) and random starts.
+    collocation limits, from the eigen stroke (scaled into the limits), ``initial`` and random starts.
     """
     import casadi as ca
 
@@ -79,6 +79,8 @@ def optimise_min_power(
         s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
         scale = 0.5 * feasible_scale(swimmer, s, limits, fine)
         starts.append(("random", to_vector(orient_forward(s, swimmer).scaled(scale))))
+    if initial is not None:
+        starts.insert(0, ("initial", to_vector(initial.with_harmonics(k))))
     run = run_starts(
         starts,
         lambda x0: run_ipopt(solver, x0, bounds),

@@ -17,7 +17,7 @@ from optstroke.optimise.result import OptimisationResult
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import harmonic_coefficients, velocity_coefficient
-from optstroke.physics.stroke import harmonic_stroke
+from optstroke.physics.stroke import FourierStroke, harmonic_stroke
 from optstroke.physics.swimmer import Swimmer
 
 
@@ -69,8 +69,13 @@ def wrap_phase(x: np.ndarray) -> np.ndarray:
     return np.mod(x, 2 * np.pi)
 
 
-def optimise_phases(swimmer: Swimmer, settings: OptimiseSettings) -> OptimisationResult:
-    """Maximise velocity or efficiency over the phases of harmonic strokes of fixed amplitudes."""
+def optimise_phases(
+    swimmer: Swimmer, settings: OptimiseSettings, initial: FourierStroke | None = None
+) -> OptimisationResult:
+    """Maximise velocity or efficiency over the phases of harmonic strokes of fixed amplitudes.
+
+    ``initial`` (a stored stroke) adds a start at the phases of its first harmonic.
+    """
     amp = np.asarray(settings.amplitude)
     if settings.rate is not None and np.any(amp > np.asarray(settings.rate)):
         raise ProblemError(
@@ -84,6 +89,9 @@ def optimise_phases(swimmer: Swimmer, settings: OptimiseSettings) -> Optimisatio
         x0 = rng.uniform(0, 2 * np.pi, swimmer.n_arms)
         x0[-1] = 0.0
         starts.append(("random", x0))
+    if initial is not None:  # a cos(tau + phi) = A cos phi cos tau - A sin phi sin tau
+        phi = np.arctan2(-initial.sin[:, 0], initial.cos[:, 0])
+        starts.insert(0, ("initial", phi - phi[-1]))
     run = run_starts(starts, nlp.solve, lambda kind, x0, x: (x, nlp.value(x), None, 1.0), 1)
     best_phi, best_value = run.best_x, run.best_value
     if best_phi is None:

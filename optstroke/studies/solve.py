@@ -91,7 +91,7 @@ def solve_problem(
         result.extra["design_swimmer"] = design.swimmer
         problem = replace(problem, swimmer=design.swimmer)  # the optimal geometry, for the blocks below
     else:
-        result = optimise(problem.swimmer, settings)
+        result = optimise(problem.swimmer, settings, initial=problem.stroke)  # [stroke] is the first start
     data: dict[str, Any] = {
         "version": __version__,
         "problem": {"path": problem.source, "title": problem.title, "as_given": problem.raw},
