@@ -211,30 +211,35 @@ def build_parser() -> argparse.ArgumentParser:
     ev = sub.add_parser(
         "evaluate",
         help="v, p and e of a given stroke",
-        description="Leading-order velocity, power and efficiency coefficients of the stroke in [stroke];"
-        " with swimmer.eps and swimmer.delta also the physical values and the finite-amplitude models.",
-        epilog="example:\n  optimise-stroke evaluate problems/three-sphere-harmonic.toml --json",
+        description="Leading-order velocity, power and efficiency coefficients of the stroke in [stroke]"
+        " (phases, cos/sin, or from = a stored result.json); with swimmer.eps and swimmer.delta also the"
+        " physical values and the finite-amplitude models. Given a result.json written by solve, re-evaluates"
+        " its stroke on its swimmer.",
+        epilog="example:\n  optimise-stroke evaluate problems/three-sphere-harmonic.toml --json\n"
+        "  optimise-stroke evaluate runs/k15/result.json",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    ev.add_argument("problem", help="problem file (TOML)")
+    ev.add_argument("problem", help="problem file (TOML), or a result.json written by solve")
     ev.add_argument("--json", action="store_true", help="print exactly one JSON object on stdout")
     ev.set_defaults(func=_cmd_evaluate)
 
     so = sub.add_parser(
         "solve",
         help="optimise the stroke of [optimise]",
-        description="Maximise the velocity or efficiency coefficient under amplitude, rate, power and"
-        " no-contact limits (CasADi/IPOPT with multistart and continuation in K; cvxpy block ascent and"
-        " the exact eigenvalue bound as cross-checks). Writes result.json, stroke.csv and figures to --out.",
+        description="Optimise the stroke under amplitude, rate, power and no-contact limits (CasADi/IPOPT with"
+        " multistart and continuation in K; cvxpy block ascent and the exact eigenvalue bound as cross-checks)."
+        " Objectives (optimise.objective): velocity (maximise v), efficiency (maximise e = rho v^2 / p), power"
+        " (least p that reaches optimise.target_velocity). A [stroke] table is the first start. Writes"
+        " result.json, stroke.csv and figures to --out; a progress bar is shown on a terminal.",
         epilog="example:\n  optimise-stroke solve problems/two-over-pi-K15.toml --out runs/k15\n"
         "  optimise-stroke solve problems/paper-N4-efficiency.toml --out runs/n4e --json\n"
         "  optimise-stroke solve problems/unequal-four-sphere.toml --out runs/rpy --model rpy",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     so.add_argument("problem", help="problem file (TOML) with an [optimise] table")
-    so.add_argument("--out", required=True, help="output folder (refused if it exists, unless --force)")
+    so.add_argument("--out", required=True, help="output folder (refused if it exists, unless --force); checked first")
     so.add_argument("--json", action="store_true", help="print result.json on stdout")
-    so.add_argument("--force", action="store_true", help="replace an existing output folder")
+    so.add_argument("--force", action="store_true", help="replace an output folder that optstroke wrote (only that)")
     so.add_argument("--no-cross-check", action="store_true", help="skip the cvxpy block-ascent cross-check")
     so.add_argument(
         "--model",
@@ -255,7 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("problem", help="problem file (TOML) with a [sweep] table")
     sw.add_argument("--out", required=True, help="output folder (refused if it exists, unless --force)")
     sw.add_argument("--json", action="store_true", help="print result.json on stdout")
-    sw.add_argument("--force", action="store_true", help="replace an existing output folder")
+    sw.add_argument("--force", action="store_true", help="replace an output folder that optstroke wrote (only that)")
     sw.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
     sw.add_argument("--dask", metavar="ADDRESS", help="run the chunks on an existing Dask cluster")
     sw.set_defaults(func=_cmd_sweep)
@@ -271,7 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("result", help="result.json written by solve")
     an.add_argument("--out", help="GIF file (default: animation.gif beside the result)")
     an.add_argument("--periods", type=float, default=3.0, help="periods to show (default 3)")
-    an.add_argument("--force", action="store_true", help="replace an existing file")
+    an.add_argument("--force", action="store_true", help="replace a GIF that optstroke wrote (only that)")
     an.set_defaults(func=_cmd_animate)
 
     fr = sub.add_parser(
@@ -303,7 +308,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("names", nargs="*", help="reproductions to run (default: all)")
     rp.add_argument("--problems", default="problems", help="folder of shipped problems (default: problems)")
     rp.add_argument("--results", default="results", help="results folder (default: results)")
-    rp.add_argument("--force", action="store_true", help="replace existing result folders")
+    rp.add_argument("--force", action="store_true", help="replace result folders that optstroke wrote (only those)")
     rp.set_defaults(func=_cmd_reproduce)
 
     pr = sub.add_parser(
