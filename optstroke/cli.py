@@ -61,6 +61,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     out = Path(args.out)
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
 
+    from optstroke.io.progress import solve_progress
     from optstroke.optimise.settings import check_well_posed
     from optstroke.studies.solve import format_solution, solve_problem, write_solution
 
@@ -71,7 +72,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         raise ProblemError(
             "swimmer.eps", f"--model {settings.model} needs swimmer.eps and swimmer.delta in the problem"
         )
-    data, result = solve_problem(problem, cross_check=not args.no_cross_check, model=args.model)
+    with solve_progress(settings, sys.stderr, enabled=sys.stderr.isatty() and not args.json):
+        data, result = solve_problem(problem, cross_check=not args.no_cross_check, model=args.model)
     if str(result.status) == "interrupted":
         data["partial"] = True
         write_solution(problem, data, result, partial, force=True)
@@ -147,7 +149,7 @@ def _cmd_frontier(args: argparse.Namespace) -> int:
     if not 3 <= args.points <= 1000:
         raise ProblemError("--points", f"must be from 3 to 1000, got {args.points}")
     out = Path(args.out)
-    check_output_dir(out, args.force)
+    check_output_dir(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
     data, result = frontier_problem(problem, args.points)
     write_frontier(problem, data, result, out, args.force)
     if args.json:

@@ -41,12 +41,14 @@ def no_work(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("the computation started before --out was checked")
 
+    import optstroke.studies.frontier as frontier
     import optstroke.studies.reproduce as reproduce
     import optstroke.studies.solve as solve
     import optstroke.studies.sweep_report as sweep_report
 
     monkeypatch.setattr(solve, "solve_problem", refuse)
     monkeypatch.setattr(sweep_report, "sweep_problem", refuse)
+    monkeypatch.setattr(frontier, "frontier_problem", refuse)
     for name in list(reproduce.REPRODUCTIONS):
         monkeypatch.setitem(reproduce.REPRODUCTIONS, name, refuse)
 
@@ -69,7 +71,7 @@ def _refused(code: int, stdout: str, stderr: str, *fragments: str) -> None:
         assert fragment in lines[0], (fragment, lines[0])
 
 
-@pytest.mark.parametrize("command", ["solve", "sweep"])
+@pytest.mark.parametrize("command", ["solve", "sweep", "frontier"])
 def test_force_refuses_the_problem_file_and_its_folder(problem, command, no_work):
     before = problem.read_bytes()
     _refused(*run_main([command, str(problem), "--out", str(problem), "--force"]), "is the problem file")
@@ -77,7 +79,7 @@ def test_force_refuses_the_problem_file_and_its_folder(problem, command, no_work
     assert problem.read_bytes() == before and problem.is_file()
 
 
-@pytest.mark.parametrize("command", ["solve", "sweep"])
+@pytest.mark.parametrize("command", ["solve", "sweep", "frontier"])
 def test_force_refuses_a_folder_of_other_files(tmp_path, problem, command, no_work):
     precious = tmp_path / "precious"
     precious.mkdir()
@@ -118,7 +120,7 @@ def test_force_refuses_current_and_home_folders_and_above(tmp_path, problem, mon
 
 
 @pytest.mark.parametrize("out", ["/proc/x", "/dev/null/x", "/proc/x/y/z"])
-@pytest.mark.parametrize("command", ["solve", "sweep"])
+@pytest.mark.parametrize("command", ["solve", "sweep", "frontier"])
 def test_unwritable_out_is_refused_before_any_work(problem, out, command, no_work):
     t0 = time.perf_counter()
     code, stdout, stderr = run_main([command, str(problem), "--out", out])

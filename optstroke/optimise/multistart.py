@@ -7,7 +7,9 @@ every start, keeps the best, and stops quietly on SIGINT/SIGTERM.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -97,6 +99,32 @@ def scaled_assess(
     return assess
 
 
+@dataclass(frozen=True)
+class StartEvent:
+    """One finished start of :func:`run_starts`, as announced to an observer (progress displays)."""
+
+    harmonics: int
+    index: int  # 0-based index of the start in this run
+    total: int  # starts in this run
+    kind: str
+    status: str
+    value: float
+    best: float | None  # best usable value of this run so far
+
+
+_observer: ContextVar[Callable[[StartEvent], None] | None] = ContextVar("start_observer", default=None)
+
+
+@contextmanager
+def observe_starts(callback: Callable[[StartEvent], None]) -> Iterator[None]:
+    """Call ``callback`` with a :class:`StartEvent` after every start that :func:`run_starts` finishes in the block."""
+    token = _observer.set(callback)
+    try:
+        yield
+    finally:
+        _observer.reset(token)
+
+
 def run_starts(
     starts: list[tuple[str, np.ndarray]],
     solve: Callable[[np.ndarray], tuple[np.ndarray, Status, str, int, float]],
@@ -142,6 +170,10 @@ def run_starts(
                 out.fallback_x, out.fallback_value = x, value
             if usable(status) and sense * value > sense * out.best_value:
                 out.best_x, out.best_value, out.best_raw = x, value, x_raw
+            notify = _observer.get()
+            if notify is not None:
+                found = float(out.best_value) if out.best_x is not None else None
+                notify(StartEvent(harmonics, index, len(starts), kind, str(status), float(value), found))
             if status == Status.INTERRUPTED:
                 break
     out.interrupted = out.interrupted or interrupt.requested()
