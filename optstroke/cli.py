@@ -303,7 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="regenerate the reproductions in results/",
         description="Regenerate results/ from the problems shipped in problems/: paper-notes, paper-examples,"
         " paper-sweep-N3, paper-sweep-N4, paper-sweep-N5, two-over-pi, nonharmonic-efficiency,"
-        " asymptotics-validation, finite-amplitude (all when no name is given).",
+        " asymptotics-validation, finite-amplitude, co-design, frontier-N4, gain-vs-N (all when no name is given).",
         epilog="example:\n  optimise-stroke reproduce --force\n  optimise-stroke reproduce two-over-pi --force",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

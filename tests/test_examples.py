@@ -12,7 +12,7 @@ from optstroke.io.problem import load_problem
 from optstroke.studies.problems import paper_example, paper_sweep, two_over_pi
 
 
-@pytest.mark.parametrize("name", ["two_over_pi", "phase_sweep", "unequal_swimmer_rpy"])
+@pytest.mark.parametrize("name", ["two_over_pi", "phase_sweep", "unequal_swimmer_rpy", "co_design"])
 def test_example_runs(name, capsys, monkeypatch):
     monkeypatch.chdir(ROOT)
     monkeypatch.setattr(sys, "argv", [name])

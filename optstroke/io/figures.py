@@ -123,16 +123,22 @@ def design_figure(swimmers: list[tuple[str, Swimmer]], path: Path, title: str, n
     """Swimmers drawn to scale at rest, one row each: spheres of radius ``(2 delta / 3) R_i`` at the mean positions.
 
     Lengths are in units of the mean arm L. Without ``delta`` the spheres are drawn at
-    ``delta = 0.3`` (the leading order holds for any small delta; the figure says so).
+    ``delta = 0.3``, or smaller so that neighbours do not overlap (the leading order holds for any
+    small delta; the figure says which).
     """
     plt = pyplot()
     from matplotlib.patches import Circle
 
     fig, ax = plt.subplots(figsize=(8, 1.2 + 1.2 * len(swimmers)))
     given = all(sw.delta is not None for _, sw in swimmers)
+    # without delta: 0.3, or less so that no two neighbours overlap in the drawing
+    shown = min(
+        [0.3]
+        + [0.9 * 1.5 * float(np.min(sw.arm_array / (sw.radius_array[:-1] + sw.radius_array[1:]))) for _, sw in swimmers]
+    )
     ys, labels, width = [], [], 0.0
     for row, (label, swimmer) in enumerate(swimmers):
-        delta = swimmer.delta if swimmer.delta is not None else 0.3
+        delta = swimmer.delta if swimmer.delta is not None else shown
         y = -1.3 * row
         x = np.concatenate([[0.0], np.cumsum(swimmer.arm_array)])
         width = max(width, float(x[-1]))
@@ -159,7 +165,7 @@ def design_figure(swimmers: list[tuple[str, Swimmer]], path: Path, title: str, n
     ax.set_yticks(ys, labels, fontsize=8)
     ax.set_xlabel("position at rest (units of the mean arm L); numbers: R_i below, L_alpha above", fontsize=8)
     ax.set_title(title, fontsize=9)
-    scale = "sphere radii (2 delta/3) R_i" + ("" if given else " drawn at delta = 0.3 (delta not given)")
+    scale = "sphere radii (2 delta/3) R_i" + ("" if given else f" drawn at delta = {shown:.3g} (delta not given)")
     fig.text(0.01, 0.01, f"{scale}. {note}", fontsize=7, ha="left", va="bottom")
     fig.tight_layout(rect=(0, 0.05, 1, 1))
     fig.savefig(path, dpi=120)

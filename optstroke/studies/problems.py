@@ -65,3 +65,41 @@ def paper_sweep(n: int, resolution: int = 96) -> Problem:
     return problem_from_dict(
         {"title": f"paper sweep, N = {n}", "swimmer": _equal(n), "sweep": {"resolution": resolution, "amplitudes": 1.0}}
     )
+
+
+def co_design(
+    n: int, objective: str, harmonics: int = 1, model: str = "leading", starts: int = 2, design_starts: int = 3
+) -> Problem:
+    """Geometry co-design of N spheres: radii in [0.5, 2] (mean 1), arms in [0.5, 1.5] (mean 1), amplitude 1.
+
+    The velocity with K > 1 also has the rate limit 4/pi; a finite-amplitude model uses
+    eps = delta = 0.1.
+    """
+    swimmer: dict[str, object] = dict(_equal(n))
+    if model != "leading":
+        swimmer.update({"eps": 0.1, "delta": 0.1})
+    optimise: dict[str, object] = {
+        "objective": objective,
+        "harmonics": harmonics,
+        "amplitude": 1.0,
+        "starts": starts,
+        "seed": 0,
+        "model": model,
+        "samples": 32,
+    }
+    if objective == "velocity" and harmonics > 1:
+        optimise["rate"] = RATE_FOR_SQUARE
+    return problem_from_dict(
+        {
+            "title": f"co-design, N = {n}, {objective}, K = {harmonics}, {model}",
+            "swimmer": swimmer,
+            "optimise": optimise,
+            "design": {
+                "radii": [[0.5, 2.0]] * n,
+                "arms": [[0.5, 1.5]] * (n - 1),
+                "size": "mean_radius",
+                "total_length": "fixed",
+                "starts": design_starts,
+            },
+        }
+    )

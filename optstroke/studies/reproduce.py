@@ -20,6 +20,7 @@ from optstroke.io.problem import load_problem
 from optstroke.physics.leading_order import correlation_matrix, velocity_coefficient
 from optstroke.physics.stroke import harmonic_stroke, phases_from_differences
 from optstroke.physics.swimmer import Swimmer
+from optstroke.studies.design_reports import co_design_report, frontier_n4_report, gain_vs_n_report
 from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
 from optstroke.studies.solve import solve_problem
 from optstroke.version import __version__
@@ -382,6 +383,9 @@ REPRODUCTIONS: dict[str, Callable[[Path, Path, bool], dict[str, Any]]] = {
     "nonharmonic-efficiency": nonharmonic_efficiency,
     "asymptotics-validation": lambda problems, out, force: _validation("asymptotics_validation", out, force),
     "finite-amplitude": lambda problems, out, force: _validation("finite_amplitude_comparison", out, force),
+    "co-design": co_design_report,
+    "frontier-N4": frontier_n4_report,
+    "gain-vs-N": gain_vs_n_report,
 }
 
 
