@@ -7,7 +7,7 @@ import json
 import pytest
 from clihelp import assert_refused, run_cli
 
-from optstroke.io.output import write_marker
+from optstroke.io.output import is_optstroke_gif, write_marker
 
 BASE = """
 [swimmer]
@@ -56,6 +56,25 @@ def test_solve_writes_result_folder(solved):
     assert data["version"]
     header = (out / "stroke.csv").read_text().splitlines()[0]
     assert header == "tau,lt_1,lt_2,lt_3,dlt_1,dlt_2,dlt_3"
+
+
+def test_evaluate_result_json_gives_the_blocks_that_solve_wrote(solved):
+    """Issue 10, item 5: the result.json that solve wrote feeds back into evaluate."""
+    from test_fuzz import run_main
+
+    _, out, proc = solved
+    data = json.loads(proc.stdout)
+    code, stdout, stderr = run_main(["evaluate", str(out / "result.json"), "--json"])
+    assert code == 0, stderr
+    again = json.loads(stdout)
+    assert again["swimmer"] == data["swimmer"] and again["stroke"] == data["stroke"]
+    for key, value in data["asymptotic"].items():
+        assert again["asymptotic"][key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
+    for model in ("friction", "oseen", "rpy"):
+        for key in ("velocity", "power", "efficiency"):
+            assert again["exact"][model][key] == pytest.approx(data["exact"][model][key], rel=1e-12), (model, key)
+    # independently: the optimiser's value is the velocity coefficient of the stroke as stored
+    assert again["asymptotic"]["velocity_coefficient"] == pytest.approx(data["value"], rel=1e-9)
 
 
 def test_reported_coefficients_equal_evaluate_on_returned_stroke(solved):
@@ -162,6 +181,7 @@ def test_animate_writes_gif(solved):
 
     with Image.open(gif) as im:
         assert im.n_frames >= 10
+    assert is_optstroke_gif(gif)  # marked, so that --force may replace it (and only it)
     assert_refused(run_cli("animate", str(out / "result.json"), "--out", str(gif)), "already exists")
 
 

@@ -31,12 +31,18 @@ starts = 2
 
 @pytest.fixture(scope="module")
 def solved(tmp_path_factory) -> tuple[Path, dict]:
+    """A solve's result.json, written as solve writes it (the CLI path is tested in test_cli_solve.py)."""
+    from optstroke.io.output import to_json
+    from optstroke.io.problem import load_problem
+    from optstroke.studies.solve import solve_problem
+
     tmp = tmp_path_factory.mktemp("feedback")
     path = tmp / "p.toml"
     path.write_text(SWIMMER + OPTIMISE)
-    code, stdout, stderr = run_main(["solve", str(path), "--out", str(tmp / "out"), "--json", "--no-cross-check"])
-    assert code == 0, stderr
-    return tmp, json.loads(stdout)
+    data, _ = solve_problem(load_problem(path), cross_check=False)
+    (tmp / "out").mkdir()
+    (tmp / "out" / "result.json").write_text(to_json(data))
+    return tmp, json.loads(to_json(data))
 
 
 def _refused(code: int, stdout: str, stderr: str, *fragments: str) -> None:
@@ -46,21 +52,11 @@ def _refused(code: int, stdout: str, stderr: str, *fragments: str) -> None:
         assert fragment in lines[0], (fragment, lines[0])
 
 
-def test_evaluate_result_json_gives_the_blocks_that_solve_wrote(solved):
+def test_evaluate_result_json_in_text(solved):
     tmp, data = solved
-    code, stdout, stderr = run_main(["evaluate", str(tmp / "out" / "result.json"), "--json"])
+    code, stdout, stderr = run_main(["evaluate", str(tmp / "out" / "result.json")])
     assert code == 0, stderr
-    again = json.loads(stdout)
-    assert again["swimmer"] == data["swimmer"] and again["stroke"] == data["stroke"]
-    for key, value in data["asymptotic"].items():
-        assert again["asymptotic"][key] == pytest.approx(value, rel=1e-12, abs=1e-15), key
-    for model in ("friction", "oseen", "rpy"):
-        for key in ("velocity", "power", "efficiency"):
-            assert again["exact"][model][key] == pytest.approx(data["exact"][model][key], rel=1e-12), (model, key)
-    # independently: the optimiser's value is the velocity coefficient of the stroke as stored
-    assert again["asymptotic"]["velocity_coefficient"] == pytest.approx(data["value"], rel=1e-9)
-    code, stdout, _ = run_main(["evaluate", str(tmp / "out" / "result.json")])
-    assert code == 0 and "velocity coefficient" in stdout
+    assert f"v = {data['asymptotic']['velocity_coefficient']:.10g}" in stdout
 
 
 def test_stroke_from_result_evaluates_and_restarts_a_solve(solved):
@@ -90,9 +86,10 @@ def test_stroke_from_result_evaluates_and_restarts_a_solve(solved):
         + OPTIMISE.replace("starts = 2", "starts = 1")
         + "continuation = false\n"
     )
-    code, stdout, stderr = run_main(["solve", str(warm), "--out", str(sub / "w"), "--json", "--no-cross-check"])
-    assert code == 0, stderr
-    again = json.loads(stdout)
+    from optstroke.io.problem import load_problem
+    from optstroke.studies.solve import solve_problem
+
+    again, _ = solve_problem(load_problem(warm), cross_check=False)
     starts = again["solver"]["starts"]
     assert starts[0]["kind"] == "initial" and len(starts) == 2
     assert again["value"] >= data["value"] * (1 - 1e-9)

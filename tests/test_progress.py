@@ -55,7 +55,10 @@ def test_solve_shows_rung_start_best_and_elapsed_on_a_terminal(tmp_path):
 
 
 @pytest.mark.parametrize("case", ["pipe", "json"])
-def test_solve_is_silent_off_a_terminal_and_with_json(tmp_path, case):
+def test_solve_is_silent_off_a_terminal_and_with_json(tmp_path, case, monkeypatch):
+    import optstroke.studies.solve as solve
+
+    monkeypatch.setattr(solve, "write_solution", lambda *args, **kwargs: None)  # no figures needed here
     stream = io.StringIO() if case == "pipe" else Terminal()
     code, stdout, stderr = _solve(tmp_path, stream, *(["--json"] if case == "json" else []))
     assert code == 0, stderr

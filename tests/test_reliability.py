@@ -142,6 +142,17 @@ def test_interrupted_solve_stops_and_labels_partial(tmp_path, sig):
     partial = json.loads((tmp_path / "out.partial" / "result.json").read_text())
     assert partial["status"] == "interrupted" and partial["success"] is False and partial["partial"] is True
     assert ownership(tmp_path / "out.partial") is None  # marked, so that a later finished run removes it
+    if sig == signal.SIGINT:
+        # the hint in the message works: the partial stroke evaluates and can start a solve ...
+        code, stdout, stderr = run_main(["evaluate", str(tmp_path / "out.partial" / "result.json"), "--json"])
+        assert code == 0, stderr
+        assert json.loads(stdout)["asymptotic"]["velocity_coefficient"] == pytest.approx(partial["value"], rel=1e-9)
+        # ... and a later run that finishes with the same --out removes the partial folder
+        quick = tmp_path / "quick.toml"
+        quick.write_text(LONG_SOLVE.replace("harmonics = 12", "harmonics = 1").replace("starts = 40", "starts = 1"))
+        code, _, stderr = run_main(["solve", str(quick), "--out", str(out), "--force", "--no-cross-check"])
+        assert code == 0, stderr
+        assert not (tmp_path / "out.partial").exists() and (out / "result.json").exists()
 
 
 LONG_SWEEP = """

@@ -167,9 +167,7 @@ def test_force_replaces_a_folder_optstroke_wrote_and_removes_its_partial(tmp_pat
     assert marker["written_by"] == "optstroke" and set(marker["files"]) == {
         p.name for p in out.iterdir() if p.name != MARKER
     }
-    # and the new folder may itself be replaced
-    code, _, stderr = run_main(["solve", str(problem), "--out", str(out), "--force", "--no-cross-check"])
-    assert code == 0, stderr
+    assert ownership(out) is None  # and the new folder may itself be replaced
 
 
 def test_a_foreign_partial_folder_is_refused_and_kept(tmp_path, problem, no_work):
@@ -220,26 +218,29 @@ def test_staged_output_rechecks_before_replacing(tmp_path):
 
 
 def test_animate_replaces_only_its_own_gif(tmp_path):
-    from optstroke.io.output import is_optstroke_gif
+    from PIL import Image
+
+    from optstroke.io.output import check_output_file, is_optstroke_gif, mark_gif
     from optstroke.physics.stroke import harmonic_stroke
     from optstroke.version import __version__
 
     result = tmp_path / "result.json"
-    stroke = harmonic_stroke([1.5708, 0.0])
     swimmer = {"radii": [1.0, 1.0, 1.0], "arms": [1.0, 1.0]}
-    result.write_text(json.dumps({"version": __version__, "swimmer": swimmer, "stroke": stroke.to_dict()}))
+    stroke = harmonic_stroke([1.5708, 0.0]).to_dict()
+    result.write_text(json.dumps({"version": __version__, "swimmer": swimmer, "stroke": stroke}))
     gif = tmp_path / "swim.gif"
-    gif.write_bytes(b"GIF89a not ours")
-    _refused(*run_main(["animate", str(result), "--out", str(gif), "--force", "--periods", "0.3"]), "did not write")
-    assert gif.read_bytes() == b"GIF89a not ours"
-    gif.unlink()
-    code, _, stderr = run_main(["animate", str(result), "--out", str(gif), "--periods", "0.3"])
-    assert code == 0, stderr
+    frames = [Image.new("RGB", (8, 8), c) for c in ("red", "blue", "green")]
+    frames[0].save(gif, save_all=True, append_images=frames[1:], duration=50, loop=0)
+    before = gif.read_bytes()
+    assert not is_optstroke_gif(gif)  # someone else's GIF: refused before any drawing, even with --force
+    _refused(*run_main(["animate", str(result), "--out", str(gif), "--force"]), "did not write")
+    assert gif.read_bytes() == before
+    mark_gif(gif)
     assert is_optstroke_gif(gif)
-    from PIL import Image
-
     with Image.open(gif) as im:
-        assert im.n_frames >= 10  # the comment did not break the animation
-    code, _, stderr = run_main(["animate", str(result), "--out", str(gif), "--periods", "0.3", "--force"])
-    assert code == 0, stderr
+        assert im.n_frames == 3  # the comment leaves the animation intact
+    check_output_file(gif, force=True)  # now --force may replace it
+    with pytest.raises(output.OutputExistsError):
+        check_output_file(gif, force=False)
+    _refused(*run_main(["animate", str(result), "--out", str(result / "x.gif")]), "cannot be written")
     _refused(*run_main(["animate", str(result), "--out", "/proc/a.gif"]), "cannot be written")

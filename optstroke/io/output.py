@@ -149,7 +149,11 @@ def check_protected(out: Path, protect: Iterable[tuple[Path, str]] = (), label: 
     ``protect`` holds ``(path, what)`` pairs such as ``(problem_file, "the problem file")``.
     """
     target = out.expanduser().resolve()
-    guarded = [(Path.cwd(), "the current folder"), (Path.home(), "the home folder"), *protect]
+    guarded = [(Path.cwd(), "the current folder"), *protect]
+    try:
+        guarded.append((Path.home(), "the home folder"))
+    except RuntimeError:  # no home folder known: nothing to protect there
+        pass
     for path, what in guarded:
         inner = path.expanduser().resolve()
         if _holds(target, inner):
