@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from optstroke import blas_threads  # noqa: F401  (first: one BLAS thread before numpy or casadi load)
 from optstroke.errors import (
     ContactError,
     IllPosedError,

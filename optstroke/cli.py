@@ -35,6 +35,16 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_INPUT, f"{self.prog}: error: {message} (see --help)\n")
 
 
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
 def _fail(message: str, code: int) -> int:
     print("error: " + " ".join(str(message).split()), file=sys.stderr)
     return code
@@ -73,10 +83,12 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             "swimmer.eps", f"--model {settings.model} needs swimmer.eps and swimmer.delta in the problem"
         )
     with solve_progress(settings, sys.stderr, enabled=sys.stderr.isatty() and not args.json):
-        data, result = solve_problem(problem, cross_check=not args.no_cross_check, model=args.model)
+        data, result = solve_problem(
+            problem, cross_check=not args.no_cross_check, model=args.model, workers=args.workers
+        )
     if str(result.status) == "interrupted":
         data["partial"] = True
-        write_solution(problem, data, result, partial, force=True)
+        write_solution(problem, data, result, partial, force=True, figures=False)  # stop within seconds
         print(
             f"error: interrupted; the best point so far is in {partial} (status 'interrupted', partial); {out} and"
             " earlier results are untouched; a re-run starts afresh (to start from this point, add"
@@ -84,7 +96,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
-    write_solution(problem, data, result, out, args.force)
+    write_solution(problem, data, result, out, args.force, figures=not args.no_figures)
     remove_owned(partial)  # the finished result supersedes an interrupted one
     print(to_json(data) if args.json else format_solution(data, out))
     if not result.status.success:
@@ -243,6 +255,13 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--json", action="store_true", help="print result.json on stdout")
     so.add_argument("--force", action="store_true", help="replace an output folder that optstroke wrote (only that)")
     so.add_argument("--no-cross-check", action="store_true", help="skip the cvxpy block-ascent cross-check")
+    so.add_argument("--no-figures", action="store_true", help="write result.json and stroke.csv only (faster)")
+    so.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        help="processes for the starts (default: the available cores); the result does not depend on it",
+    )
     so.add_argument(
         "--model",
         choices=["leading", "friction", "oseen", "rpy"],

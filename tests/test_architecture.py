@@ -17,7 +17,7 @@ from clihelp import ROOT
 
 PACKAGE = ROOT / "optstroke"
 LAYERS = {"base": 0, "physics": 1, "optimise": 2, "io": 3, "studies": 4, "cli": 5}
-BASE_MODULES = {"optstroke.errors", "optstroke.interrupt", "optstroke.version"}
+BASE_MODULES = {"optstroke.blas_threads", "optstroke.errors", "optstroke.interrupt", "optstroke.version"}
 
 
 def module_name(path: Path, root: Path = ROOT) -> str:

@@ -24,6 +24,9 @@ def test_model_optimum_beats_leading_order_stroke_on_its_model(model):
     )
     r = optimise_exact(sw, settings)
     assert r.status == Status.OPTIMAL
+    # the sequential LP on the quadrature and IPOPT's warm re-solve reach the same KKT point
+    assert r.method in ("slp", "slp+ipopt") and r.method_check is not None
+    assert r.method_check["agrees"] and r.method_check["kkt_residual"] <= 1e-8
     lead = r.extra["leading_order"]
     assert r.value > lead["value_on_model"] * (1 + 1e-5)  # it really moved at eps = delta = 0.3
     # the reported value is the model's own, recomputed independently
@@ -81,6 +84,7 @@ def test_cli_solve_model_rpy(tmp_path):
     assert data["model"] == "rpy"
     assert data["value"] >= data["leading_order_comparison"]["value_on_model"]
     assert data["value"] == pytest.approx(data["exact"]["rpy"]["efficiency"] / 0.2**4, rel=1e-9)
+    assert data["solver"]["method"] in ("slp", "slp+ipopt") and data["solver"]["method_check"]["status"] == "optimal"
 
 
 def test_cli_model_without_scales_is_refused(tmp_path):

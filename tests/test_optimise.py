@@ -163,10 +163,15 @@ def test_velocity_under_amplitude_only_is_refused():
         optimise(Swimmer.equal(3), _settings(2, harmonics=5))
 
 
-def test_iteration_limit_gives_not_converged_status():
-    r = optimise(Swimmer.equal(3), _settings(2, harmonics=5, rate=RATE, starts=1, max_iter=2, continuation=False))
+@pytest.mark.parametrize("method", ["ipopt", "slp"])
+def test_iteration_limit_gives_not_converged_status(method):
+    settings = _settings(2, harmonics=5, rate=RATE, starts=1, max_iter=2, continuation=False, method=method)
+    r = optimise(Swimmer.equal(3), settings)
     assert r.status == Status.NOT_CONVERGED
-    assert all(s.return_status == "Maximum_Iterations_Exceeded" for s in r.starts)
+    if method == "ipopt":
+        assert all(s.return_status == "Maximum_Iterations_Exceeded" for s in r.starts)
+    else:  # two LPs, then IPOPT with two iterations: neither converges
+        assert all(s.return_status.startswith("frank-wolfe gap") and s.iterations == 2 for s in r.starts)
     assert check_limits(Swimmer.equal(3), r.stroke, r.limits, 800).largest_violation <= 1e-12
 
 
@@ -234,10 +239,12 @@ def test_min_power_settings_are_validated(table, fragment):
         parse_optimise(table, 3)
 
 
-def test_no_contact_conflicting_with_zero_mean_is_infeasible():
+@pytest.mark.parametrize("method", ["ipopt", "slp"])
+def test_no_contact_conflicting_with_zero_mean_is_infeasible(method):
     # spheres 5e-4 L apart at rest, inside the 1e-3 contact margin: lt >= 0.005 has no zero-mean solution
     sw = Swimmer((1.0, 1.0, 1.0), (1.0, 1.0), 0.1, 0.749625)
-    r = optimise(sw, _settings(2, harmonics=2, rate=1.3, starts=2))
+    r = optimise(sw, _settings(2, harmonics=2, rate=1.3, starts=2, method=method))
     assert r.status == Status.INFEASIBLE
-    assert all(s.return_status == "Infeasible_Problem_Detected" for s in r.starts)
+    expected = "Infeasible_Problem_Detected" if method == "ipopt" else "highs: infeasible LP"
+    assert all(s.return_status == expected for s in r.starts)
     assert np.abs(r.stroke.cos).max() == 0 and r.value == 0.0  # nothing spurious is reported

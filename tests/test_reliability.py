@@ -18,6 +18,7 @@ from optstroke.io.output import ownership, write_marker
 from optstroke.optimise import FourierNLP, optimise
 from optstroke.optimise.limits import check_limits
 from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.slp import VelocitySLP
 from optstroke.optimise.status import Status, from_cvxpy, from_ipopt
 
 PROBLEM = """
@@ -45,9 +46,10 @@ def test_status_mapping_is_total():
     assert from_cvxpy("unbounded") is Status.SOLVER_ERROR
 
 
-def test_ipopt_failure_keeps_best_feasible_point(monkeypatch):
+@pytest.mark.parametrize("solver", [FourierNLP, VelocitySLP], ids=["ipopt", "slp"])
+def test_ipopt_failure_keeps_best_feasible_point(monkeypatch, solver):
     calls = {"n": 0}
-    original = FourierNLP.solve
+    original = solver.solve
 
     def failing(self, x0):
         calls["n"] += 1
@@ -55,10 +57,11 @@ def test_ipopt_failure_keeps_best_feasible_point(monkeypatch):
             return np.full_like(x0, np.nan), Status.SOLVER_ERROR, "Invalid_Number_Detected", 3, 0.01
         return original(self, x0)
 
-    monkeypatch.setattr(FourierNLP, "solve", failing)
+    monkeypatch.setattr(solver, "solve", failing)
     sw = Swimmer.equal(3)
-    settings = OptimiseSettings(harmonics=3, amplitude=(1.0, 1.0), rate=(1.2732, 1.2732), starts=2)
-    r = optimise(sw, settings)
+    method = "ipopt" if solver is FourierNLP else "slp"
+    settings = OptimiseSettings(harmonics=3, amplitude=(1.0, 1.0), rate=(1.2732, 1.2732), starts=2, method=method)
+    r = optimise(sw, settings, workers=1)
     assert r.status is Status.SOLVER_ERROR
     assert r.value == pytest.approx(7 / 36, rel=1e-6)  # the K = 1 optimum, kept and padded
     assert r.stroke.harmonics == 3
@@ -67,9 +70,10 @@ def test_ipopt_failure_keeps_best_feasible_point(monkeypatch):
 
 
 def test_ipopt_failure_through_cli_exits_3(monkeypatch, tmp_path):
-    monkeypatch.setattr(
-        FourierNLP, "solve", lambda self, x0: (x0, Status.SOLVER_ERROR, "Error_In_Step_Computation", 1, 0.0)
-    )
+    for solver in (FourierNLP, VelocitySLP):
+        monkeypatch.setattr(
+            solver, "solve", lambda self, x0: (x0, Status.SOLVER_ERROR, "Error_In_Step_Computation", 1, 0.0)
+        )
     path = tmp_path / "p.toml"
     path.write_text(PROBLEM)
     code, _, stderr = run_main(["solve", str(path), "--out", str(tmp_path / "o"), "--no-cross-check"])
@@ -248,10 +252,10 @@ def test_interrupt_between_solves_keeps_best_point(monkeypatch):
     monkeypatch.setattr(opt_module, "feasible_scale", interrupting)
     sw = Swimmer.equal(3)
     settings = OptimiseSettings(harmonics=3, amplitude=(1.0, 1.0), rate=(1.2732, 1.2732), starts=3)
-    r = optimise(sw, settings)
+    r = optimise(sw, settings, workers=1)
     assert r.status is Status.INTERRUPTED
     assert r.value > 0.19  # at least the K = 1 optimum survived
-    assert check_limits(sw, r.stroke, r.limits, 1000).largest_violation <= 1e-12
+    assert check_limits(sw, r.stroke, r.limits, r.check["points"]).largest_violation <= 1e-12  # the check grid
     assert sig.getsignal(sig.SIGINT) is sig.default_int_handler  # handlers restored
 
 

@@ -18,7 +18,7 @@ import numpy as np
 from optstroke.errors import ProblemError
 from optstroke.io.results import read_result
 from optstroke.optimise.design_settings import SIZES, TOTAL_LENGTHS, DesignSettings, check_design
-from optstroke.optimise.settings import MODELS, OBJECTIVES, OptimiseSettings
+from optstroke.optimise.settings import METHODS, MODELS, OBJECTIVES, OptimiseSettings
 from optstroke.physics.stroke import MAX_HARMONICS, FourierStroke, harmonic_stroke
 from optstroke.physics.swimmer import Swimmer
 
@@ -47,6 +47,8 @@ OPTIMISE_KEYS = (
     "samples",
     "ladder",
     "target_velocity",
+    "method",
+    "agree",
 )
 SWEEP_KEYS = ("resolution", "ranges", "amplitudes", "ratio_arm", "ratios", "chunk")
 DESIGN_KEYS = ("radii", "arms", "total_length", "size", "starts")
@@ -234,6 +236,15 @@ def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
     collocation = table.get("collocation")
     if collocation is not None:
         collocation = _integer("optimise.collocation", collocation, 2 * harmonics + 1, 4096)
+    method = table.get("method", "auto")
+    if method not in METHODS:
+        raise ProblemError("optimise.method", f"must be one of {', '.join(METHODS)}, got {method!r}")
+    if method == "slp" and (objective == "power" or power is not None or phase_only or model != "leading"):
+        raise ProblemError(
+            "optimise.method",
+            "'slp' solves the leading-order velocity or efficiency under amplitude and rate limits only (no"
+            " power budget, not phase_only); use 'auto' or 'ipopt'",
+        )
     return OptimiseSettings(
         objective=objective,
         harmonics=harmonics,
@@ -251,6 +262,8 @@ def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
         samples=_integer("optimise.samples", table.get("samples", 64), 8, 4096),
         ladder=ladder,
         target_velocity=target,
+        method=method,
+        agree=_integer("optimise.agree", table.get("agree", 3), 0, MAX_STARTS),
     )
 
 

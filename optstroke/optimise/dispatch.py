@@ -21,6 +21,7 @@ def optimise(
     settings: OptimiseSettings,
     ladder: list[int] | None = None,
     initial: FourierStroke | None = None,
+    workers: int | None = None,
 ) -> OptimisationResult:
     """Best stroke of the problem: leading order (Fourier, phase-only, least power) or a finite-amplitude model.
 
@@ -34,11 +35,14 @@ def optimise(
         Optional continuation ladder in K (Fourier strokes at leading order).
     initial
         Optional extra first start, e.g. a stored stroke (``[stroke] from``); kind ``initial``.
+    workers
+        Worker processes for the multistart (default: the available cores). The result is
+        the same for any number of workers.
     """
     if settings.model != "leading":
-        return optimise_exact(swimmer, settings, initial)
+        return optimise_exact(swimmer, settings, initial, workers=workers)
     if settings.objective == "power":
         return optimise_min_power(swimmer, settings, initial)
     if settings.phase_only:
         return optimise_phases(swimmer, settings, initial)
-    return optimise_fourier(swimmer, settings, ladder, initial)
+    return optimise_fourier(swimmer, settings, ladder, initial, workers=workers)

@@ -18,12 +18,14 @@ from typing import Any
 
 import numpy as np
 
+from optstroke import interrupt
 from optstroke.errors import ProblemError
-from optstroke.optimise.fourier import optimise_fourier
-from optstroke.optimise.limits import Limits, check_limits, feasible_scale, linear_constraints, time_matrices
-from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts, scaled_assess
+from optstroke.optimise.fourier import POLISH_GAIN, WARM_OPTIONS, optimise_fourier, random_start, scale_into
+from optstroke.optimise.limits import Limits, check_limits, linear_constraints, time_matrices
+from optstroke.optimise.multistart import available_cores, ipopt_options, run_ipopt, run_starts, scaled_assess
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, orient_forward
 from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.slp import VelocitySLP
 from optstroke.optimise.status import Status, best
 from optstroke.physics.finite_amplitude import exact
 from optstroke.physics.leading_order import from_vector, to_vector
@@ -99,7 +101,10 @@ class ExactNLP:
         v_model = ca.sum2(x1t) / m / (eps**2 * delta)
         p_mean = ca.sum2(power) / m
         e_model = swimmer.rho * (ca.sum2(x1t) / m) ** 2 / p_mean / (eps**2 * delta**2)
-        f = -v_model if settings.objective == "velocity" else -e_model
+        objective = v_model if settings.objective == "velocity" else e_model
+        f = -objective
+        self.objective_function = ca.Function("objective", [x], [objective])
+        self.gradient_function = ca.Function("gradient", [x], [ca.gradient(objective, x)])
         a, self.lbg, self.ubg = linear_constraints(limits, k, self.points)
         g = [ca.mtimes(ca.DM(a), x)]
         if limits.power is not None:
@@ -108,6 +113,9 @@ class ExactNLP:
             self.ubg = np.append(self.ubg, limits.power)
         opts = ipopt_options(settings, False)
         self.solver = ca.nlpsol("exact", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, opts)
+        self.warm_solver = ca.nlpsol(
+            "exact_warm", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, {**opts, **WARM_OPTIONS}
+        )
         self.build_seconds = time.perf_counter() - t0
 
     def value(self, xvec: np.ndarray, samples: int = 1024) -> float:
@@ -118,6 +126,33 @@ class ExactNLP:
     def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
         """One IPOPT solve from ``x0``."""
         return run_ipopt(self.solver, x0, {"lbg": self.lbg, "ubg": self.ubg})
+
+    def polish(self, x0: np.ndarray, lam_g: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
+        """One warm IPOPT solve from a KKT point ``x0`` and its constraint multipliers ``lam_g``."""
+        return run_ipopt(self.warm_solver, x0, {"lbg": self.lbg, "ubg": self.ubg, "lam_g0": lam_g})
+
+    def value_at_samples(self, x: np.ndarray) -> float:
+        """The objective on the ``samples``-point quadrature (CasADi): what the sequential LP ascends."""
+        return float(self.objective_function(x))
+
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        """Gradient of :meth:`value_at_samples` (CasADi's exact derivative of the quadrature)."""
+        return np.asarray(self.gradient_function(x), float).ravel()
+
+
+class ModelObjective:
+    """The finite-amplitude objective on the quadrature, as the sequential LP's :class:`Objective`."""
+
+    def __init__(self, nlp: ExactNLP) -> None:
+        self.nlp = nlp
+
+    def value(self, x: np.ndarray) -> float:
+        """Model coefficient on the ``samples``-point quadrature."""
+        return self.nlp.value_at_samples(x)
+
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        """Its exact gradient."""
+        return self.nlp.gradient(x)
 
 
 def model_coefficient(
@@ -133,9 +168,15 @@ def model_coefficient(
 
 
 def optimise_exact(
-    swimmer: Swimmer, settings: OptimiseSettings, initial: FourierStroke | None = None
+    swimmer: Swimmer,
+    settings: OptimiseSettings,
+    initial: FourierStroke | None = None,
+    workers: int | None = None,
 ) -> OptimisationResult:
-    """Best stroke on a finite-amplitude model, started from the leading-order optimum (and ``initial``)."""
+    """Best stroke on a finite-amplitude model, started from the leading-order optimum (and ``initial``).
+
+    ``workers`` processes run the starts (default: the available cores); the result does not depend on it.
+    """
     if not swimmer.has_scales:
         raise ProblemError("swimmer.eps", f"model {settings.model!r} needs swimmer.eps and swimmer.delta")
     if settings.phase_only:
@@ -143,7 +184,7 @@ def optimise_exact(
     if settings.objective == "power":
         raise ProblemError("optimise.objective", "'power' is available at leading order only; use model = 'leading'")
     leading_settings = replace(settings, model="leading")
-    leading = optimise_fourier(swimmer, leading_settings, initial=initial)
+    leading = optimise_fourier(swimmer, leading_settings, initial=initial, workers=workers)
     limits = leading.limits
     nlp = ExactNLP(swimmer, settings, limits)
     rng = np.random.default_rng(settings.seed + 1)
@@ -152,17 +193,61 @@ def optimise_exact(
     if initial is not None:
         starts.insert(0, ("initial", to_vector(initial.with_harmonics(k))))
     for _ in range(max(0, settings.starts - 1)):
-        s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
-        starts.append(("random", to_vector(s.scaled(0.5 * feasible_scale(swimmer, s, limits, 4 * nlp.points)))))
+        starts.append(("random", random_start(swimmer, limits, k, nlp.points, rng)))
     if leading.status == Status.INTERRUPTED:  # stopped while finding the start: report it as it is
         starts = []
 
-    run = run_starts(starts, nlp.solve, scaled_assess(swimmer, limits, nlp.points, nlp.value), k)
+    # sequential LP on the model's quadrature (exact CasADi gradients), then IPOPT polishes the best
+    slp = VelocitySLP(swimmer, limits, k, nlp.points, min(settings.max_iter, 60), None, ModelObjective(nlp))
+    workers = available_cores() if workers is None else max(1, workers)
+    assess = scaled_assess(swimmer, limits, nlp.points, nlp.value)
+    run = run_starts(starts, slp.solve, assess, k, agree=settings.agree, workers=workers)
     records, seconds, iterations = run.records, run.seconds, run.iterations
-    statuses = [Status.INTERRUPTED] if leading.status == Status.INTERRUPTED else [run.status]
+    status = run.status
     best_x, best_value = to_vector(leading.stroke), nlp.value(to_vector(leading.stroke))
-    if run.best_x is not None and run.best_value > best_value:
+    method, method_check = "slp", None
+    if run.best_x is not None and run.best_raw is not None and run.best_value > best_value:
         best_x, best_value = run.best_x, run.best_value
+    with interrupt.stoppable():  # a signal during the polish keeps the best point so far
+        if run.best_raw is not None and not interrupt.requested() and status != Status.INTERRUPTED:
+            t0 = time.perf_counter()
+            confirm = slp.ascend(run.best_raw)
+            lam, residual = slp.multipliers(confirm.x)
+            converged = confirm.status == Status.OPTIMAL
+            x_raw, ip_status, ret, iters, secs = nlp.polish(confirm.x, lam) if converged else nlp.solve(confirm.x)
+            x_ip, ip_value, _, _ = assess("polish", confirm.x, x_raw)
+            difference = (nlp.value_at_samples(x_raw) - confirm.value) / max(abs(confirm.value), 1e-300)
+            method_check = {
+                "method": "ipopt (casadi), from the sequential-LP optimum"
+                + (" and its multipliers" if converged else ""),
+                "value": ip_value,
+                "sequential_lp_value": best_value,
+                "collocation_value": nlp.value_at_samples(x_raw),
+                "sequential_lp_collocation_value": confirm.value,
+                "relative_difference": difference,
+                "agrees": bool(abs(difference) <= 1e-6),
+                "improves": bool(ip_status.success and ip_value > best_value * (1 + POLISH_GAIN)),
+                "kkt_residual": residual,
+                "status": str(ip_status),
+                "return_status": ret,
+                "iterations": iters,
+                "seconds": secs,
+            }
+            seconds += time.perf_counter() - t0
+            iterations += iters + confirm.lps
+            if ip_status.success and not status.success:
+                status = ip_status  # IPOPT finished an ascent that stopped on a face
+            if method_check["improves"]:
+                best_x, best_value, method = x_ip, ip_value, "slp+ipopt"
+            if not interrupt.requested():
+                start = x_raw if method == "slp+ipopt" else confirm.x
+                refined = slp.refine(start, FINE_FACTOR * nlp.points, scale_into(swimmer, limits, nlp.points))
+                seconds += refined.seconds
+                iterations += refined.lps
+                refined_value = nlp.value(refined.x)
+                if refined_value > best_value:
+                    best_x, best_value, method = refined.x, refined_value, "slp"
+    statuses = [Status.INTERRUPTED] if leading.status == Status.INTERRUPTED or interrupt.requested() else [status]
     stroke = orient_forward(from_vector(best_x, swimmer.n_arms), swimmer)
     if settings.objective == "velocity" and model_coefficient(swimmer, stroke, settings.model, "velocity") < 0:
         stroke = FourierStroke(stroke.cos, -stroke.sin)
@@ -180,7 +265,11 @@ def optimise_exact(
         seconds,
         nlp.build_seconds,
         iterations,
+        method=method,
+        method_check=method_check,
     )
+    result.ladder[0].update({"starts": len(run.records), "distinct_optima": run.distinct_optima})
+    result.ladder[0]["stopped_early"] = run.stopped_early
     leading_on_model = nlp.value(to_vector(leading.stroke))
     result.extra["quadrature_check"] = {
         "samples": settings.samples,

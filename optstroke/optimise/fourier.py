@@ -2,7 +2,9 @@
 
 The NLP is built once per K from the quadratic forms ``v = x^T Q_v x``, ``p = x^T Q_p x``
 (paper eqs. vel-self-prop-final+ and G; physics notes, "Structure") and the sparse
-collocation limits; each K is warm-started from the optimum at the lower K.
+collocation limits; each K is warm-started from the optimum at the lower K. The velocity
+under amplitude and rate limits alone is solved by the sequential LP of
+:mod:`optstroke.optimise.slp` and then polished by IPOPT, which also cross-checks it.
 """
 
 from __future__ import annotations
@@ -14,9 +16,17 @@ import numpy as np
 
 from optstroke import interrupt
 from optstroke.optimise.limits import Limits, check_limits, feasible_scale, linear_constraints
-from optstroke.optimise.multistart import default_ladder, ipopt_options, run_ipopt, run_starts, scaled_assess
+from optstroke.optimise.multistart import (
+    available_cores,
+    default_ladder,
+    ipopt_options,
+    run_ipopt,
+    run_starts,
+    scaled_assess,
+)
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, StartRecord, orient_forward
 from optstroke.optimise.settings import OptimiseSettings, check_well_posed
+from optstroke.optimise.slp import VelocitySLP
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import (
     efficiency_coefficient,
@@ -39,9 +49,13 @@ class FourierNLP:
         The problem.
     harmonics
         K for this NLP.
+    warm
+        Tune IPOPT for a start next to the optimum, with its multipliers (a polish).
     """
 
-    def __init__(self, swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, harmonics: int) -> None:
+    def __init__(
+        self, swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, harmonics: int, warm: bool = False
+    ) -> None:
         import casadi as ca
 
         t0 = time.perf_counter()
@@ -52,8 +66,8 @@ class FourierNLP:
         self.qp = power_form(swimmer, harmonics)
         a, self.lbg, self.ubg = linear_constraints(limits, harmonics, self.points)
         x = ca.MX.sym("x", n)
-        v = ca.bilin(ca.DM(self.qv), x, x)
-        p = ca.bilin(ca.DM(self.qp), x, x)
+        v = ca.bilin(ca.sparsify(ca.DM(self.qv)), x, x)
+        p = ca.bilin(ca.sparsify(ca.DM(self.qp)), x, x)
         g = [ca.mtimes(ca.DM(a), x)]
         if limits.power is not None:
             g.append(p)
@@ -65,9 +79,10 @@ class FourierNLP:
         else:
             f = -swimmer.rho * v**2 / p
             constant = False
-        self.solver = ca.nlpsol(
-            "stroke", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, ipopt_options(settings, constant)
-        )
+        options = ipopt_options(settings, constant)
+        if warm:
+            options.update(WARM_OPTIONS)
+        self.solver = ca.nlpsol("stroke", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, options)
         self.build_seconds = time.perf_counter() - t0
 
     def value(self, x: np.ndarray) -> float:
@@ -79,15 +94,62 @@ class FourierNLP:
 
     def random_start(self, rng: np.random.Generator) -> np.ndarray:
         """A random nonzero start, scaled to lie well inside the limits."""
-        k = np.arange(1, self.harmonics + 1)
-        shape = (self.swimmer.n_arms, self.harmonics)
-        stroke = FourierStroke(rng.normal(size=shape) / k**1.5, rng.normal(size=shape) / k**1.5)
-        scale = 0.5 * feasible_scale(self.swimmer, stroke, self.limits, 4 * self.points)
-        return to_vector(stroke.scaled(scale))
+        return random_start(self.swimmer, self.limits, self.harmonics, self.points, rng)
 
     def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
         """One IPOPT solve from ``x0``: point, status, IPOPT status, iterations, seconds."""
         return run_ipopt(self.solver, x0, {"lbg": self.lbg, "ubg": self.ubg})
+
+    def polish(self, x0: np.ndarray, lam_g: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
+        """One warm IPOPT solve from ``x0`` and constraint multipliers ``lam_g`` (build with ``warm=True``)."""
+        return run_ipopt(self.solver, x0, {"lbg": self.lbg, "ubg": self.ubg, "lam_g0": lam_g})
+
+
+#: IPOPT options for a start at a (near-)optimal point with its multipliers (solver notes: 3-4 iterations).
+WARM_OPTIONS: dict[str, Any] = {
+    "ipopt.warm_start_init_point": "yes",
+    "ipopt.mu_init": 1e-6,
+    "ipopt.warm_start_bound_push": 1e-9,
+    "ipopt.warm_start_slack_bound_push": 1e-9,
+    "ipopt.warm_start_mult_bound_push": 1e-9,
+}
+
+
+def random_start(swimmer: Swimmer, limits: Limits, harmonics: int, points: int, rng: np.random.Generator) -> np.ndarray:
+    """A random start away from the saddle ``v = 0``: moving forward, and at 90 % of the limits.
+
+    The harmonics decay like ``k^-1.5``; the stroke is time-reversed when its velocity is
+    negative and scaled to 0.9 of the largest factor that keeps it within the limits.
+    """
+    k = np.arange(1, harmonics + 1)
+    shape = (swimmer.n_arms, harmonics)
+    stroke = FourierStroke(rng.normal(size=shape) / k**1.5, rng.normal(size=shape) / k**1.5)
+    stroke = orient_forward(stroke, swimmer)
+    return to_vector(stroke.scaled(0.9 * feasible_scale(swimmer, stroke, limits, 4 * points)))
+
+
+class LazyNLP:
+    """The IPOPT NLP of one K, built on first use (the sequential LP rarely needs it)."""
+
+    def __init__(self, swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, harmonics: int) -> None:
+        self.args = (swimmer, settings, limits, harmonics)
+        self.nlp: FourierNLP | None = None
+
+    def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
+        """IPOPT from ``x0``; the build time counts as solve time."""
+        t0 = time.perf_counter()
+        if self.nlp is None:
+            self.nlp = FourierNLP(*self.args)
+        x, status, ret, iters, _ = self.nlp.solve(x0)
+        return x, status, ret, iters, time.perf_counter() - t0
+
+
+def uses_slp(settings: OptimiseSettings) -> bool:
+    """True when the sequential LP solves the problem: velocity or efficiency, no power budget, method auto or slp.
+
+    For the efficiency every ascent is finished by IPOPT (its optima lie on faces of the polytope).
+    """
+    return settings.method != "ipopt" and settings.objective in ("velocity", "efficiency") and settings.power is None
 
 
 def optimise_fourier(
@@ -95,6 +157,7 @@ def optimise_fourier(
     settings: OptimiseSettings,
     ladder: list[int] | None = None,
     initial: FourierStroke | None = None,
+    workers: int | None = None,
 ) -> OptimisationResult:
     """Maximise the velocity or efficiency coefficient over Fourier strokes (leading order).
 
@@ -107,6 +170,9 @@ def optimise_fourier(
         when ``settings.continuation`` is false).
     initial
         Optional extra start (e.g. a stroke from an earlier run).
+    workers
+        Worker processes for the starts (default: the available cores); the result does not
+        depend on it.
     """
     check_well_posed(settings)
     limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
@@ -114,6 +180,8 @@ def optimise_fourier(
         ladder = list(settings.ladder)
     if ladder is None:
         ladder = default_ladder(settings.harmonics) if settings.continuation else [settings.harmonics]
+    workers = available_cores() if workers is None else max(1, workers)
+    slp = uses_slp(settings)
     rng = np.random.default_rng(settings.seed)
     records: list[StartRecord] = []
     rungs: list[dict[str, Any]] = []
@@ -125,32 +193,70 @@ def optimise_fourier(
     final_status = Status.SOLVER_ERROR
     final_x: np.ndarray | None = None
     final_value = 0.0
+    solver: VelocitySLP | FourierNLP | None = None
+    method, method_check = "ipopt", None
     with interrupt.stoppable():
         for harmonics in ladder:
-            nlp = FourierNLP(swimmer, settings, limits, harmonics)
-            build_seconds += nlp.build_seconds
+            points = settings.collocation_points_for(harmonics)
+            if slp:
+                fallback = LazyNLP(swimmer, settings, limits, harmonics)
+                solver = VelocitySLP(
+                    swimmer, limits, harmonics, points, min(settings.max_iter, 60), fallback.solve, settings.objective
+                )
+            else:
+                solver = FourierNLP(swimmer, settings, limits, harmonics)
+            build_seconds += solver.build_seconds
             # `starts` solves per rung; above the first rung one of them is the warm start from the lower K
             n_random = settings.starts if warm is None else settings.starts - 1
-            starts: list[tuple[str, np.ndarray]] = [("random", nlp.random_start(rng)) for _ in range(n_random)]
+            starts: list[tuple[str, np.ndarray]] = [
+                ("random", random_start(swimmer, limits, harmonics, points, rng)) for _ in range(n_random)
+            ]
             if warm is not None:
                 starts.insert(0, ("warm", to_vector(from_vector(warm, swimmer.n_arms).with_harmonics(harmonics))))
             if initial is not None:
                 starts.insert(0, ("initial", to_vector(initial.with_harmonics(harmonics))))
 
-            assess = scaled_assess(swimmer, limits, nlp.points, nlp.value, keep_warm=True)
-            run = run_starts(starts, nlp.solve, assess, harmonics)
+            value = objective_function(swimmer, settings.objective)
+            assess = scaled_assess(swimmer, limits, points, value, keep_warm=True)
+            run = run_starts(starts, solver.solve, assess, harmonics, agree=settings.agree, workers=workers)
             records += run.records
             solve_seconds += run.seconds
             iterations += run.iterations
             final_status = run.status
-            rungs.append(
-                {
-                    "harmonics": harmonics,
-                    "value": run.best_value if run.best_x is not None else None,
-                    "status": str(run.status),
-                    "collocation_points": nlp.points,
-                }
-            )
+            rung: dict[str, Any] = {
+                "harmonics": harmonics,
+                "value": run.best_value if run.best_x is not None else None,
+                "status": str(run.status),
+                "collocation_points": points,
+                "starts": len(run.records),
+                "distinct_optima": run.distinct_optima,
+                "stopped_early": run.stopped_early,
+            }
+            rungs.append(rung)
+            if isinstance(solver, VelocitySLP) and run.best_raw is not None and run.best_x is not None:
+                method = "slp" if settings.objective == "velocity" else "slp+ipopt"
+                top = harmonics == ladder[-1] and settings.objective == "velocity"
+                if top and run.status.success and not interrupt.requested():
+                    method_check = polish_slp_optimum(swimmer, settings, limits, solver, run.best_raw)
+                    solve_seconds += method_check.pop("seconds_total")
+                    build_seconds += method_check.pop("build_seconds")
+                    x_polished, raw_polished = method_check.pop("x"), method_check.pop("x_raw")
+                    method = "slp"
+                    if method_check["improves"]:
+                        method = "slp+ipopt"
+                        run.best_x, run.best_value, run.best_raw = x_polished, method_check["value"], raw_polished
+                refined = None
+                if not interrupt.requested():
+                    refined = solver.refine(run.best_raw, FINE_FACTOR * points, scale_into(swimmer, limits, points))
+                    solve_seconds += refined.seconds
+                    iterations += refined.lps
+                rung["fine_grid_rows_added"] = solver.added_rows
+                rung["collocation_value"] = value(run.best_raw)
+                if refined is not None and refined.value > run.best_value:
+                    run.best_x, run.best_value = refined.x, refined.value
+                    rung["value"] = refined.value
+                    if method == "slp+ipopt":
+                        method = "slp"  # the refined sequential-LP point beats the polish
             if run.best_x is not None:
                 warm = run.best_x
                 rung_strokes[harmonics] = orient_forward(from_vector(run.best_x, swimmer.n_arms), swimmer)
@@ -159,7 +265,7 @@ def optimise_fourier(
                     best_raw = run.best_raw
             elif warm is not None:  # nothing usable at this K: keep the lower-K optimum, padded
                 final_x = to_vector(from_vector(warm, swimmer.n_arms).with_harmonics(harmonics))
-                final_value = nlp.value(final_x)
+                final_value = value(final_x)
             elif run.fallback_x is not None:
                 final_x, final_value = run.fallback_x, run.fallback_value
             if run.interrupted:
@@ -188,6 +294,8 @@ def optimise_fourier(
         solve_seconds,
         build_seconds,
         iterations,
+        method=method,
+        method_check=method_check,
     )
     result.extra["rung_strokes"] = rung_strokes
     if best_raw is not None and final_status.success:
@@ -196,3 +304,75 @@ def optimise_fourier(
         objective = velocity_coefficient if settings.objective == "velocity" else efficiency_coefficient
         result.extra["collocation_value"] = float(objective(swimmer, raw_stroke))
     return result
+
+
+def objective_function(swimmer: Swimmer, objective: str) -> Any:
+    """``x -> v`` or ``x -> e`` of a coefficient vector (numpy)."""
+    coefficient = velocity_coefficient if objective == "velocity" else efficiency_coefficient
+
+    def value(x: np.ndarray) -> float:
+        return float(coefficient(swimmer, from_vector(x, swimmer.n_arms)))
+
+    return value
+
+
+#: The fine-grid refinement scales its strokes into the limits on a grid this many times denser than the
+#: check grid: a stroke at its limits on every check point overshoots between them by up to about 1e-6.
+REFINE_GUARD = 8
+
+
+def scale_into(swimmer: Swimmer, limits: Limits, points: int) -> Any:
+    """``x -> s``: the factor that keeps ``x`` within the limits on a grid ``REFINE_GUARD`` x the check grid."""
+
+    def scale(x: np.ndarray) -> float:
+        return feasible_scale(swimmer, from_vector(x, swimmer.n_arms), limits, REFINE_GUARD * FINE_FACTOR * points)
+
+    return scale
+
+
+#: Relative gain above which the IPOPT polish replaces the sequential-LP point.
+POLISH_GAIN = 1e-12
+
+
+def polish_slp_optimum(
+    swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, slp: VelocitySLP, x_slp: np.ndarray
+) -> dict[str, Any]:
+    """Polish the sequential-LP optimum with IPOPT (warm, with the LP's multipliers): the cross-check.
+
+    Returns the IPOPT outcome: its point scaled into the limits (``x``) and as solved
+    (``x_raw``), its value, status and iterations, the relative difference to the LP value,
+    whether they agree (within 1e-6) and whether IPOPT improves on the LP (then its point is
+    reported), and the KKT residual of the LP's multipliers at the LP point.
+    """
+    t0 = time.perf_counter()
+    confirm = slp.ascend(x_slp)  # one LP at a converged point: it returns the point, and its duals
+    lam, residual = slp.multipliers(x_slp)
+    nlp = FourierNLP(swimmer, settings, limits, slp.harmonics, warm=True)
+    value = objective_function(swimmer, "velocity")
+    fine = FINE_FACTOR * slp.points
+    slp_value = value(x_slp * feasible_scale(swimmer, from_vector(x_slp, swimmer.n_arms), limits, fine))
+    # CasADi minimises f = -v with the Lagrangian f + lam^T g: stationarity is A^T lam = 2 Q_v x
+    x_raw, status, ret, iters, secs = nlp.polish(x_slp, lam)
+    x = x_raw * feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, fine)
+    polished = value(x)
+    difference = (value(x_raw) - value(x_slp)) / max(abs(value(x_slp)), 1e-300)
+    return {
+        "method": "ipopt (casadi), warm from the sequential-LP optimum and its multipliers",
+        "value": polished,
+        "collocation_value": value(x_raw),
+        "sequential_lp_value": slp_value,
+        "sequential_lp_collocation_value": value(x_slp),
+        "status": str(status),
+        "return_status": ret,
+        "iterations": iters,
+        "seconds": secs,
+        "relative_difference": difference,  # of the collocation values
+        "agrees": bool(abs(difference) <= 1e-6),
+        "improves": bool(status.success and polished > slp_value * (1 + POLISH_GAIN)),
+        "kkt_residual": residual,
+        "confirming_lps": confirm.lps,
+        "x": x,
+        "x_raw": x_raw,
+        "build_seconds": nlp.build_seconds,
+        "seconds_total": time.perf_counter() - t0 - nlp.build_seconds,
+    }

@@ -65,9 +65,9 @@ def optimise_min_power(
     qv, qp = velocity_form(swimmer, k), power_form(swimmer, k)
     a, lbg, ubg = linear_constraints(limits, k, points)
     x = ca.MX.sym("x", qv.shape[0])
-    g = ca.vertcat(ca.mtimes(ca.DM(a), x), ca.bilin(ca.DM(qv), x, x))
+    g = ca.vertcat(ca.mtimes(ca.DM(a), x), ca.bilin(ca.sparsify(ca.DM(qv)), x, x))
     solver = ca.nlpsol(
-        "power", "ipopt", {"x": x, "f": ca.bilin(ca.DM(qp), x, x), "g": g}, ipopt_options(settings, False)
+        "power", "ipopt", {"x": x, "f": ca.bilin(ca.sparsify(ca.DM(qp)), x, x), "g": g}, ipopt_options(settings, False)
     )
     build = time.perf_counter() - t0
     bounds = {"lbg": np.append(lbg, target), "ubg": np.append(ubg, np.inf)}

@@ -1,11 +1,15 @@
 """IPOPT plumbing and the multistart loop shared by every formulation.
 
 ``run_ipopt`` maps a CasADi ``nlpsol`` call onto a named status; ``run_starts`` solves from
-every start, keeps the best, and stops quietly on SIGINT/SIGTERM.
+every start (in worker processes when asked), keeps the best, stops a rung once enough
+starts agree, counts the distinct local optima, and stops quietly on SIGINT/SIGTERM.
 """
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+import signal
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -18,7 +22,7 @@ import numpy as np
 from optstroke import interrupt
 from optstroke.optimise.limits import Limits, feasible_scale
 from optstroke.optimise.result import FINE_FACTOR, StartRecord
-from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.settings import AGREE_TOLERANCE, OptimiseSettings
 from optstroke.optimise.status import Status, best, from_ipopt
 from optstroke.physics.leading_order import from_vector
 from optstroke.physics.swimmer import Swimmer
@@ -70,11 +74,70 @@ class StartsOutcome:
     seconds: float = 0.0
     iterations: int = 0
     interrupted: bool = False
+    stopped_early: bool = False  # enough starts agreed with the best before the list ran out
+    usable_values: list[float] = field(default_factory=list)
 
     @property
     def status(self) -> Status:
         """The combined status: interrupted, or the best start's."""
         return Status.INTERRUPTED if self.interrupted else best(self.statuses)
+
+    def agreeing(self) -> int:
+        """Usable starts whose value lies within :data:`AGREE_TOLERANCE` (relative) of the best."""
+        if not self.usable_values:
+            return 0
+        values = np.asarray(self.usable_values)
+        return int(np.sum(np.abs(values - self.best_value) <= AGREE_TOLERANCE * max(abs(self.best_value), 1e-300)))
+
+    @property
+    def distinct_optima(self) -> int:
+        """Distinct values among the usable starts: values within :data:`AGREE_TOLERANCE` count as one."""
+        values = np.sort(np.asarray(self.usable_values))
+        if values.size == 0:
+            return 0
+        steps = np.diff(values) > AGREE_TOLERANCE * np.maximum(np.abs(values[1:]), 1e-300)
+        return 1 + int(np.sum(steps))
+
+
+def available_cores() -> int:
+    """Cores this process may run on (the default number of workers)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+Solve = Callable[[np.ndarray], tuple[np.ndarray, Status, str, int, float]]
+_POOL_SOLVE: list[Solve] = []  # the solve of the running multistart, inherited by forked workers
+
+
+def _worker_init() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles interrupts and stops the pool
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _worker_solve(x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
+    return _POOL_SOLVE[0](x0)
+
+
+@contextmanager
+def start_pool(solve: Solve, workers: int, n_starts: int) -> Iterator[Any]:
+    """Worker processes forked after the solver was built (None for one worker or one start).
+
+    Each worker has one BLAS thread (:mod:`optstroke.blas_threads`); every solve is a pure
+    function of its start, so the results do not depend on the number of workers.
+    """
+    if workers <= 1 or n_starts <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        yield None
+        return
+    _POOL_SOLVE[:] = [solve]
+    pool = multiprocessing.get_context("fork").Pool(min(workers, n_starts), initializer=_worker_init)
+    try:
+        yield pool
+    finally:
+        pool.terminate()
+        pool.join()
+        _POOL_SOLVE.clear()
 
 
 Assess = Callable[[str, np.ndarray, np.ndarray], tuple[np.ndarray, float, float | None, float]]
@@ -127,11 +190,13 @@ def observe_starts(callback: Callable[[StartEvent], None]) -> Iterator[None]:
 
 def run_starts(
     starts: list[tuple[str, np.ndarray]],
-    solve: Callable[[np.ndarray], tuple[np.ndarray, Status, str, int, float]],
+    solve: Solve,
     assess: Assess,
     harmonics: int,
     sense: float = 1.0,
     usable: Callable[[Status], bool] = lambda s: s.success or s == Status.NOT_CONVERGED,
+    agree: int = 0,
+    workers: int = 1,
 ) -> StartsOutcome:
     """Solve from every start and keep the best, stopping quietly on SIGINT/SIGTERM.
 
@@ -150,31 +215,59 @@ def run_starts(
         +1 to maximise the value, -1 to minimise it.
     usable
         Which statuses may provide the best point.
+    agree
+        Stop once this many usable starts agree with the best value (0: run every start).
+        The rule is applied to the starts in their order, so the records are the same for
+        any number of workers.
+    workers
+        Worker processes; starts are solved in batches of this size.
     """
     out = StartsOutcome()
     if sense < 0:
         out.best_value = out.fallback_value = np.inf
-    with interrupt.stoppable():
-        for index, (kind, x0) in enumerate(starts):
-            x_raw, status, ret, iters, secs = solve(x0)
-            if interrupt.requested():
-                status = Status.INTERRUPTED
-            out.seconds += secs
-            out.iterations += iters
-            if not np.all(np.isfinite(x_raw)):
-                x_raw = x0  # a failed solve may return garbage: keep the (feasible) start
-            x, value, raw_value, scale = assess(kind, x0, x_raw)
-            out.records.append(StartRecord(harmonics, index, kind, status, ret, value, iters, secs, raw_value, scale))
-            out.statuses.append(status)
-            if sense * value > sense * out.fallback_value:
-                out.fallback_x, out.fallback_value = x, value
-            if usable(status) and sense * value > sense * out.best_value:
-                out.best_x, out.best_value, out.best_raw = x, value, x_raw
-            notify = _observer.get()
-            if notify is not None:
-                found = float(out.best_value) if out.best_x is not None else None
-                notify(StartEvent(harmonics, index, len(starts), kind, str(status), float(value), found))
-            if status == Status.INTERRUPTED:
+    with interrupt.stoppable(), start_pool(solve, workers, len(starts)) as pool:
+        batch = 1 if pool is None else workers
+        for first in range(0, len(starts), batch):
+            chunk = starts[first : first + batch]
+            t0 = time.perf_counter()
+            if pool is None:
+                solved = [solve(x0) for _, x0 in chunk]
+            else:
+                solved = pool.map(_worker_solve, [x0 for _, x0 in chunk])
+                out.seconds += time.perf_counter() - t0  # wall time of the batch; the records keep each start's
+            done = False
+            for index, (kind, x0), (x_raw, status, ret, iters, secs) in zip(
+                range(first, first + len(chunk)), chunk, solved, strict=True
+            ):
+                if interrupt.requested():
+                    status = Status.INTERRUPTED
+                if pool is None:
+                    out.seconds += secs
+                out.iterations += iters
+                if not np.all(np.isfinite(x_raw)):
+                    x_raw = x0  # a failed solve may return garbage: keep the (feasible) start
+                x, value, raw_value, scale = assess(kind, x0, x_raw)
+                out.records.append(
+                    StartRecord(harmonics, index, kind, status, ret, value, iters, secs, raw_value, scale)
+                )
+                out.statuses.append(status)
+                if sense * value > sense * out.fallback_value:
+                    out.fallback_x, out.fallback_value = x, value
+                if usable(status):
+                    out.usable_values.append(value)
+                    if sense * value > sense * out.best_value:
+                        out.best_x, out.best_value, out.best_raw = x, value, x_raw
+                notify = _observer.get()
+                if notify is not None:
+                    found = float(out.best_value) if out.best_x is not None else None
+                    notify(StartEvent(harmonics, index, len(starts), kind, str(status), float(value), found))
+                if status == Status.INTERRUPTED:
+                    done = True
+                    break
+                if agree and index + 1 < len(starts) and out.agreeing() >= agree:
+                    out.stopped_early = done = True
+                    break
+            if done:
                 break
     out.interrupted = out.interrupted or interrupt.requested()
     return out

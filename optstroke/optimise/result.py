@@ -18,6 +18,12 @@ from optstroke.physics.swimmer import Swimmer
 FINE_FACTOR = 10
 """The limits are checked on a grid this many times finer than the collocation grid."""
 
+METHOD_NAMES = {
+    "ipopt": "ipopt (casadi)",
+    "slp": "sequential LP (highspy), confirmed by ipopt (casadi)",
+    "slp+ipopt": "sequential LP (highspy), polished by ipopt (casadi)",
+}
+
 
 @dataclass
 class StartRecord:
@@ -58,11 +64,20 @@ class OptimisationResult:
     iterations: int
     phase_differences: list[float] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    method: str = "ipopt"
+    method_check: dict[str, Any] | None = None
 
     def solver_block(self) -> dict[str, Any]:
-        """The ``solver`` block of result.json."""
+        """The ``solver`` block of result.json.
+
+        ``method`` names what produced the reported optimum: ``ipopt``, ``slp`` (the
+        sequential LP, confirmed by IPOPT) or ``slp+ipopt`` (IPOPT's polish improved on it);
+        ``method_check`` holds the other method's result as a cross-check.
+        """
         return {
-            "name": "ipopt (casadi)",
+            "name": METHOD_NAMES[self.method],
+            "method": self.method,
+            "method_check": self.method_check,
             "seconds": self.seconds,
             "build_seconds": self.build_seconds,
             "iterations": self.iterations,

@@ -13,6 +13,10 @@ from optstroke.errors import IllPosedError
 
 OBJECTIVES = ("velocity", "efficiency", "power")
 MODELS = ("leading", "friction", "oseen", "rpy")
+#: ``optimise.method``: the sequential LP where it applies (``auto``), or always IPOPT.
+METHODS = ("auto", "slp", "ipopt")
+#: Relative tolerance within which two starts reached the same optimum.
+AGREE_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -50,6 +54,13 @@ class OptimiseSettings:
         Optional increasing list of K for continuation, ending at ``harmonics``.
     target_velocity
         With ``objective = "power"``: the velocity coefficient ``v`` to reach with least power.
+    method
+        ``"auto"``: the sequential LP (HiGHS) for the velocity under amplitude and rate limits
+        (no power budget), polished by IPOPT; IPOPT otherwise. ``"slp"`` demands the sequential
+        LP, ``"ipopt"`` always uses IPOPT.
+    agree
+        A rung of the ladder stops early once this many starts agree with its best value
+        (relative difference below :data:`AGREE_TOLERANCE`); 0 runs every start.
     """
 
     objective: str = "velocity"
@@ -68,6 +79,8 @@ class OptimiseSettings:
     samples: int = 64
     ladder: tuple[int, ...] | None = None
     target_velocity: float | None = None
+    method: str = "auto"
+    agree: int = 3
 
     def collocation_points_for(self, harmonics: int) -> int:
         """Collocation points used at ``harmonics`` harmonics (default ``max(16 K, 128)``)."""

@@ -70,11 +70,12 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
 
 
 def solve_problem(
-    problem: Problem, cross_check: bool = True, model: str | None = None
+    problem: Problem, cross_check: bool = True, model: str | None = None, workers: int | None = None
 ) -> tuple[dict[str, Any], OptimisationResult]:
     """Optimise the problem and build the ``result.json`` dictionary.
 
-    ``model`` overrides ``optimise.model`` (``leading``, ``friction``, ``oseen`` or ``rpy``).
+    ``model`` overrides ``optimise.model`` (``leading``, ``friction``, ``oseen`` or ``rpy``);
+    ``workers`` is the number of processes for the starts (default: the available cores).
     """
     from dataclasses import replace
 
@@ -91,7 +92,9 @@ def solve_problem(
         result.extra["design_swimmer"] = design.swimmer
         problem = replace(problem, swimmer=design.swimmer)  # the optimal geometry, for the blocks below
     else:
-        result = optimise(problem.swimmer, settings, initial=problem.stroke)  # [stroke] is the first start
+        result = optimise(
+            problem.swimmer, settings, initial=problem.stroke, workers=workers
+        )  # [stroke] is the first start
     data: dict[str, Any] = {
         "version": __version__,
         "problem": {"path": problem.source, "title": problem.title, "as_given": problem.raw},
@@ -145,18 +148,21 @@ def stroke_csv(stroke: FourierStroke, points: int = 720) -> str:
     return buf.getvalue()
 
 
-def write_solution(problem: Problem, data: dict[str, Any], result: OptimisationResult, out: Path, force: bool) -> None:
-    """Write result.json, stroke.csv and the figures into ``out``, atomically."""
-    from optstroke.io.figures import arms_figure, design_figure, loop_figure, positions_figure
-
+def write_solution(
+    problem: Problem, data: dict[str, Any], result: OptimisationResult, out: Path, force: bool, figures: bool = True
+) -> None:
+    """Write result.json, stroke.csv and (unless ``figures`` is false) the figures into ``out``, atomically."""
     swimmer = result.extra.get("design_swimmer", problem.swimmer)
     with staged_output_dir(out, force) as stage:
         write_text_atomic(stage / "stroke.csv", stroke_csv(result.stroke))
-        title = f"{data['objective']} optimum, value {data['value']:.6g} ({data['status']})"
-        arms_figure(result.stroke, stage / "arms.png", title)
-        loop_figure([("optimum", result.stroke)], stage / "loop.png", "loop in shape space")
-        positions_figure(swimmer, result.stroke, stage / "positions.png")
-        if "design" in data:
+        if figures:
+            from optstroke.io.figures import arms_figure, design_figure, loop_figure, positions_figure
+
+            title = f"{data['objective']} optimum, value {data['value']:.6g} ({data['status']})"
+            arms_figure(result.stroke, stage / "arms.png", title)
+            loop_figure([("optimum", result.stroke)], stage / "loop.png", "loop in shape space")
+            positions_figure(swimmer, result.stroke, stage / "positions.png")
+        if figures and "design" in data:
             d = data["design"]
             homogeneous = Swimmer.equal(swimmer.n_spheres, swimmer.eps, swimmer.delta)
             design_figure(
@@ -213,6 +219,13 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
     lines.append(
         f"  solver {solver['seconds']:.3f} s, {solver['iterations']} iterations, {len(solver['starts'])} starts"
     )
+    check_method = solver.get("method_check")
+    if check_method:
+        lines.append(
+            f"  method {solver['method']}; ipopt cross-check {check_method['collocation_value']:.10g} on the"
+            f" collocation grid against {check_method['sequential_lp_collocation_value']:.10g}:"
+            f" agrees = {check_method['agrees']}"
+        )
     cc = data.get("cross_checks", {})
     if "block_ascent" in cc:
         b = cc["block_ascent"]

@@ -1,0 +1,139 @@
+"""The sequential-LP velocity solver: KKT conditions checked in numpy, agreement with IPOPT,
+fine-grid constraint generation, early-stopping multistart, and results independent of workers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from optstroke import Swimmer
+from optstroke.errors import ProblemError
+from optstroke.io.problem import problem_from_dict
+from optstroke.optimise import optimise
+from optstroke.optimise.fourier import random_start
+from optstroke.optimise.limits import Limits, check_limits, feasible_scale
+from optstroke.optimise.multistart import StartsOutcome
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.slp import VelocitySLP
+from optstroke.optimise.status import Status
+from optstroke.physics.leading_order import from_vector, velocity_coefficient
+
+RATE = 4 / math.pi
+
+
+def settings(n_arms: int, **kw) -> OptimiseSettings:
+    kw.setdefault("amplitude", (1.0,) * n_arms)
+    kw.setdefault("rate", (RATE,) * n_arms)
+    return OptimiseSettings(objective="velocity", **kw)
+
+
+@pytest.fixture(scope="module")
+def four_sphere_ascent():
+    """One converged ascent of N = 4, K = 3 under amplitude 1 and rate 4/pi, 96 collocation points."""
+    sw = Swimmer.equal(4)
+    limits = Limits.for_swimmer(sw, (1.0,) * 3, (RATE,) * 3)
+    slp = VelocitySLP(sw, limits, 3, 96)
+    x0 = random_start(sw, limits, 3, 96, np.random.default_rng(1))
+    return sw, limits, slp, x0, slp.ascend(x0)
+
+
+def test_ascent_ends_at_a_kkt_point_checked_in_numpy(four_sphere_ascent):
+    sw, _, slp, x0, r = four_sphere_ascent
+    assert r.status == Status.OPTIMAL
+    assert r.value > velocity_coefficient(sw, from_vector(x0, 3)) > 0
+    assert r.value == pytest.approx(float(velocity_coefficient(sw, from_vector(r.x, 3))), rel=1e-12)
+    lam, residual = slp.multipliers(r.x)
+    ax = slp.a @ r.x
+    scale = np.maximum(np.abs(slp.lower), np.abs(slp.upper))
+    assert np.all(ax <= slp.upper + 1e-9 * scale) and np.all(ax >= slp.lower - 1e-9 * scale)  # feasible
+    # stationarity A^T lam = 2 Q_v x, signs and complementarity: the first-order conditions of the maximisation
+    assert residual <= 1e-9
+    at_upper, at_lower = ax >= slp.upper - 1e-9 * scale, ax <= slp.lower + 1e-9 * scale
+    tol = 1e-9 * np.max(np.abs(lam))
+    assert np.all(lam[at_upper & ~at_lower] >= -tol) and np.all(lam[at_lower & ~at_upper] <= tol)
+    assert np.all(np.abs(lam[~at_upper & ~at_lower]) <= tol)
+    # a vertex: at least as many active rows as variables
+    assert np.count_nonzero(at_upper | at_lower) >= r.x.size
+
+
+def test_ascent_beats_every_feasible_point_nearby(four_sphere_ascent):
+    # brute force: random feasible perturbations of the optimum never raise v
+    *_, slp, _, r = four_sphere_ascent
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        y = r.x + 1e-3 * rng.normal(size=r.x.size)
+        ay = slp.a @ y
+        s = min(
+            1.0,
+            float(np.min(np.where(ay > 0, slp.upper / np.maximum(ay, 1e-300), slp.lower / np.minimum(ay, -1e-300)))),
+        )
+        assert slp.value(s * y) <= r.value * (1 + 1e-12)
+
+
+def test_refinement_holds_the_fine_grid_and_beats_scaling(four_sphere_ascent):
+    sw, limits, slp, _, r = four_sphere_ascent
+
+    def scale(x):
+        return feasible_scale(sw, from_vector(x, 3), limits, 960)
+
+    scaled = slp.value(r.x * scale(r.x))
+    refined = slp.refine(r.x, 960, scale)
+    assert slp.added_rows > 0
+    assert check_limits(sw, from_vector(refined.x, 3), limits, 960).largest_violation <= 1e-12
+    assert scaled < refined.value <= r.value
+
+
+@pytest.mark.parametrize("n, k", [(3, 1), (4, 3)])
+def test_slp_and_ipopt_agree_and_the_result_records_both(n, k):
+    sw = Swimmer.equal(n)
+    s = settings(n - 1, harmonics=k, starts=3)
+    r = optimise(sw, s, workers=1)
+    assert r.method in ("slp", "slp+ipopt")
+    check = r.method_check
+    assert check is not None and check["agrees"] and check["kkt_residual"] <= 1e-9
+    assert check["collocation_value"] == pytest.approx(check["sequential_lp_collocation_value"], rel=1e-6)
+    ipopt = optimise(sw, OptimiseSettings(**{**s.__dict__, "method": "ipopt"}), workers=1)
+    assert ipopt.method == "ipopt" and ipopt.method_check is None
+    assert r.value >= ipopt.value * (1 - 1e-8)  # equal to the solvers' tolerance, or higher after the refinement
+    if k == 1:  # N = 3, K = 1: v = W_12 A^2 / 2 = 7/36 with the rate inactive (physics notes)
+        assert r.value == pytest.approx(7 / 36, abs=1e-9)
+    block = r.solver_block()
+    assert block["method"] == r.method and block["method_check"] is check
+
+
+def test_rung_stops_once_starts_agree_and_counts_distinct_optima():
+    sw = Swimmer.equal(3)
+    r = optimise(sw, settings(2, harmonics=1, starts=8, agree=2), workers=1)
+    assert r.ladder[0]["stopped_early"] and r.ladder[0]["starts"] == len(r.starts) == 2
+    assert r.ladder[0]["distinct_optima"] == 1
+    full = optimise(sw, settings(2, harmonics=1, starts=8, agree=0), workers=1)
+    assert len(full.starts) == 8 and not full.ladder[0]["stopped_early"]
+    assert full.value == pytest.approx(r.value, rel=1e-12)
+    out = StartsOutcome(best_value=3.0, usable_values=[3.0, 3.0 * (1 - 1e-8), 2.5, 2.5 * (1 + 1e-7), 1.0])
+    assert out.distinct_optima == 3 and out.agreeing() == 2
+
+
+@pytest.mark.parametrize("objective", ["velocity", "efficiency"])
+def test_results_do_not_depend_on_the_number_of_workers(objective):
+    sw = Swimmer.equal(4)
+    rate = (RATE,) * 3 if objective == "velocity" else None
+    s = OptimiseSettings(objective=objective, harmonics=2, amplitude=(1.0,) * 3, rate=rate, starts=4, agree=0)
+    one, two = optimise(sw, s, workers=1), optimise(sw, s, workers=2)
+    assert one.value == two.value
+    assert np.array_equal(one.stroke.cos, two.stroke.cos) and np.array_equal(one.stroke.sin, two.stroke.sin)
+    assert [x.value for x in one.starts] == [x.value for x in two.starts]
+    assert [x.iterations for x in one.starts] == [x.iterations for x in two.starts]
+
+
+def test_method_and_agree_keys_are_validated():
+    base = {"swimmer": {"radii": [1.0] * 3, "arms": [1.0] * 2}}
+    p = problem_from_dict({**base, "optimise": {"harmonics": 2, "rate": 1.3, "method": "ipopt", "agree": 0}})
+    assert p.optimise is not None and p.optimise.method == "ipopt" and p.optimise.agree == 0
+    with pytest.raises(ProblemError, match=r"optimise\.method"):
+        problem_from_dict({**base, "optimise": {"method": "simplex"}})
+    with pytest.raises(ProblemError, match=r"optimise\.method"):
+        problem_from_dict({**base, "optimise": {"objective": "efficiency", "power": 1.0, "method": "slp"}})
+    with pytest.raises(ProblemError, match=r"optimise\.agree"):
+        problem_from_dict({**base, "optimise": {"agree": -1}})
