@@ -11,7 +11,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any, TextIO
 
-from optstroke.optimise.multistart import StartEvent, default_ladder, observe_starts
+from optstroke.optimise.multistart import IMPROVED, StartEvent, default_ladder, observe_starts
 from optstroke.optimise.settings import OptimiseSettings
 
 
@@ -51,7 +51,10 @@ class SolveProgress:
         )
 
     def __call__(self, event: StartEvent) -> None:
-        """Show one finished start."""
+        """Show one finished start (or the run's improved best value, without counting a start)."""
+        if event.kind == IMPROVED:
+            self.bar.set_postfix_str(f"start {event.total}/{event.total}, best {event.value:.8g}")
+            return
         if event.index == 0:
             self.run += 1
             self.bar.total += event.total

@@ -22,7 +22,14 @@ from optstroke import interrupt
 from optstroke.errors import ProblemError
 from optstroke.optimise.fourier import POLISH_GAIN, WARM_OPTIONS, optimise_fourier, random_start, scale_into
 from optstroke.optimise.limits import Limits, check_limits, linear_constraints, time_matrices
-from optstroke.optimise.multistart import available_cores, ipopt_options, run_ipopt, run_starts, scaled_assess
+from optstroke.optimise.multistart import (
+    announce_best,
+    available_cores,
+    ipopt_options,
+    run_ipopt,
+    run_starts,
+    scaled_assess,
+)
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, orient_forward
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.slp import VelocitySLP
@@ -247,6 +254,8 @@ def optimise_exact(
                 refined_value = nlp.value(refined.x)
                 if refined_value > best_value:
                     best_x, best_value, method = refined.x, refined_value, "slp"
+    if starts:
+        announce_best(k, len(starts), best_value)  # after the polish and the refinement
     statuses = [Status.INTERRUPTED] if leading.status == Status.INTERRUPTED or interrupt.requested() else [status]
     stroke = orient_forward(from_vector(best_x, swimmer.n_arms), swimmer)
     if settings.objective == "velocity" and model_coefficient(swimmer, stroke, settings.model, "velocity") < 0:

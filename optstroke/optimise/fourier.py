@@ -17,6 +17,7 @@ import numpy as np
 from optstroke import interrupt
 from optstroke.optimise.limits import Limits, check_limits, feasible_scale, linear_constraints
 from optstroke.optimise.multistart import (
+    announce_best,
     available_cores,
     default_ladder,
     ipopt_options,
@@ -257,6 +258,8 @@ def optimise_fourier(
                     rung["value"] = refined.value
                     if method == "slp+ipopt":
                         method = "slp"  # the refined sequential-LP point beats the polish
+            if isinstance(solver, VelocitySLP) and run.best_x is not None:
+                announce_best(harmonics, len(starts), run.best_value)  # after the polish and the refinement
             if run.best_x is not None:
                 warm = run.best_x
                 rung_strokes[harmonics] = orient_forward(from_vector(run.best_x, swimmer.n_arms), swimmer)

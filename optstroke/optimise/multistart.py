@@ -178,6 +178,17 @@ class StartEvent:
 _observer: ContextVar[Callable[[StartEvent], None] | None] = ContextVar("start_observer", default=None)
 
 
+#: ``StartEvent.kind`` of the announcement that a run's best value changed after its starts (refinement, polish).
+IMPROVED = "improved after the starts"
+
+
+def announce_best(harmonics: int, total: int, best_value: float) -> None:
+    """Tell the observer the final best value of a run whose best changed after its last start."""
+    notify = _observer.get()
+    if notify is not None:
+        notify(StartEvent(harmonics, total - 1, total, IMPROVED, "optimal", float(best_value), float(best_value)))
+
+
 @contextmanager
 def observe_starts(callback: Callable[[StartEvent], None]) -> Iterator[None]:
     """Call ``callback`` with a :class:`StartEvent` after every start that :func:`run_starts` finishes in the block."""
