@@ -124,6 +124,7 @@ harmonics = 12
 amplitude = 1.0
 rate = 1.3
 starts = 40
+agree = 0
 """
 
 
