@@ -24,11 +24,11 @@ from optstroke.studies.frontier import power_frontier
 
 def main() -> None:
     settings = OptimiseSettings(objective="velocity", harmonics=1, amplitude=(1.0,) * 3, starts=2)
-    design = DesignSettings(radii=((0.5, 2.0),) * 4, arms=((0.5, 1.5),) * 3, size="mean_radius", starts=3)
+    design = DesignSettings(radii=((0.5, 2.0),) * 4, arms=((0.5, 1.5),) * 3, size="mean_radius", starts=2)
     co = optimise_design(Swimmer.equal(4), settings, design)
     print(f"radii {[round(r, 3) for r in co.swimmer.radii]}, arms {[round(a, 3) for a in co.swimmer.arms]}")
     print(f"v = {co.result.value:.5f}, x{co.gain:.3f} over the homogeneous swimmer; active: {co.active_bounds}")
-    curve = power_frontier(co.swimmer, settings, points=7)
+    curve = power_frontier(co.swimmer, settings, points=5)
     for v, p in zip(curve.velocity, curve.power, strict=True):
         print(f"  v = {v:.4f}  least p = {p:.4f}")
     print(f"p = v / {curve.velocity_per_power:.5f} exactly up to v = {curve.limit_velocity:.4f}")

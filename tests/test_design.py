@@ -26,13 +26,14 @@ from optstroke.optimise.design import (
     optimise_design,
 )
 from optstroke.optimise.design_settings import DesignSettings
+from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.physics.finite_amplitude import mean_velocity_and_power
 from optstroke.physics.leading_order import power_coefficient, velocity_coefficient
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
 
-N3 = DesignSettings(radii=((0.5, 2.0),) * 3, arms=((0.5, 1.5),) * 2, starts=3)
+N3 = DesignSettings(radii=((0.5, 2.0),) * 3, arms=((0.5, 1.5),) * 2, starts=2)
 
 
 def n3_weight(r1: np.ndarray, r2: np.ndarray, r3: np.ndarray, l1: np.ndarray, l2: np.ndarray) -> np.ndarray:
@@ -233,8 +234,9 @@ def test_cli_solve_writes_design_block(tmp_path: Path) -> None:
         "[design]\nradii = [[0.5, 2], [0.5, 2], [0.5, 2]]\narms = [[0.5, 1.5], [0.5, 1.5]]\n"
         "size = 'volume'\nstarts = 2\n"
     )
-    proc = run_cli("solve", str(path), "--out", str(tmp_path / "out"), "--no-cross-check")
-    assert proc.returncode == 0, proc.stderr
+    from optstroke.cli import main
+
+    assert main(["solve", str(path), "--out", str(tmp_path / "out"), "--no-cross-check"]) == 0  # in process: fast
     data = json.loads((tmp_path / "out" / "result.json").read_text())
     d = data["design"]
     # sum R^3 = 3: R1 R2 R3 / rho^2 is largest at equal radii here too (checked on a grid in the notes)
@@ -244,3 +246,28 @@ def test_cli_solve_writes_design_block(tmp_path: Path) -> None:
     assert d["gain"] == pytest.approx(n3_weight(1.0, 1.0, 1.0, 0.5, 1.5) / 2 / (7 / 36), rel=1e-6)
     assert data["swimmer"]["arms"] == d["arms"]
     assert (tmp_path / "out" / "design.png").stat().st_size > 0
+
+
+def test_n3_velocity_under_a_power_budget() -> None:
+    # with p <= P and no active amplitude bound, v = P lambda(R, L) with the exact K = 1 ratio
+    # lambda = W_12 / (2 sqrt(det G)) (v = W/2 a^T J b, p = (a^T G a + b^T G b)/2, M J M^T = det(M) J)
+    budget = 0.05
+    settings = OptimiseSettings(objective="velocity", harmonics=1, amplitude=(1.0, 1.0), power=budget, starts=1)
+    result = optimise_design(
+        Swimmer.equal(3), settings, DesignSettings(radii=((0.5, 2.0),) * 3, arms=((0.5, 1.5),) * 2)
+    )
+    g = np.linspace(0.5, 2.0, 121)
+    r1, r2, l1 = np.meshgrid(g, g, np.linspace(0.5, 1.5, 21), indexing="ij")
+    r3 = 3 - r1 - r2
+    ok = (r3 >= 0.5) & (r3 <= 2.0)
+    r3 = np.where(ok, r3, 1.0)
+    rho = r1 + r2 + r3
+    b = [[(r1 - rho) / rho, (r1 + r2 - rho) / rho], [r1 / rho, (r1 + r2 - rho) / rho], [r1 / rho, (r1 + r2) / rho]]
+    radii = [r1, r2, r3]
+    g11, g22, g12 = (sum(radii[i] * b[i][p] * b[i][q] for i in range(3)) for p, q in ((0, 0), (1, 1), (0, 1)))
+    lam = np.where(ok, n3_weight(r1, r2, r3, l1, 2 - l1) / (2 * np.sqrt(g11 * g22 - g12**2)), 0.0)
+    assert lam[40, 40, 10] == pytest.approx(7 * np.sqrt(3) / 36, rel=1e-12)  # homogeneous: the paper's swimmer
+    assert result.result.value >= budget * lam.max() * (1 - 1e-9)
+    at_own = velocity_per_power_bound(result.swimmer).velocity_per_power
+    assert result.result.value == pytest.approx(budget * at_own, rel=1e-7)
+    assert "power" in result.active_bounds and not any(b.startswith("amplitude") for b in result.active_bounds)

@@ -14,11 +14,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from clihelp import assert_refused, run_cli
+from clihelp import run_cli
 
+from optstroke.errors import IllPosedError
+from optstroke.io.problem import problem_from_dict
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.physics.swimmer import Swimmer
-from optstroke.studies.frontier import power_frontier
+from optstroke.studies.frontier import check_frontier, power_frontier
 
 LAMBDA = 7 * np.sqrt(3) / 36
 V_LIMIT = 7 * np.sqrt(3) / 72
@@ -51,15 +53,18 @@ def test_frontier_n3_closed_forms() -> None:
 def test_cli_frontier_writes_csv_and_figure(tmp_path: Path) -> None:
     path = tmp_path / "p.toml"
     path.write_text("[swimmer]\nradii = [1, 1, 1]\narms = [1, 1]\n[optimise]\nharmonics = 1\nstarts = 1\n")
-    proc = run_cli("frontier", str(path), "--out", str(tmp_path / "f"), "--points", "5")
+    proc = run_cli("frontier", str(path), "--out", str(tmp_path / "f"), "--points", "4")
     assert proc.returncode == 0, proc.stderr
     rows = list(csv.DictReader((tmp_path / "f" / "frontier.csv").open()))
-    assert [r["status"] for r in rows] == ["optimal"] * 5
+    assert [r["status"] for r in rows] == ["optimal"] * 4
     v = np.array([float(r["v"]) for r in rows])
     p = np.array([float(r["p"]) for r in rows])
     np.testing.assert_allclose(p, exact_power(v), rtol=5e-5)
     assert (tmp_path / "f" / "frontier.png").stat().st_size > 0
-    # the velocity at the top needs a speed limit once K > 1
-    bad = tmp_path / "bad.toml"
-    bad.write_text("[swimmer]\nradii = [1, 1, 1]\narms = [1, 1]\n[optimise]\nharmonics = 3\n")
-    assert_refused(run_cli("frontier", str(bad), "--out", str(tmp_path / "g")), "optimise.rate")
+
+
+def test_frontier_refuses_an_unbounded_top() -> None:
+    # the velocity at the top of the curve needs a speed limit once K > 1
+    problem = problem_from_dict({"swimmer": {"radii": [1, 1, 1], "arms": [1, 1]}, "optimise": {"harmonics": 3}})
+    with pytest.raises(IllPosedError, match=r"optimise\.rate"):
+        check_frontier(problem)

@@ -72,7 +72,8 @@ def co_design_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
             problem = co_design(n, objective, k, model)
             data, _ = solve_problem(problem, cross_check=False)
             d = data["design"]
-            swimmer = Swimmer(tuple(d["radii"]), tuple(d["arms"]))
+            scales = data["swimmer"]
+            swimmer = Swimmer(tuple(d["radii"]), tuple(d["arms"]), scales.get("eps"), scales.get("delta"))
             rows.append(
                 {
                     "N": n,
