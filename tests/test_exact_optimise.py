@@ -16,9 +16,10 @@ from optstroke.physics.finite_amplitude import exact
 from optstroke.physics.stroke import sample_times
 
 
-@pytest.mark.parametrize("model", ["friction", "rpy"])
-def test_model_optimum_beats_leading_order_stroke_on_its_model(model):
-    sw = Swimmer((1.0, 1.4, 0.8), (1.0, 0.8), 0.3, 0.3)
+@pytest.mark.parametrize(("model", "h"), [("friction", 0.2), ("rpy", 0.3)])
+def test_model_optimum_beats_leading_order_stroke_on_its_model(model, h):
+    # (at 0.3 the friction form is outside its range of validity for this swimmer: tests/test_model_validity.py)
+    sw = Swimmer((1.0, 1.4, 0.8), (1.0, 0.8), h, h)
     settings = OptimiseSettings(
         objective="velocity", harmonics=2, amplitude=(1.0, 1.0), rate=(1.3, 1.3), starts=1, model=model, samples=48
     )
@@ -28,9 +29,10 @@ def test_model_optimum_beats_leading_order_stroke_on_its_model(model):
     assert r.method in ("slp", "slp+ipopt") and r.method_check is not None
     assert r.method_check["agrees"] and r.method_check["kkt_residual"] <= 1e-8
     lead = r.extra["leading_order"]
-    assert r.value > lead["value_on_model"] * (1 + 1e-5)  # it really moved at eps = delta = 0.3
+    assert lead["valid_on_model"]
+    assert r.value > lead["value_on_model"] * (1 + 1e-5)  # it really moved at finite eps = delta
     # the reported value is the model's own, recomputed independently
-    direct = exact(sw, r.stroke, model, 2048).velocity / (0.3**2 * 0.3)
+    direct = exact(sw, r.stroke, model, 2048).velocity / (h**2 * h)
     assert r.value == pytest.approx(direct, rel=1e-9)
     # and the stroke obeys the limits and the no-contact condition
     lt, dlt = r.stroke.evaluate(sample_times(2000))

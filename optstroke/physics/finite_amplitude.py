@@ -14,7 +14,8 @@ Models (``A`` is the friction matrix, dimensionless as in eq. exact-1-dless):
 
 Velocity is in units of ``omega L`` (tends to ``eps^2 delta v``), power in the units of
 eq. (exact-1-dless) (tends to ``eps^2 p``), efficiency ``rho V^2 / P`` (tends to
-``eps^2 delta^2 e``).
+``eps^2 delta^2 e``). :func:`model_validity` checks that a model's matrix stays well away from
+singular along a stroke (:data:`VALIDITY_THRESHOLD`).
 """
 
 from __future__ import annotations
@@ -63,10 +64,15 @@ def check_no_contact(swimmer: Swimmer, stroke: FourierStroke, samples: int = 204
     return smallest
 
 
-def friction_matrices(radii: np.ndarray, arm_lengths: np.ndarray, delta: np.ndarray | float, model: str) -> np.ndarray:
-    """Friction matrices ``A`` (..., M, N, N) for arm lengths of shape (..., N-1, M).
+def normalised_matrices(
+    radii: np.ndarray, arm_lengths: np.ndarray, delta: np.ndarray | float, model: str
+) -> np.ndarray:
+    """The model's matrix scaled by the drags, ``B`` (..., M, N, N), for arm lengths of shape (..., N-1, M).
 
-    ``delta`` is a number or an array broadcastable to the leading dimensions.
+    ``B = D^-1/2 A D^-1/2`` (the resistance matrix) for ``friction`` and ``B = D^1/2 M D^1/2``
+    (the mobility matrix) for ``oseen`` and ``rpy``, with ``D = diag(R)``. Far apart, ``B = I``;
+    its smallest eigenvalue measures how far the interaction has taken the model (see
+    :func:`model_validity`). ``delta`` is a number or an array broadcastable to the leading dimensions.
     """
     r = np.asarray(radii, float)
     n = r.size
@@ -79,16 +85,92 @@ def friction_matrices(radii: np.ndarray, arm_lengths: np.ndarray, delta: np.ndar
     off = ~np.eye(n, dtype=bool)
     inv = np.zeros_like(dist)
     inv[..., off] = 1.0 / dist[..., off]
+    coupling = dl * np.sqrt(np.outer(r, r)) * inv  # delta sqrt(R_i R_k) / l_ik
     if model == "friction":
-        return np.eye(n) * r - dl * np.outer(r, r) * inv
+        return np.eye(n) - coupling
     if model == "oseen":
-        mobility = np.eye(n) / r + dl * inv
-    elif model == "rpy":
+        return np.eye(n) + coupling
+    if model == "rpy":
         a2 = (2.0 * dl / 3.0) ** 2 * (r[:, None] ** 2 + r[None, :] ** 2)  # a_i^2 + a_j^2, (..., 1, N, N)
-        mobility = np.eye(n) / r + dl * inv * (1.0 - a2 / 3.0 * inv**2)
-    else:
-        raise ProblemError("model", f"unknown model {model!r}; use one of {', '.join(MODELS)}")
-    return np.linalg.inv(mobility)
+        return np.eye(n) + coupling * (1.0 - a2 / 3.0 * inv**2)
+    raise ProblemError("model", f"unknown model {model!r}; use one of {', '.join(MODELS)}")
+
+
+def friction_matrices(radii: np.ndarray, arm_lengths: np.ndarray, delta: np.ndarray | float, model: str) -> np.ndarray:
+    """Friction matrices ``A`` (..., M, N, N) for arm lengths of shape (..., N-1, M).
+
+    ``A = D^1/2 B D^1/2`` for ``friction`` and ``A = (D^-1/2 B D^-1/2)^-1`` for the mobility
+    models, ``B`` from :func:`normalised_matrices`.
+    """
+    root = np.sqrt(np.asarray(radii, float))
+    b = normalised_matrices(radii, arm_lengths, delta, model)
+    if model == "friction":
+        return root[:, None] * b * root[None, :]
+    return np.linalg.inv(b / root[:, None] / root[None, :])
+
+
+#: Smallest eigenvalue of the normalised matrix (:func:`normalised_matrices`) below which a model
+#: is outside its range of validity. ``friction`` is the first-order expansion of the Oseen
+#: resistance, ``I - X`` for ``(I + X)^-1``: at eigenvalue ``1 - x`` the neglected terms are a
+#: fraction ``x^2`` of that mode's drag, at most 1/4 above 0.5. The mobilities must stay positive
+#: definite; Oseen's loses it for close spheres (kept 0.1 away), RPY's never does for spheres that
+#: do not overlap.
+VALIDITY_THRESHOLD: dict[str, float] = {"friction": 0.5, "oseen": 0.1, "rpy": 0.0}
+
+
+@dataclass(frozen=True)
+class ModelValidity:
+    """Smallest eigenvalue of a model's normalised matrix over one period of a stroke.
+
+    Attributes
+    ----------
+    model
+        The model.
+    smallest_eigenvalue
+        Smallest eigenvalue found at the quadrature samples.
+    tau
+        Time of that sample.
+    threshold
+        :data:`VALIDITY_THRESHOLD` of the model.
+    samples
+        Number of samples checked.
+    """
+
+    model: str
+    smallest_eigenvalue: float
+    tau: float
+    threshold: float
+    samples: int
+
+    @property
+    def valid(self) -> bool:
+        """True when the smallest eigenvalue is above the threshold."""
+        return self.smallest_eigenvalue > self.threshold
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON form."""
+        return {
+            "model_valid": self.valid,
+            "smallest_eigenvalue": self.smallest_eigenvalue,
+            "eigenvalue_threshold": self.threshold,
+            "at_tau": self.tau,
+        }
+
+
+def smallest_eigenvalues(swimmer: Swimmer, stroke: FourierStroke, model: str, tau: np.ndarray) -> np.ndarray:
+    """Smallest eigenvalue of the normalised matrix at each time ``tau`` (M,), vectorised over the times."""
+    eps, delta = _scales(swimmer)
+    lt, _ = stroke.evaluate(tau)
+    lengths = swimmer.arm_array[:, None] + eps * lt
+    return np.linalg.eigvalsh(normalised_matrices(swimmer.radius_array, lengths, delta, model))[..., 0]
+
+
+def model_validity(swimmer: Swimmer, stroke: FourierStroke, model: str, samples: int = 1024) -> ModelValidity:
+    """Smallest eigenvalue of the model's normalised matrix at ``samples`` equally spaced times."""
+    tau = sample_times(samples)
+    lam = smallest_eigenvalues(swimmer, stroke, model, tau)
+    m = int(np.argmin(lam))
+    return ModelValidity(model, float(lam[m]), float(tau[m]), VALIDITY_THRESHOLD[model], samples)
 
 
 def sphere_rates(

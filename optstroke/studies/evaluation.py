@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from optstroke.io.problem import Problem
-from optstroke.physics.finite_amplitude import MODELS, exact
+from optstroke.physics.finite_amplitude import MODELS, exact, model_validity
 from optstroke.physics.leading_order import leading_order
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
@@ -26,6 +26,7 @@ def evaluation_block(swimmer: Swimmer, stroke: FourierStroke, samples: int = 102
                 "power": r.power / lo.power if lo.power else None,
                 "efficiency": r.efficiency / lo.efficiency if lo.efficiency else None,
             }
+            block.update(model_validity(swimmer, stroke, model, samples).to_dict())
             exact_block[model] = block
         exact_block["samples"] = samples
         out["exact"] = exact_block
@@ -66,12 +67,16 @@ def format_evaluation(result: dict[str, Any]) -> str:
             f"  efficiency  eps^2 delta^2 e = {a['efficiency']:.6g}",
         ]
     if "exact" in result:
-        lines.append("finite amplitude (exact)      velocity        power     efficiency   V/V0")
+        lines.append("finite amplitude (exact)      velocity        power     efficiency   V/V0    smallest eigenvalue")
         for model in MODELS:
             r = result["exact"][model]
             ratio = r["ratio_to_leading_order"]["velocity"]
             shown = "-" if ratio is None else f"{ratio:.4f}"
+            validity = f"{r['smallest_eigenvalue']:.4f}" if "smallest_eigenvalue" in r else "-"
+            if r.get("model_valid") is False:
+                validity += f" < {r['eigenvalue_threshold']:g}: model not valid here"
             lines.append(
-                f"  {model:9s}            {r['velocity']:13.6g} {r['power']:12.6g} {r['efficiency']:12.6g}   {shown}"
+                f"  {model:9s}            {r['velocity']:13.6g} {r['power']:12.6g} {r['efficiency']:12.6g}"
+                f"   {shown:6s}  {validity}"
             )
     return "\n".join(lines)
