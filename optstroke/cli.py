@@ -102,14 +102,15 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     if not result.status.success:
         print(f"error: solver status {result.status}; {_advice(str(result.status))}", file=sys.stderr)
         return EXIT_SOLVER
-    check = data.get("cross_checks", {}).get("block_ascent")
-    if check is not None and check["status"] not in ("optimal", "optimal_inaccurate"):
-        print(
-            f"error: the cvxpy block-ascent cross-check ended with status {check['status']}; the IPOPT optimum in"
-            f" {out} is unconfirmed: re-run, or pass --no-cross-check to skip the check",
-            file=sys.stderr,
-        )
-        return EXIT_SOLVER
+    for name in ("block_ascent", "block_efficiency_ascent"):
+        check = data.get("cross_checks", {}).get(name)
+        if check is not None and check["status"] not in ("optimal", "optimal_inaccurate"):
+            print(
+                f"error: the cvxpy {name.replace('_', ' ')} cross-check ended with status {check['status']}; the IPOPT"
+                f" optimum in {out} is unconfirmed: re-run, or pass --no-cross-check to skip the check",
+                file=sys.stderr,
+            )
+            return EXIT_SOLVER
     return EXIT_OK
 
 

@@ -217,3 +217,173 @@ def block_power_descent(
     return BlockAscentResult(
         from_vector(x, swimmer.n_arms), history[-1], status, done, solves, time.perf_counter() - t0, history
     )
+
+
+class EfficiencySubproblem:
+    """One arm's SOCP for the efficiency, compiled once (DPP): ``maximise v(y) - t sqrt(p(y))``.
+
+    With every other arm fixed, ``v(y) = c . y + v_0`` is affine and ``p(y) = |s K y + h|^2 + c_0``
+    a convex quadratic (``K = diag(k, k)``, the square completed), so ``sqrt(p)`` is the norm of an
+    affine vector and ``v >= t sqrt(p)`` is a second-order cone. The SOCP's optimum is ``>= 0``
+    exactly when some ``y`` in the arm's limits reaches ``v / sqrt(p) >= t``: the feasibility test of
+    a bisection on ``t``. ``t`` enters through the scaled parameters ``t s``, ``t h``, ``t sqrt(c_0)``,
+    which keeps the problem DPP.
+    """
+
+    def __init__(self, harmonics: int, points: int, with_power: bool) -> None:
+        import cvxpy as cp
+
+        _, e, d = arm_matrices(harmonics, points)
+        n = 2 * harmonics
+        k = np.arange(1, harmonics + 1)
+        self.dk = np.concatenate([k, k]).astype(float)
+        self.y = cp.Variable(n)
+        self.c = cp.Parameter(n)
+        self.v0 = cp.Parameter()
+        self.low = cp.Parameter(points)
+        self.high = cp.Parameter(points)
+        self.rate = cp.Parameter(nonneg=True)
+        self.t_scale = cp.Parameter(nonneg=True)  # t s
+        self.t_shift = cp.Parameter(n)  # t h
+        self.t_rest = cp.Parameter(nonneg=True)  # t sqrt(c_0)
+        self.scale = cp.Parameter(nonneg=True)  # s
+        self.shift = cp.Parameter(n)  # h
+        self.rest = cp.Parameter(nonneg=True)  # sqrt(c_0)
+        self.root_budget = cp.Parameter(nonneg=True)  # sqrt(power budget)
+
+        def root_power(scale: cp.Parameter, shift: cp.Parameter, rest: cp.Parameter) -> cp.Expression:
+            return cp.norm(cp.hstack([scale * cp.multiply(self.dk, self.y) + shift, cp.reshape(rest, (1,), "C")]))
+
+        cons = [e @ self.y >= self.low, e @ self.y <= self.high, cp.abs(d @ self.y) <= self.rate]
+        if with_power:
+            cons.append(root_power(self.scale, self.shift, self.rest) <= self.root_budget)
+        margin = self.c @ self.y + self.v0 - root_power(self.t_scale, self.t_shift, self.t_rest)
+        self.problem = cp.Problem(cp.Maximize(margin), cons)
+        self.points = points
+
+    def load_arm(
+        self, limits: Limits, arm: int, sl: slice, qv: np.ndarray, qp: np.ndarray, x: np.ndarray
+    ) -> tuple[float, np.ndarray, float]:
+        """Fix every arm but ``arm`` at ``x``; returns ``s``, ``h`` and ``sqrt(c_0)`` of ``p(y) = |s K y + h|^2 + c_0``."""
+        rest = x.copy()
+        rest[sl] = 0.0
+        low, high = limits.amplitude_interval()
+        self.c.value = 2.0 * (qv[sl] @ rest)
+        self.v0.value = float(rest @ qv @ rest)
+        self.low.value = np.full(self.points, low[arm])
+        self.high.value = np.full(self.points, high[arm])
+        self.rate.value = float(limits.rate[arm]) if limits.rate is not None else 1e6
+        s = float(np.sqrt(qp[sl, sl][0, 0]))
+        h = (qp[sl] @ rest) / (s * self.dk)  # 2 (Q_p rest)_sl / (2 s k)
+        root_c0 = float(np.sqrt(max(float(rest @ qp @ rest) - float(h @ h), 0.0)))
+        self.scale.value, self.shift.value, self.rest.value = s, h, root_c0
+        self.root_budget.value = float(np.sqrt(limits.power)) if limits.power is not None else 0.0
+        return s, h, root_c0
+
+    def solve_at(self, t: float, s: float, h: np.ndarray, root_c0: float) -> tuple[np.ndarray | None, float, Status]:
+        """The SOCP at level ``t``: its maximiser, its optimum ``max (v - t sqrt(p))`` and the status."""
+        import cvxpy as cp
+
+        self.t_scale.value, self.t_shift.value, self.t_rest.value = t * s, t * h, t * root_c0
+        try:
+            self.problem.solve(solver=cp.CLARABEL)
+        except cp.error.SolverError:
+            return None, -np.inf, Status.SOLVER_ERROR
+        status = from_cvxpy(self.problem.status)
+        if self.y.value is None or self.problem.value is None:
+            return None, -np.inf, status
+        return np.array(self.y.value, float), float(self.problem.value), status
+
+    def maximise(
+        self, limits: Limits, arm: int, sl: slice, qv: np.ndarray, qp: np.ndarray, x: np.ndarray
+    ) -> tuple[np.ndarray, int, Status]:
+        """Best ``x`` over arm ``arm`` (the others fixed): bisection on ``t = v / sqrt(p)`` to 1e-9 (relative).
+
+        Each feasible level's point raises the lower end to its own ratio (a Dinkelbach step); the upper
+        end is a level the SOCP shows out of reach. Returns the new ``x``, the solves and a status.
+        """
+        s, h, root_c0 = self.load_arm(limits, arm, sl, qv, qp, x)
+        low, high = velocity_per_root_power(x, qv, qp), np.inf
+        t, status, solves = max(low, 0.0), Status.OPTIMAL, 0  # levels t < 0 are never needed: v > 0 is reachable
+        for _ in range(100):
+            y, margin, st = self.solve_at(t, s, h, root_c0)
+            solves += 1
+            if y is None:
+                return x, solves, st
+            if not st.success:
+                status = Status.OPTIMAL_INACCURATE
+            candidate = x.copy()
+            candidate[sl] = y
+            reached = velocity_per_root_power(candidate, qv, qp)
+            if margin > 0 and reached > low:
+                x, low = candidate, reached  # this level is reachable, by this point
+            elif t > low:
+                high = min(high, t)  # this level is out of reach
+            if high - low <= 1e-9 * abs(low) or high <= 0.0:
+                return x, solves, status
+            t = max(low, 0.0) * (1 + 1e-9) if not np.isfinite(high) else 0.5 * (max(low, 0.0) + high)
+        return x, solves, Status.NOT_CONVERGED
+
+
+def velocity_per_root_power(x: np.ndarray, qv: np.ndarray, qp: np.ndarray) -> float:
+    """``v / sqrt(p)`` of a coefficient vector (0 at rest); the efficiency is ``rho`` times its square."""
+    p = float(x @ qp @ x)
+    return float(x @ qv @ x) / float(np.sqrt(p)) if p > 0 else 0.0
+
+
+def block_efficiency_ascent(
+    swimmer: Swimmer,
+    limits: Limits,
+    start: FourierStroke,
+    points: int,
+    max_sweeps: int = 200,
+    tolerance: float = 1e-10,
+) -> BlockAscentResult:
+    """Maximise the efficiency ``e = rho v^2 / p`` arm by arm: bisection on ``t = v / sqrt(p)`` over SOCPs.
+
+    ``v / sqrt(p)`` is quasi-concave in one arm's coefficients (``v`` affine, ``p`` convex quadratic),
+    so each arm's maximum is found exactly by bisection on ``t``, testing ``v >= t sqrt(p)`` under the
+    arm's collocation limits (:meth:`EfficiencySubproblem.maximise`).
+
+    Parameters
+    ----------
+    swimmer, limits
+        The problem.
+    start
+        Starting stroke, inside the limits; it is time-reversed first if it swims backwards.
+    points
+        Collocation points (as for IPOPT).
+    max_sweeps, tolerance
+        Stop after ``max_sweeps`` cycles over the arms or when a cycle gains less than ``tolerance``
+        (relative).
+    """
+    t0 = time.perf_counter()
+    harmonics = start.harmonics
+    qv, qp = velocity_form(swimmer, harmonics), power_form(swimmer, harmonics)
+    x = to_vector(start).copy()
+    if x @ qv @ x < 0:  # time reversal b -> -b: the same efficiency, swimming forwards
+        x = to_vector(FourierStroke(start.cos, -start.sin))
+
+    sub = EfficiencySubproblem(harmonics, points, limits.power is not None)
+    history = [swimmer.rho * velocity_per_root_power(x, qv, qp) ** 2]
+    status = Status.OPTIMAL
+    solves = sweeps = 0
+    for sweep in range(1, max_sweeps + 1):
+        sweeps = sweep
+        for a, sl in enumerate(_arm_slices(swimmer.n_arms, harmonics)):
+            x, used, st = sub.maximise(limits, a, sl, qv, qp, x)
+            solves += used
+            if st != Status.OPTIMAL:
+                status = st
+            if status in (Status.SOLVER_ERROR, Status.INFEASIBLE):
+                break
+        history.append(swimmer.rho * velocity_per_root_power(x, qv, qp) ** 2)
+        if status in (Status.SOLVER_ERROR, Status.INFEASIBLE):
+            break
+        if history[-1] - history[-2] <= tolerance * max(1e-300, abs(history[-1])):
+            break
+    else:
+        status = Status.NOT_CONVERGED
+    return BlockAscentResult(
+        from_vector(x, swimmer.n_arms), history[-1], status, sweeps, solves, time.perf_counter() - t0, history
+    )
