@@ -12,11 +12,11 @@ import numpy as np
 
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
-from optstroke.optimise.convex import block_ascent, block_power_descent
+from optstroke.optimise.convex import block_ascent, block_efficiency_ascent, block_power_descent
 from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.optimise.result import OptimisationResult
-from optstroke.physics.leading_order import power_coefficient, velocity_coefficient
+from optstroke.physics.leading_order import efficiency_coefficient, power_coefficient, velocity_coefficient
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.swimmer import Swimmer
 from optstroke.studies.evaluation import evaluation_block
@@ -31,6 +31,9 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
     * ``block_ascent``: for a velocity objective over Fourier strokes, cvxpy block
       ascent started from IPOPT's collocation optimum; a gain above 1e-6 (relative)
       means IPOPT stopped short of a local optimum.
+    * ``block_efficiency_ascent``: the same for an efficiency objective, each arm's
+      quasi-concave ``v / sqrt(p)`` maximised by bisection over SOCPs.
+    * ``block_descent``: for least power, cvxpy block descent from IPOPT's stroke.
     """
     swimmer = problem.swimmer
     bound = velocity_per_power_bound(swimmer)
@@ -55,12 +58,16 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
             "agrees": bool(gain <= 1e-6),
         }
     start = result.extra.get("collocation_optimum")  # only for leading-order Fourier solves
-    if settings.objective == "velocity" and not settings.phase_only and start is not None:
+    if settings.objective in ("velocity", "efficiency") and not settings.phase_only and start is not None:
         points = settings.collocation_points_for(settings.harmonics)
-        polish = block_ascent(swimmer, result.limits, start, points)
-        start_value = float(velocity_coefficient(swimmer, start))
+        if settings.objective == "velocity":
+            name, polish = "block_ascent", block_ascent(swimmer, result.limits, start, points)
+            start_value = float(velocity_coefficient(swimmer, start))
+        else:
+            name, polish = "block_efficiency_ascent", block_efficiency_ascent(swimmer, result.limits, start, points)
+            start_value = float(efficiency_coefficient(swimmer, start))
         gain = (polish.value - start_value) / max(abs(start_value), 1e-300)
-        out["block_ascent"] = {
+        out[name] = {
             **polish.to_dict(),
             "start_value": start_value,
             "relative_gain": gain,
@@ -127,6 +134,8 @@ def solve_problem(
         )
         data["leading_order_comparison"] = result.extra["leading_order"]
         data["quadrature_check"] = result.extra["quadrature_check"]
+        if "model_validity" in result.extra:
+            data["model_validity"] = result.extra["model_validity"]
     if design is not None:
         data["design"] = design.to_dict()
     if cross_check:
@@ -205,6 +214,14 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
             f" {c['value_on_model']:.8g}; this stroke gains {100 * c['gain_on_model']:.3f} % and differs from it by"
             f" {100 * c['stroke_distance']:.2f} % (RMS, modulo time shift)"
         )
+    if "model_validity" in data:
+        c = data.get("leading_order_comparison", {})
+        mv = data["model_validity"]
+        lines.append(
+            f"  model validity: smallest eigenvalue {mv['smallest_eigenvalue']:.4f} (threshold"
+            f" {mv['eigenvalue_threshold']:g}) on {mv['samples']} samples"
+            + ("" if c.get("valid_on_model", True) else "; the leading-order optimum leaves the valid region")
+        )
     if "design" in data:
         d = data["design"]
         lines.append("  radii " + ", ".join(f"{x:.5f}" for x in d["radii"]) + f"  (size {d['size']})")
@@ -230,6 +247,11 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
     if "block_ascent" in cc:
         b = cc["block_ascent"]
         lines.append(f"  block ascent (cvxpy) {b['value']:.10g} from {b['start_value']:.10g}: agrees = {b['agrees']}")
+    if "block_efficiency_ascent" in cc:
+        b = cc["block_efficiency_ascent"]
+        lines.append(
+            f"  block efficiency ascent (cvxpy) {b['value']:.10g} from {b['start_value']:.10g}: agrees = {b['agrees']}"
+        )
     if "block_descent" in cc:
         b = cc["block_descent"]
         lines.append(f"  block descent (cvxpy) {b['value']:.10g} from {b['start_value']:.10g}: agrees = {b['agrees']}")

@@ -190,21 +190,30 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
         ),
         "efficiency": OptimiseSettings(objective="efficiency", harmonics=3, amplitude=(1.0,) * 3, starts=2, samples=64),
     }
+    from optstroke.errors import ProblemError
+    from optstroke.physics.finite_amplitude import VALIDITY_THRESHOLD, smallest_eigenvalues
+
     for model in ("rpy", "oseen", "friction"):
         for objective, settings in base.items():
             for h in (0.1, 0.2, 0.3):
                 sw = Swimmer.equal(4, h, h)
-                r = optimise_exact(sw, replace(settings, model=model))
+                row: dict[str, Any] = {"model": model, "objective": objective, "eps_delta": h}
+                try:
+                    r = optimise_exact(sw, replace(settings, model=model))
+                except ProblemError as exc:  # the model is outside its range of validity even at rest
+                    rows.append({**row, "status": "refused", "reason": exc.message})
+                    continue
                 c = r.extra["leading_order"]
                 rows.append(
                     {
-                        "model": model,
-                        "objective": objective,
-                        "eps_delta": h,
+                        **row,
                         "status": str(r.status),
                         "leading_order_coefficient": c["value"],
                         "leading_stroke_on_model": c["value_on_model"],
+                        "leading_stroke_valid": c["valid_on_model"],
+                        "leading_stroke_smallest_eigenvalue": c["smallest_eigenvalue_on_model"],
                         "model_optimum": r.value,
+                        "optimum_smallest_eigenvalue": r.extra["model_validity"]["smallest_eigenvalue"],
                         "given_away": 1 - c["value_on_model"] / r.value,
                         "stroke_moved": c["stroke_distance"],
                         "solver_seconds": r.seconds,
@@ -213,23 +222,29 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
     summary = {
         "version": __version__,
         "swimmer": "4 equal spheres, K = 3",
+        "eigenvalue_threshold": VALIDITY_THRESHOLD,
         "rows": rows,
         "seconds": time.perf_counter() - t0,
     }
-    table = [
-        [
-            r["model"],
-            r["objective"],
-            f"{r['eps_delta']}",
-            f"{r['leading_order_coefficient']:.5f}",
-            f"{r['leading_stroke_on_model']:.5f}",
-            f"{r['model_optimum']:.5f}",
-            f"{100 * r['given_away']:.2f} %",
-            f"{100 * r['stroke_moved']:.1f} %",
-            r["status"],
-        ]
-        for r in rows
-    ]
+    table = []
+    for w in rows:
+        head = [w["model"], w["objective"], f"{w['eps_delta']}"]
+        if w["status"] == "refused":
+            table.append([*head, "-", "-", "-", "-", "-", "-", "refused: not valid at rest"])
+            continue
+        lead = f"{w['leading_stroke_on_model']:.5f}" + ("" if w["leading_stroke_valid"] else " (invalid)")
+        table.append(
+            [
+                *head,
+                f"{w['leading_order_coefficient']:.5f}",
+                lead,
+                f"{w['model_optimum']:.5f}",
+                f"{w['leading_stroke_smallest_eigenvalue']:.3f} / {w['optimum_smallest_eigenvalue']:.3f}",
+                f"{100 * w['given_away']:.2f} %" if w["leading_stroke_valid"] else "-",
+                f"{100 * w['stroke_moved']:.1f} %",
+                w["status"],
+            ]
+        )
     header = [
         "model",
         "objective",
@@ -237,10 +252,14 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
         "leading-order optimum (v or e)",
         "leading stroke on model",
         "model optimum",
+        "smallest eigenvalue (leading / optimum)",
         "given away by leading stroke",
         "stroke moved (RMS)",
         "status",
     ]
+    thresholds = ", ".join(f"{m} {t:g}" for m, t in VALIDITY_THRESHOLD.items())
+    rest = FourierStroke(np.zeros((3, 1)), np.zeros((3, 1)))
+    at_rest = float(smallest_eigenvalues(Swimmer.equal(4, 0.3, 0.3), rest, "friction", np.zeros(1))[0])
     md = [
         "# Optimising beyond leading order",
         "",
@@ -250,9 +269,21 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
         "are the model's coefficients `V / (eps^2 delta)` and `E / (eps^2 delta^2)`. 'Stroke moved' is the",
         "RMS change of `lt(tau)` relative to the leading-order stroke, minimised over time shifts.",
         "",
+        "Every optimum stays inside its model's range of validity: the smallest eigenvalue of the model's",
+        "normalised matrix (resistance for friction, mobility for Oseen and RPY) over the period must stay",
+        f"above {thresholds} (README, 'Finite-amplitude models'). A leading-order stroke that leaves the region",
+        "is marked (invalid); its value on the model means nothing, so nothing is 'given away' by it.",
+        "",
         markdown_table(header, table),
         "",
         *_reading(rows),
+        "",
+        "What changed (optstroke 0.1.0 reported, without this check, an efficiency of 16.04 on the friction form",
+        "at eps = delta = 0.3, 25 times the leading order, with the stroke moved by 21 %): that optimum sat where",
+        "the friction form's resistance matrix is nearly singular (smallest eigenvalue about 0.06). For four",
+        "spheres at delta = 0.3 the friction form is outside its range already at rest"
+        f" ({at_rest:.3f} < {VALIDITY_THRESHOLD['friction']:g}), so those",
+        "rows are now refused; at 0.2 the leading-order strokes leave the region and the optimum is held on it.",
         "",
         f"Regenerated by `optimise-stroke reproduce finite-amplitude` (optstroke {__version__}),"
         f" {summary['seconds']:.0f} s.",
@@ -266,11 +297,23 @@ def _reading(rows: list[dict[str, Any]]) -> list[str]:
     """A short reading of the comparison table, with its numbers."""
     out = ["Reading:"]
     for model in sorted({r["model"] for r in rows}):
-        sub = [r for r in rows if r["model"] == model]
-        worst = max(sub, key=lambda r: r["given_away"])
-        out.append(
-            f"- {model}: the leading-order stroke gives away at most {100 * worst['given_away']:.2f} % "
-            f"({worst['objective']}, eps = delta = {worst['eps_delta']}), and the best stroke moves by at most "
-            f"{100 * max(r['stroke_moved'] for r in sub):.1f} %."
-        )
+        sub = [r for r in rows if r["model"] == model and r["status"] != "refused"]
+        refused = [r for r in rows if r["model"] == model and r["status"] == "refused"]
+        valid = [r for r in sub if r["leading_stroke_valid"]]
+        text = f"- {model}:"
+        if valid:
+            worst = max(valid, key=lambda r: r["given_away"])
+            text += (
+                f" where the leading-order stroke is valid, it gives away at most {100 * worst['given_away']:.2f} %"
+                f" ({worst['objective']}, eps = delta = {worst['eps_delta']});"
+            )
+        held = [r for r in sub if not r["leading_stroke_valid"]]
+        if held:
+            text += f" the leading-order stroke leaves the valid region in {len(held)} case(s), held on it there;"
+        if sub:
+            text += f" the best stroke moves by at most {100 * max(r['stroke_moved'] for r in sub):.1f} %."
+        if refused:
+            levels = sorted({r["eps_delta"] for r in refused})
+            text += f" Refused (not valid at rest): eps = delta = {', '.join(map(str, levels))}."
+        out.append(text)
     return out
