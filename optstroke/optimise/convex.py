@@ -264,7 +264,7 @@ class EfficiencySubproblem:
     def load_arm(
         self, limits: Limits, arm: int, sl: slice, qv: np.ndarray, qp: np.ndarray, x: np.ndarray
     ) -> tuple[float, np.ndarray, float]:
-        """Fix every arm but ``arm`` at ``x``; returns ``s``, ``h`` and ``sqrt(c_0)`` of ``p(y) = |s K y + h|^2 + c_0``."""
+        """Fix every arm but ``arm`` at ``x``; return ``s``, ``h``, ``sqrt(c_0)`` of ``p(y) = |s K y + h|^2 + c_0``."""
         rest = x.copy()
         rest[sl] = 0.0
         low, high = limits.amplitude_interval()
