@@ -280,7 +280,8 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
         "",
         "What changed (optstroke 0.1.0 reported, without this check, an efficiency of 16.04 on the friction form",
         "at eps = delta = 0.3, 25 times the leading order, with the stroke moved by 21 %): that optimum sat where",
-        "the friction form's resistance matrix is nearly singular (smallest eigenvalue about 0.06). For four",
+        "the friction form's resistance matrix is far from its free value (smallest eigenvalue 0.114 over the",
+        "stroke's period, measured by re-running that version; it reaches 0.056 with all three arms at 0.7). For four",
         "spheres at delta = 0.3 the friction form is outside its range already at rest"
         f" ({at_rest:.3f} < {VALIDITY_THRESHOLD['friction']:g}), so those",
         "rows are now refused; at 0.2 the leading-order strokes leave the region and the optimum is held on it.",
