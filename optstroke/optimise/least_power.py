@@ -7,26 +7,52 @@ otherwise IPOPT minimises ``p`` subject to ``v >= target`` and tightened colloca
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from optstroke.optimise.eigen import min_power_stroke
+from optstroke.optimise.fourier import FourierNLP
 from optstroke.optimise.limits import Limits, check_limits, feasible_scale, linear_constraints
-from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts
+from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts, scaled_assess
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, StartRecord, orient_forward
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
-from optstroke.physics.leading_order import from_vector, power_form, to_vector, velocity_form
+from optstroke.physics.leading_order import from_vector, power_form, to_vector, velocity_coefficient, velocity_form
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
 
 
+def largest_reachable_velocity(
+    swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, start: FourierStroke
+) -> tuple[float, np.ndarray]:
+    """The velocity optimum at K under the same limits (IPOPT multistart, scaled to hold on the fine grid).
+
+    Returns the velocity coefficient and its coefficient vector: any target up to it is reached
+    by that stroke scaled by ``sqrt(target / v_max)``, which keeps every limit.
+    """
+    velocity = replace(settings, objective="velocity", target_velocity=None, power=None)
+    nlp = FourierNLP(swimmer, velocity, limits, settings.harmonics)
+    rng = np.random.default_rng(settings.seed + 7)
+    starts = [("least-power stroke, scaled into the limits", to_vector(start))]
+    starts += [("random", nlp.random_start(rng)) for _ in range(max(1, settings.starts) - 1)]
+    run = run_starts(starts, nlp.solve, scaled_assess(swimmer, limits, nlp.points, nlp.value), settings.harmonics)
+    x = run.best_x if run.best_x is not None else run.fallback_x
+    if x is None:
+        return 0.0, np.zeros(2 * swimmer.n_arms * settings.harmonics)
+    return float(velocity_coefficient(swimmer, from_vector(x, swimmer.n_arms))), x
+
+
 def optimise_min_power(
-    swimmer: Swimmer, settings: OptimiseSettings, initial: FourierStroke | None = None
+    swimmer: Swimmer,
+    settings: OptimiseSettings,
+    initial: FourierStroke | None = None,
+    reachable: tuple[float, np.ndarray] | None = None,
 ) -> OptimisationResult:
     """Least-power stroke with velocity coefficient at least ``settings.target_velocity``.
 
-    ``initial`` is an extra first start (e.g. the neighbouring point of a frontier).
+    ``initial`` is an extra first start (e.g. the neighbouring point of a frontier); ``reachable``
+    is the result of :func:`largest_reachable_velocity` for these limits, if already known.
 
     Without active limits the optimum is exact: the generalised eigenvector of ``(Q_v, Q_p)``
     scaled to the target, with ``p = v / lambda_max`` (:func:`optstroke.optimise.eigen.min_power_stroke`).
@@ -70,12 +96,43 @@ def optimise_min_power(
         "power", "ipopt", {"x": x, "f": ca.bilin(ca.sparsify(ca.DM(qp)), x, x), "g": g}, ipopt_options(settings, False)
     )
     build = time.perf_counter() - t0
-    bounds = {"lbg": np.append(lbg, target), "ubg": np.append(ubg, np.inf)}
+    level = target * (1 + 1e-7)  # above IPOPT's constraint tolerance, so that the stroke reaches the target
+    bounds = {"lbg": np.append(lbg, level), "ubg": np.append(ubg, np.inf)}
+    scaled_eigen = to_vector(eigen.scaled(feasible_scale(swimmer, eigen, limits, fine)))
+    if reachable is None:
+        reachable = largest_reachable_velocity(swimmer, settings, limits, from_vector(scaled_eigen, swimmer.n_arms))
+    v_max, x_fast = reachable
+    if v_max < target:  # no stroke within the limits reaches the target: report none
+        result = OptimisationResult(
+            "power",
+            float("nan"),
+            Status.INFEASIBLE,
+            FourierStroke(np.zeros((swimmer.n_arms, k)), np.zeros((swimmer.n_arms, k))),
+            limits,
+            records,
+            [{"harmonics": k, "value": None, "status": str(Status.INFEASIBLE)}],
+            {**check.to_dict(), "collocation_points": points},
+            0.0,
+            time.perf_counter() - t0,
+            0,
+            stroke_found=False,
+        )
+        result.extra["method"] = "ipopt: minimise p subject to v >= target and the limits"
+        result.extra["unconstrained_minimum_power"] = p_exact
+        result.extra["largest_reachable_velocity"] = v_max
+        result.extra["hint"] = (
+            f"optimise.target_velocity = {target:g} is out of reach: the largest velocity coefficient under these"
+            f" limits at K = {k} is {v_max:.6g}; lower target_velocity below it, or relax optimise.amplitude"
+            " or optimise.rate"
+        )
+        return result
+    # the fastest stroke scaled down to the target keeps every limit and reaches the target exactly
+    reach = x_fast * np.sqrt(target / v_max)
     rng = np.random.default_rng(settings.seed)
-    starts = [("eigen, scaled into the limits", to_vector(eigen.scaled(feasible_scale(swimmer, eigen, limits, fine))))]
+    starts = [("fastest stroke scaled to the target", reach), ("eigen, scaled into the limits", scaled_eigen)]
     if initial is not None:
         starts.insert(0, ("initial", to_vector(initial.with_harmonics(k))))
-    for _ in range(settings.starts - 1):
+    for _ in range(settings.starts - 2):
         s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
         scale = 0.5 * feasible_scale(swimmer, s, limits, fine)
         starts.append(("random", to_vector(orient_forward(s, swimmer).scaled(scale))))
@@ -90,7 +147,7 @@ def optimise_min_power(
         usable=lambda st: st.success,
     )
     records, seconds, iterations = run.records, run.seconds, run.iterations
-    best_x, best_p, final = run.best_x, run.best_value, run.status
+    best_x, final = run.best_x, run.status
     # the limits hold on the collocation points; tighten them by the overshoot found between
     # points and re-solve warm until they hold on the fine grid too (a few rounds at most)
     shrink = 1.0
@@ -101,7 +158,7 @@ def optimise_min_power(
         if over <= 1e-9:
             break
         shrink /= 1.0 + 1.2 * over
-        tight = {"lbg": np.append(lbg * shrink, target), "ubg": np.append(ubg * shrink, np.inf)}
+        tight = {"lbg": np.append(lbg * shrink, level), "ubg": np.append(ubg * shrink, np.inf)}
         xs, status, ret, iters, secs = run_ipopt(solver, best_x, tight)
         seconds += secs
         iterations += iters
@@ -111,12 +168,17 @@ def optimise_min_power(
         if not status.success:
             final = status
             break
-        best_x, best_p = xs, float(xs @ qp @ xs)
-    stroke = from_vector(best_x, swimmer.n_arms) if best_x is not None else eigen
-    value = best_p if best_x is not None else p_exact
+        best_x = xs
+    if best_x is not None:  # what remains between the points is scaled away; the target must still hold
+        best_x = best_x * feasible_scale(swimmer, from_vector(best_x, swimmer.n_arms), limits, fine)
+        if float(best_x @ qv @ best_x) < target * (1 - 1e-8):
+            best_x = None
+    if best_x is None:  # keep the feasible stroke that reaches the target, labelled by IPOPT's status
+        best_x = reach
+        final = final if not final.success else Status.OPTIMAL_INACCURATE
+    stroke = from_vector(best_x, swimmer.n_arms)
+    value = float(best_x @ qp @ best_x)
     check = check_limits(swimmer, stroke, limits, fine)
-    if final == Status.OPTIMAL and check.largest_violation > 1e-6:
-        final = Status.OPTIMAL_INACCURATE  # the limits hold on the collocation points, not quite between them
     result = OptimisationResult(
         "power",
         float(value),
@@ -132,6 +194,8 @@ def optimise_min_power(
     )
     result.extra["method"] = "ipopt: minimise p subject to v >= target and the limits"
     result.extra["unconstrained_minimum_power"] = p_exact
+    result.extra["largest_reachable_velocity"] = v_max
+    result.extra["velocity_reached"] = float(best_x @ qv @ best_x)
     result.extra["collocation_limits"] = Limits(
         limits.amplitude * shrink,
         None if limits.rate is None else limits.rate * shrink,

@@ -82,6 +82,13 @@ def optimise_phases(
             "optimise.rate", "a harmonic stroke of amplitude A has rate A; raise rate to at least the amplitudes"
         )
     limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
+    if limits.lowest is not None and np.any(amp > -limits.lowest):
+        alpha = int(np.argmax(amp + limits.lowest))
+        raise ProblemError(
+            "optimise.amplitude",
+            f"a harmonic stroke of amplitude {amp[alpha]:g} on arm {alpha + 1} makes spheres {alpha + 1} and"
+            f" {alpha + 2} touch (at most {-limits.lowest[alpha]:.6g} keeps them apart); lower it, or swimmer.eps",
+        )
     nlp = PhaseNLP(swimmer, settings)
     rng = np.random.default_rng(settings.seed)
     starts = []

@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from optstroke.optimise.limits import Limits
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import velocity_coefficient
@@ -23,6 +25,9 @@ METHOD_NAMES = {
     "slp": "sequential LP (highspy), confirmed by ipopt (casadi)",
     "slp+ipopt": "sequential LP (highspy), polished by ipopt (casadi)",
 }
+
+FEASIBILITY_TOLERANCE = 1e-9
+"""Largest relative excess over a limit, on the fine grid, of a stroke that is reported."""
 
 
 @dataclass
@@ -66,6 +71,12 @@ class OptimisationResult:
     extra: dict[str, Any] = field(default_factory=dict)
     method: str = "ipopt"
     method_check: dict[str, Any] | None = None
+    stroke_found: bool = True  # False: no stroke met every constraint, ``stroke`` is a placeholder
+
+    @property
+    def feasible(self) -> bool:
+        """True when ``stroke`` is a solution: found, and within every limit on the fine grid."""
+        return self.stroke_found and float(self.check.get("largest_violation", np.inf)) <= FEASIBILITY_TOLERANCE
 
     def solver_block(self) -> dict[str, Any]:
         """The ``solver`` block of result.json.
