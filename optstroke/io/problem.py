@@ -131,13 +131,106 @@ def _matrix(key: str, value: Any, rows: int) -> np.ndarray:
     return np.array(out, dtype=float)
 
 
-def parse_swimmer(table: dict[str, Any]) -> Swimmer:
-    """Build a :class:`Swimmer` from the ``[swimmer]`` table."""
+@dataclass(frozen=True)
+class Normalisation:
+    """How the radii and arms of a problem file were brought to the units of the README.
+
+    Radii are in units of a reference radius R (the mean radius; with ``design.size = "volume"``
+    the radius whose cube is the mean of ``R_i^3``) and arms in units of the mean arm L. Values
+    given in other units are divided by these scales on loading; eps and delta are relative to
+    L and R (physics notes), so they keep their meaning.
+
+    Attributes
+    ----------
+    radii_as_given, arms_as_given
+        The values in the problem file.
+    radius_scale, arm_scale
+        The reference radius and the mean arm in the file's units (1 when already normalised).
+    reference
+        ``"mean_radius"`` or ``"volume"``.
+    """
+
+    radii_as_given: tuple[float, ...]
+    arms_as_given: tuple[float, ...]
+    radius_scale: float = 1.0
+    arm_scale: float = 1.0
+    reference: str = "mean_radius"
+
+    @property
+    def changed(self) -> bool:
+        """True when the file's radii or arms were rescaled."""
+        return self.radius_scale != 1.0 or self.arm_scale != 1.0
+
+    def note(self) -> str:
+        """One line for stderr saying what was rescaled (empty when nothing was)."""
+        parts = []
+        what = "mean" if self.reference == "mean_radius" else "volume-mean radius"
+        if self.radius_scale != 1.0:
+            parts.append(f"swimmer.radii by their {what} {self.radius_scale:.6g}")
+        if self.arm_scale != 1.0:
+            parts.append(f"swimmer.arms by their mean {self.arm_scale:.6g}")
+        if not parts:
+            return ""
+        return (
+            f"note: divided {' and '.join(parts)}: radii and arms are in units of the mean radius and the mean arm;"
+            " eps and delta keep their meaning (relative to those)"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``normalisation`` block of result.json."""
+        return {
+            "radii_as_given": list(self.radii_as_given),
+            "arms_as_given": list(self.arms_as_given),
+            "radius_scale": self.radius_scale,
+            "arm_scale": self.arm_scale,
+            "reference": self.reference,
+        }
+
+
+def _scale_of(values: np.ndarray, power: int = 1) -> float:
+    """Mean (power 1) or root-mean-cube (power 3) of positive values; exactly 1.0 when it is 1 to rounding."""
+    scale = float(np.mean(values**power) ** (1.0 / power))
+    return 1.0 if math.isclose(scale, 1.0, rel_tol=1e-12, abs_tol=0.0) else scale
+
+
+def _divide_numbers(value: Any, scale: float) -> Any:
+    """``value`` with every number (in nested lists) divided by ``scale``; other entries are left for validation."""
+    if isinstance(value, list):
+        return [_divide_numbers(v, scale) for v in value]
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return value / scale
+    return value
+
+
+def normalise_swimmer(swimmer: Swimmer, reference: str = "mean_radius") -> tuple[Swimmer, Normalisation]:
+    """The swimmer with radii divided by the reference radius and arms by their mean (README, "Conventions")."""
+    radius_scale = _scale_of(swimmer.radius_array, 3 if reference == "volume" else 1)
+    arm_scale = _scale_of(swimmer.arm_array)
+    norm = Normalisation(swimmer.radii, swimmer.arms, radius_scale, arm_scale, reference)
+    if not norm.changed:
+        return swimmer, norm
+    radii = tuple(float(r) for r in swimmer.radius_array / radius_scale)
+    arms = tuple(float(a) for a in swimmer.arm_array / arm_scale)
+    return Swimmer(radii, arms, swimmer.eps, swimmer.delta), norm
+
+
+def parse_swimmer(table: dict[str, Any], reference: str = "mean_radius") -> Swimmer:
+    """Build a :class:`Swimmer` from the ``[swimmer]`` table, in the README's units (:func:`parse_swimmer_units`)."""
+    return parse_swimmer_units(table, reference)[0]
+
+
+def parse_swimmer_units(table: dict[str, Any], reference: str = "mean_radius") -> tuple[Swimmer, Normalisation]:
+    """The swimmer of the ``[swimmer]`` table with radii and arms normalised, and how they were.
+
+    The radii and arms are checked first, then rescaled (:func:`normalise_swimmer`); eps, delta and
+    the no-contact check at rest apply to the rescaled values.
+    """
     _unknown_keys(table, SWIMMER_KEYS, "swimmer")
     for key in ("radii", "arms"):
         if key not in table:
             raise ProblemError(f"swimmer.{key}", "missing; give a list of positive numbers")
-    return Swimmer(table["radii"], table["arms"], table.get("eps"), table.get("delta"))
+    geometry, normalisation = normalise_swimmer(Swimmer(table["radii"], table["arms"]), reference)
+    return Swimmer(geometry.radii, geometry.arms, table.get("eps"), table.get("delta")), normalisation
 
 
 def stored_stroke(path: Path, n_arms: int, key: str = "stroke.from") -> FourierStroke:
@@ -435,6 +528,8 @@ class Problem:
         Path of the file, if read from one.
     raw
         The table as read, echoed into results.
+    normalisation
+        How the file's radii and arms were rescaled to the README's units (:func:`normalise_swimmer`).
     """
 
     swimmer: Swimmer
@@ -445,6 +540,7 @@ class Problem:
     source: str | None = None
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
     design: DesignSettings | None = None
+    normalisation: Normalisation | None = None
 
     def require_stroke(self) -> FourierStroke:
         """The stroke, or a ProblemError that says how to add one."""
@@ -477,7 +573,9 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem
         raise ProblemError("description", "must be a string")
     swimmer_table = _table(raw, "swimmer", required=True)
     assert swimmer_table is not None
-    swimmer = parse_swimmer(swimmer_table)
+    design_table = _table(raw, "design")
+    reference = "volume" if design_table is not None and design_table.get("size") == "volume" else "mean_radius"
+    swimmer, normalisation = parse_swimmer_units(swimmer_table, reference)  # the one place where units are fixed
     n_arms = swimmer.n_arms
     stroke_table = _table(raw, "stroke")
     folder = None if source is None else Path(source).parent
@@ -490,14 +588,18 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem
         from optstroke.physics.finite_amplitude import check_no_contact
 
         check_no_contact(swimmer, stroke)
-    design_table = _table(raw, "design")
     design = None
     if design_table is not None:
+        if normalisation.changed:  # design bounds are in the file's units, like the radii and arms
+            design_table = dict(design_table)
+            for key, scale in (("radii", normalisation.radius_scale), ("arms", normalisation.arm_scale)):
+                if key in design_table:
+                    design_table[key] = _divide_numbers(design_table[key], scale)
         if optimise is None:
             raise ProblemError("design", "co-design needs an [optimise] table with the objective and limits; add one")
         design = parse_design(design_table, swimmer)
         check_design(swimmer, optimise, design)
-    return Problem(swimmer, stroke, optimise, sweep, title, source, raw, design)
+    return Problem(swimmer, stroke, optimise, sweep, title, source, raw, design, normalisation)
 
 
 def problem_from_result(path: Path) -> Problem:

@@ -1,0 +1,84 @@
+"""Radii and arms have one meaning: units of the mean radius and the mean arm, whatever the file says."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from test_fuzz import run_main
+
+from optstroke.io.problem import problem_from_dict
+from optstroke.physics.finite_amplitude import exact
+from optstroke.studies.evaluation import evaluate_problem
+from optstroke.studies.solve import solve_problem
+
+STROKE = {"phases": [1.5708, 0.0]}
+OPTIMISE = {"objective": "velocity", "harmonics": 2, "rate": 1.3, "starts": 1}
+
+
+def _problem(radii, arms, eps=0.1, delta=0.3, **tables):
+    return {"swimmer": {"radii": radii, "arms": arms, "eps": eps, "delta": delta}, **tables}
+
+
+def _toml(radii, arms) -> str:
+    return (
+        f"[swimmer]\nradii = {radii}\narms = {arms}\neps = 0.1\ndelta = 0.3\n"
+        "[stroke]\nphases = [1.5708, 0.0]\n[optimise]\nobjective = 'velocity'\nharmonics = 1\nstarts = 1\n"
+    )
+
+
+def test_scaled_radii_and_arms_evaluate_identically():
+    unit = evaluate_problem(problem_from_dict(_problem([1.0, 1.0, 1.0], [1.0, 1.0], stroke=STROKE)))
+    scaled = evaluate_problem(problem_from_dict(_problem([2.0, 2.0, 2.0], [1.5, 1.5], stroke=STROKE)))
+    assert scaled["asymptotic"] == unit["asymptotic"]
+    assert scaled["exact"] == unit["exact"]
+    assert scaled["swimmer"] == unit["swimmer"]
+    assert scaled["normalisation"]["radius_scale"] == 2.0 and scaled["normalisation"]["arm_scale"] == 1.5
+    assert scaled["normalisation"]["radii_as_given"] == [2.0, 2.0, 2.0]
+    assert unit["normalisation"]["radius_scale"] == 1.0 and unit["normalisation"]["arm_scale"] == 1.0
+
+
+def test_unequal_scaled_swimmer_matches_its_normalised_form():
+    # radii of mean 1.25 and arms of mean 1.2: the same swimmer as the radii / 1.25 and arms / 1.2
+    given = problem_from_dict(_problem([1.0, 2.0, 0.75], [1.2, 1.2], stroke=STROKE))
+    normal = problem_from_dict(_problem([0.8, 1.6, 0.6], [1.0, 1.0], stroke=STROKE))
+    assert given.swimmer.radii == pytest.approx(normal.swimmer.radii, rel=1e-15)
+    a, b = exact(given.swimmer, given.stroke, "rpy"), exact(normal.swimmer, normal.stroke, "rpy")
+    assert a.velocity == pytest.approx(b.velocity, rel=1e-13) and a.power == pytest.approx(b.power, rel=1e-13)
+
+
+def test_solve_is_identical_for_scaled_radii():
+    unit, _ = solve_problem(problem_from_dict(_problem([1.0, 1.0, 1.0], [1.0, 1.0], optimise=OPTIMISE)), False)
+    scaled, _ = solve_problem(problem_from_dict(_problem([2.0, 2.0, 2.0], [1.0, 1.0], optimise=OPTIMISE)), False)
+    assert scaled["value"] == unit["value"]
+    assert scaled["stroke"] == unit["stroke"]
+    assert scaled["exact"] == unit["exact"]
+    assert scaled["normalisation"]["radii_as_given"] == [2.0, 2.0, 2.0]
+
+
+def test_delta_and_no_contact_refer_to_the_normalised_radii():
+    # delta = 0.7: a_i = 2 delta / 3 = 0.467 in units of the mean arm, so neighbours do not overlap;
+    # read in the file's units (radii 2) they would, and the problem would be refused
+    scaled = problem_from_dict(_problem([2.0, 2.0, 2.0], [1.0, 1.0], eps=0.05, delta=0.7, stroke=STROKE))
+    assert scaled.swimmer.sphere_radii_in_arm_units() == pytest.approx([0.7 * 2 / 3] * 3)
+
+
+def test_cli_says_so_in_one_line_and_records_the_scales(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text(_toml([2.0, 2.0, 2.0], [1.5, 1.5]))
+    code, _, stderr = run_main(["solve", str(path), "--out", str(tmp_path / "o"), "--no-cross-check"])
+    assert code == 0
+    lines = [line for line in stderr.splitlines() if line]
+    assert len(lines) == 1 and "swimmer.radii" in lines[0] and "swimmer.arms" in lines[0] and "mean 2" in lines[0]
+    data = json.loads((tmp_path / "o" / "result.json").read_text())
+    assert data["normalisation"] == {
+        "radii_as_given": [2.0, 2.0, 2.0],
+        "arms_as_given": [1.5, 1.5],
+        "radius_scale": 2.0,
+        "arm_scale": 1.5,
+        "reference": "mean_radius",
+    }
+    assert data["swimmer"]["radii"] == [1.0, 1.0, 1.0] and data["swimmer"]["arms"] == [1.0, 1.0]
+    path.write_text(_toml([1.0, 1.0, 1.0], [1.0, 1.0]))
+    code, _, stderr = run_main(["evaluate", str(path)])
+    assert stderr == ""  # already in the README's units: nothing to say
