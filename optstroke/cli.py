@@ -12,7 +12,7 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from optstroke import interrupt
 from optstroke.errors import OptstrokeError, OutputError, ProblemError, SolverError
@@ -50,12 +50,23 @@ def _fail(message: str, code: int) -> int:
     return code
 
 
+def _note_units(problem: Any) -> None:
+    """One line on stderr when the problem's radii or arms were rescaled to the README's units.
+
+    Called once the up-front checks have passed, so that a refusal stays a single line.
+    """
+    if problem.normalisation is not None and problem.normalisation.changed:
+        print(problem.normalisation.note(), file=sys.stderr)
+
+
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     from optstroke.io.output import to_json
     from optstroke.io.problem import load_problem
     from optstroke.studies.evaluation import evaluate_problem, format_evaluation
 
-    result = evaluate_problem(load_problem(args.problem))
+    problem = load_problem(args.problem)
+    result = evaluate_problem(problem)
+    _note_units(problem)
     print(to_json(result) if args.json else format_evaluation(result))
     return EXIT_OK
 
@@ -86,6 +97,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         data, result = solve_problem(
             problem, cross_check=not args.no_cross_check, model=args.model, workers=args.workers
         )
+    _note_units(problem)
     if str(result.status) == "interrupted":
         data["partial"] = True
         write_solution(problem, data, result, partial, force=True, figures=False)  # stop within seconds
@@ -100,7 +112,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     remove_owned(partial)  # the finished result supersedes an interrupted one
     print(to_json(data) if args.json else format_solution(data, out))
     if not result.status.success:
-        print(f"error: solver status {result.status}; {_advice(str(result.status))}", file=sys.stderr)
+        advice = data.get("hint") or _advice(str(result.status))
+        print(f"error: solver status {result.status}; {advice}", file=sys.stderr)
         return EXIT_SOLVER
     for name in ("block_ascent", "block_efficiency_ascent"):
         check = data.get("cross_checks", {}).get(name)
@@ -133,6 +146,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise ProblemError("--workers", f"must be at least 1, got {args.workers}")
     out = Path(args.out)
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
+    _note_units(problem)
 
     from optstroke.studies.sweep_report import sweep_problem, write_sweep
 

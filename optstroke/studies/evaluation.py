@@ -41,6 +41,7 @@ def evaluate_problem(problem: Problem) -> dict[str, Any]:
         "title": problem.title,
         "version": __version__,
         "swimmer": problem.swimmer.to_dict(),
+        **({"normalisation": problem.normalisation.to_dict()} if problem.normalisation is not None else {}),
         "stroke": stroke.to_dict(),
     }
     out.update(evaluation_block(problem.swimmer, stroke))

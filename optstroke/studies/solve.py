@@ -16,6 +16,7 @@ from optstroke.optimise.convex import block_ascent, block_efficiency_ascent, blo
 from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.optimise.result import OptimisationResult
+from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import efficiency_coefficient, power_coefficient, velocity_coefficient
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.swimmer import Swimmer
@@ -102,6 +103,9 @@ def solve_problem(
         result = optimise(
             problem.swimmer, settings, initial=problem.stroke, workers=workers
         )  # [stroke] is the first start
+    if not result.feasible and result.status.success:  # never report a stroke that breaks a limit as a solution
+        result = replace(result, status=Status.INFEASIBLE)
+    stroke = result.stroke if result.feasible else None  # nothing that breaks a limit on the fine grid is written
     data: dict[str, Any] = {
         "version": __version__,
         "problem": {"path": problem.source, "title": problem.title, "as_given": problem.raw},
@@ -110,8 +114,13 @@ def solve_problem(
         "value": result.value,
         "status": str(result.status),
         "success": result.status.success,
-        "stroke": result.stroke.to_dict(),
+        "stroke": None if stroke is None else stroke.to_dict(),
     }
+    if "hint" in result.extra:
+        data["hint"] = result.extra["hint"]
+    for key in ("largest_reachable_velocity", "velocity_reached"):
+        if key in result.extra:
+            data[key] = result.extra[key]
     if "method" in result.extra:
         data["method"] = result.extra["method"]
         data["target_velocity"] = settings.target_velocity
@@ -122,8 +131,11 @@ def solve_problem(
         data["collocation_value"] = result.extra["collocation_value"]
     if result.phase_differences is not None:
         data["phase_differences"] = result.phase_differences
-    data.update(evaluation_block(problem.swimmer, result.stroke))
+    if stroke is not None:
+        data.update(evaluation_block(problem.swimmer, stroke))
     data["swimmer"] = problem.swimmer.to_dict()
+    if problem.normalisation is not None:
+        data["normalisation"] = problem.normalisation.to_dict()
     data["settings"] = settings.to_dict()
     data["limits"] = result.limits.to_dict()
     data["constraint_check"] = result.check
@@ -138,7 +150,7 @@ def solve_problem(
             data["model_validity"] = result.extra["model_validity"]
     if design is not None:
         data["design"] = design.to_dict()
-    if cross_check:
+    if cross_check and stroke is not None:
         data["cross_checks"] = cross_checks(problem, result)
     data["seconds_total"] = time.perf_counter() - t0
     return data, result
@@ -163,6 +175,9 @@ def write_solution(
     """Write result.json, stroke.csv and (unless ``figures`` is false) the figures into ``out``, atomically."""
     swimmer = result.extra.get("design_swimmer", problem.swimmer)
     with staged_output_dir(out, force) as stage:
+        if data["stroke"] is None:  # no feasible stroke: result.json alone says so
+            write_text_atomic(stage / "result.json", to_json(data))
+            return
         write_text_atomic(stage / "stroke.csv", stroke_csv(result.stroke))
         if figures:
             from optstroke.io.figures import arms_figure, design_figure, loop_figure, positions_figure
@@ -199,6 +214,14 @@ def design_title(data: dict[str, Any]) -> str:
 
 def format_solution(data: dict[str, Any], out: Path) -> str:
     """Human-readable summary of a solve."""
+    if data["stroke"] is None:
+        return "\n".join(
+            [
+                f"{data['objective']}: no stroke satisfies every limit; status {data['status']}",
+                *([f"  {data['hint']}"] if "hint" in data else []),
+                f"  written to {out} (result.json only, with stroke = null)",
+            ]
+        )
     a = data["asymptotic"]
     lines = [
         f"{data['objective']} optimum  {data['value']:.10g}   status {data['status']}",

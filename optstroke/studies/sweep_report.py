@@ -64,6 +64,7 @@ def sweep_problem(
         "problem": {"path": problem.source, "title": problem.title, "as_given": problem.raw},
         "status": "complete",
         "swimmer": problem.swimmer.to_dict(),
+        **({"normalisation": problem.normalisation.to_dict()} if problem.normalisation is not None else {}),
         "sweep": settings.to_dict(),
         "axes": result.names + (["ratio"] if result.ratios is not None else []),
         "grid_points": int(result.velocity.size),
