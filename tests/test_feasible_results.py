@@ -91,7 +91,7 @@ def test_unreachable_target_writes_no_stroke_and_names_the_reachable_velocity(tm
     assert code == 3
     data = json.loads((tmp_path / "o" / "result.json").read_text())
     assert data["stroke"] is None and data["status"] == "infeasible" and data["value"] is None
-    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["result.json"]
+    assert sorted(p.name for p in (tmp_path / "o").iterdir() if not p.name.startswith(".")) == ["result.json"]
     # independent: at K = 1 the fastest stroke under |lt| <= 0.6 is the phase-only optimum with amplitudes 0.6
     swimmer = problem_from_dict(raw).swimmer
     phases = optimise_phases(swimmer, OptimiseSettings(phase_only=True, amplitude=(0.6,) * 3, starts=8))

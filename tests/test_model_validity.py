@@ -90,3 +90,21 @@ def test_finite_amplitude_solve_refuses_a_model_invalid_at_rest():
     settings = OptimiseSettings(objective="efficiency", harmonics=1, amplitude=(1.0,) * 3, starts=1, model="friction")
     with pytest.raises(ProblemError, match=r"swimmer\.delta"):
         optimise_exact(sw, settings)
+
+
+def test_codesign_on_a_model_stays_inside_the_valid_region():
+    # free radii and arms: bigger spheres on shorter arms raise the friction form's velocity without
+    # limit as its resistance matrix approaches singular; the co-design must stop at the threshold
+    from optstroke.optimise.design import optimise_design
+    from optstroke.optimise.design_settings import DesignSettings
+
+    design = DesignSettings(radii=((0.5, 2.0),) * 3, arms=((0.5, 1.5),) * 2, starts=2)
+    settings = OptimiseSettings(
+        objective="velocity", harmonics=1, amplitude=(1.0, 1.0), starts=1, samples=16, model="friction"
+    )
+    out = optimise_design(Swimmer.equal(3, 0.2, 0.2), settings, design)
+    validity = model_validity(out.swimmer, out.result.stroke, "friction", 4096)
+    assert validity.valid, validity
+    assert out.result.extra["model_validity"]["model_valid"] is True
+    assert validity.smallest_eigenvalue == pytest.approx(0.5, abs=1e-3)  # held on the edge (0.22 without it)
+    assert out.fixed_geometry["agrees"]  # the fixed-geometry optimiser, constrained alike, finds the same value

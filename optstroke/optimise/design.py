@@ -23,6 +23,8 @@ from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, StartRecord, orient_forward
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
+from optstroke.optimise.validity import constrained, pivot_function, valid_scale, validity_record
+from optstroke.physics.finite_amplitude import model_validity
 from optstroke.physics.leading_order import efficiency_coefficient, from_vector, to_vector, velocity_coefficient
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.swimmer import Swimmer
@@ -170,6 +172,11 @@ class DesignNLP:
             dlt = ca.mtimes(ca.DM(d), coeffs).T
             fmap = model_sample_function(n, eps, delta, settings.model).map(m)
             x1t, pw = fmap(lt, dlt, ca.repmat(r, 1, m), ca.repmat(l, 1, m))
+            if constrained(settings.model):  # stay inside the model's range of validity at every sample
+                pivots = pivot_function(n, eps, delta, settings.model).map(m)(
+                    lt, ca.repmat(r, 1, m), ca.repmat(l, 1, m)
+                )
+                validity_rows = ca.reshape(pivots, -1, 1)
             mean_v, mean_p = ca.sum2(x1t) / m, ca.sum2(pw) / m
             rho = ca.sum1(r)
             velocity = mean_v / (eps**2 * delta)
@@ -193,6 +200,10 @@ class DesignNLP:
             g.append(power_coeff)
             lb.append([-np.inf])
             ub.append([settings.power])
+        if settings.model != "leading" and constrained(settings.model):
+            g.append(validity_rows)
+            lb.append(np.zeros(validity_rows.numel()))
+            ub.append(np.full(validity_rows.numel(), np.inf))
         if design.size_constrained:
             g.append(ca.sum1(r) if design.size == "mean_radius" else ca.sum1(r**3))
             lb.append([float(n)])
@@ -431,6 +442,10 @@ def optimise_design(swimmer: Swimmer, settings: OptimiseSettings, design: Design
             return np.concatenate([x, geometry]), -np.inf, None, 0.0
         stroke = from_vector(x, na)
         scale = feasible_scale(sw, stroke, limits_of(sw), fine)
+        if settings.model != "leading":  # and into the model's range of validity (the rest must be valid)
+            if not model_validity(sw, FourierStroke(0 * stroke.cos, 0 * stroke.sin), settings.model, 1).valid:
+                return np.concatenate([x, geometry]), -np.inf, None, 0.0
+            scale *= valid_scale(sw, stroke.scaled(scale), settings.model)
         try:
             value = objective_value(sw, stroke.scaled(scale), settings)
         except ProblemError:
@@ -498,6 +513,7 @@ def optimise_design(swimmer: Swimmer, settings: OptimiseSettings, design: Design
             "value_at_samples": objective_value(best_swimmer, stroke, settings, settings.samples),
             "value_at_1024": value,
         }
+        result.extra["model_validity"] = validity_record(best_swimmer, stroke, settings.model)
     leading_block = None
     if lead is not None:
         leading_block = {

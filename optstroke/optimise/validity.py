@@ -8,7 +8,6 @@ smooth constraints at the quadrature samples; the fine check scales a stroke int
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any
 
@@ -29,32 +28,29 @@ def constrained(model: str) -> bool:
     return VALIDITY_THRESHOLD[model] > 0.0
 
 
-def validity_pivots(swimmer: Swimmer, model: str) -> Any:
-    """CasADi function ``lt (N-1,) -> pivots (N,)``: all pivots >= 0 iff ``B - threshold I`` is positive semidefinite.
+def pivot_function(n: int, eps: float, delta: float, model: str) -> Any:
+    """CasADi function ``(lt, R, L) -> pivots (N,)`` for N spheres: all pivots >= 0 iff ``B - threshold I`` is PSD.
 
     ``B`` is the normalised matrix of :func:`~optstroke.physics.finite_amplitude.normalised_matrices` at the
-    shape ``L + eps lt``; the pivots are those of its LDL^T factorisation without pivoting (Sylvester), smooth
-    functions of the shape while the matrix is positive definite.
+    shape ``L + eps lt`` with radii ``R``; the pivots are those of its LDL^T factorisation without pivoting
+    (Sylvester), smooth functions of the shape and the geometry while the matrix is positive definite.
     """
     import casadi as ca
 
-    eps, delta = swimmer.eps, swimmer.delta
-    if eps is None or delta is None:
-        raise ProblemError("swimmer.eps", "the finite-amplitude models need swimmer.eps and swimmer.delta")
-    n = swimmer.n_spheres
-    r = swimmer.radius_array
     threshold = VALIDITY_THRESHOLD[model]
     lt = ca.SX.sym("lt", n - 1)
+    r = ca.SX.sym("r", n)
+    arms = ca.SX.sym("l", n - 1)
     pos = [ca.SX(0)]
     for a in range(n - 1):
-        pos.append(pos[-1] + swimmer.arm_array[a] + eps * lt[a])
+        pos.append(pos[-1] + arms[a] + eps * lt[a])
     b: list[list[Any]] = [[ca.SX(1.0 - threshold) if i == k else ca.SX(0) for k in range(n)] for i in range(n)]
     for i in range(n):
         for k in range(n):
             if i == k:
                 continue
             dist = ca.fabs(pos[i] - pos[k])
-            x = delta * math.sqrt(r[i] * r[k]) / dist
+            x = delta * ca.sqrt(r[i] * r[k]) / dist
             if model == "friction":
                 b[i][k] = -x
             elif model == "oseen":
@@ -69,7 +65,19 @@ def validity_pivots(swimmer: Swimmer, model: str) -> Any:
             f = b[i][j] / b[j][j]
             for k in range(j + 1, n):
                 b[i][k] = b[i][k] - f * b[j][k]
-    return ca.Function("validity_pivots", [lt], [ca.vertcat(*pivots)])
+    return ca.Function("validity_pivots", [lt, r, arms], [ca.vertcat(*pivots)])
+
+
+def validity_pivots(swimmer: Swimmer, model: str) -> Any:
+    """CasADi function ``lt (N-1,) -> pivots (N,)`` of :func:`pivot_function` for this swimmer's geometry."""
+    import casadi as ca
+
+    eps, delta = swimmer.eps, swimmer.delta
+    if eps is None or delta is None:
+        raise ProblemError("swimmer.eps", "the finite-amplitude models need swimmer.eps and swimmer.delta")
+    lt = ca.SX.sym("lt", swimmer.n_arms)
+    full = pivot_function(swimmer.n_spheres, eps, delta, model)
+    return ca.Function("validity_pivots", [lt], [full(lt, ca.DM(swimmer.radius_array), ca.DM(swimmer.arm_array))])
 
 
 def require_valid_at_rest(swimmer: Swimmer, model: str) -> None:
