@@ -53,7 +53,7 @@ def _fail(message: str, code: int) -> int:
 def _note_units(problem: Any) -> None:
     """One line on stderr when the problem's radii or arms were rescaled to the README's units.
 
-    Called once the up-front checks have passed, so that a refusal stays a single line.
+    Called once the work is done, so that a refusal (exit 2) stays a single line.
     """
     if problem.normalisation is not None and problem.normalisation.changed:
         print(problem.normalisation.note(), file=sys.stderr)
@@ -146,7 +146,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise ProblemError("--workers", f"must be at least 1, got {args.workers}")
     out = Path(args.out)
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
-    _note_units(problem)
 
     from optstroke.studies.sweep_report import sweep_problem, write_sweep
 
@@ -154,6 +153,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if checkpoint.exists():
         print(f"resuming from {partial}", file=sys.stderr)
     data, result = sweep_problem(problem, args.workers, args.dask, sys.stderr.isatty(), checkpoint)
+    _note_units(problem)
     write_sweep(problem, data, result, out, args.force)
     remove_owned(partial)  # only a folder that optstroke wrote, holding nothing else
     if args.json:

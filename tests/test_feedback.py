@@ -76,7 +76,8 @@ def test_stroke_from_result_evaluates_and_restarts_a_solve(solved):
     code, stdout, stderr = run_main(["evaluate", str(other), "--json"])
     assert code == 0, stderr
     stroke = FourierStroke(data["stroke"]["cos"], data["stroke"]["sin"])
-    expected = velocity_coefficient(Swimmer((1.0,) * 4, (1.0, 1.2, 0.9)), stroke)
+    arms = tuple(a / ((1.0 + 1.2 + 0.9) / 3) for a in (1.0, 1.2, 0.9))  # problem files' arms are divided by their mean
+    expected = velocity_coefficient(Swimmer((1.0,) * 4, arms), stroke)
     assert json.loads(stdout)["asymptotic"]["velocity_coefficient"] == pytest.approx(expected, rel=1e-12)
     # a solve started from the stored optimum: the stored stroke is the first start and the optimum keeps it
     warm = sub / "w.toml"

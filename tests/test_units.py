@@ -82,3 +82,14 @@ def test_cli_says_so_in_one_line_and_records_the_scales(tmp_path):
     path.write_text(_toml([1.0, 1.0, 1.0], [1.0, 1.0]))
     code, _, stderr = run_main(["evaluate", str(path)])
     assert stderr == ""  # already in the README's units: nothing to say
+
+
+def test_a_refusal_after_rescaling_is_still_one_line(tmp_path):
+    path = tmp_path / "p.toml"
+    path.write_text(
+        "[swimmer]\nradii = [2.0, 2.0, 2.0]\narms = [1.0, 1.0]\neps = 0.5\ndelta = 0.6\n"
+        "[optimise]\nobjective = 'velocity'\nphase_only = true\namplitude = 1.0\nstarts = 1\n"
+    )
+    code, stdout, stderr = run_main(["solve", str(path), "--out", str(tmp_path / "o")])
+    assert code == 2 and stdout == ""
+    assert len(stderr.strip().splitlines()) == 1 and "optimise.amplitude" in stderr
