@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from optstroke import Swimmer
 from optstroke.io.problem import problem_from_dict
 from optstroke.optimise.convex import EfficiencySubproblem, block_efficiency_ascent, velocity_per_root_power
-from optstroke.optimise.fourier import optimise_fourier
 from optstroke.optimise.limits import Limits, arm_matrices, feasible_scale
-from optstroke.optimise.settings import OptimiseSettings
 from optstroke.physics.leading_order import efficiency_coefficient, power_form, to_vector, velocity_form
 from optstroke.physics.stroke import FourierStroke
 from optstroke.studies.solve import solve_problem
@@ -44,23 +44,25 @@ def test_one_arm_maximum_matches_a_brute_force_grid(rate):
     assert np.abs(e @ best[:2]).max() <= 0.9 * (1 + 1e-7)
 
 
-def test_block_method_reaches_ipopt_optimum_from_random_starts():
+def test_block_method_reaches_the_closed_form_optimum_from_random_starts():
+    # N = 3, K = 1 under |lt| <= 1: the best stroke is the harmonic one of unit amplitudes at
+    # cos(phi) = sqrt(3) - 2, e = (7/12)^2 sin^2(phi) / (2 + cos(phi)) (eq. 3-vel-phase, maximised)
+    phi = math.acos(math.sqrt(3) - 2)
+    e_star = (7 / 12) ** 2 * math.sin(phi) ** 2 / (2 + math.cos(phi))
     sw = Swimmer.equal(3)
-    settings = OptimiseSettings(objective="efficiency", harmonics=1, amplitude=(1.0, 1.0), starts=4)
-    r = optimise_fourier(sw, settings)
-    target = r.extra["collocation_value"]
+    limits = Limits(np.ones(2))
+    points = 2048  # between 2048 points a harmonic overshoots its bound by at most 1.2e-6
     rng = np.random.default_rng(3)
     values = []
     for _ in range(2):
         s = FourierStroke(rng.normal(size=(2, 1)), rng.normal(size=(2, 1)))
-        s = s.scaled(feasible_scale(sw, s, r.limits, 1280))
-        out = block_efficiency_ascent(sw, r.limits, s, 128)
+        s = s.scaled(feasible_scale(sw, s, limits, points))
+        out = block_efficiency_ascent(sw, limits, s, points)
         assert out.value == pytest.approx(float(efficiency_coefficient(sw, out.stroke)), rel=1e-12)
         assert out.history[-1] >= out.history[0]
         values.append(out.value)
-    # an independent method from other starts finds IPOPT's optimum, and never beats it
-    assert max(values) == pytest.approx(target, rel=1e-6)
-    assert max(values) <= target * (1 + 1e-6)
+    assert max(values) == pytest.approx(e_star, rel=5e-6)
+    assert max(values) <= e_star * (1 + 5e-6)
 
 
 def test_efficiency_solve_is_cross_checked_by_the_block_method():

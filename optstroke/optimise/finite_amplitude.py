@@ -23,6 +23,7 @@ from optstroke.errors import ProblemError
 from optstroke.optimise.fourier import POLISH_GAIN, WARM_OPTIONS, optimise_fourier, random_start, scale_into
 from optstroke.optimise.limits import Limits, check_limits, linear_constraints, time_matrices
 from optstroke.optimise.multistart import (
+    StartsOutcome,
     announce_best,
     available_cores,
     ipopt_options,
@@ -34,6 +35,14 @@ from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, orient_fo
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.slp import VelocitySLP
 from optstroke.optimise.status import Status, best
+from optstroke.optimise.validity import (
+    constrained,
+    require_valid_at_rest,
+    valid_assess,
+    valid_scale,
+    validity_pivots,
+    validity_record,
+)
 from optstroke.physics.finite_amplitude import exact
 from optstroke.physics.leading_order import from_vector, to_vector
 from optstroke.physics.stroke import FourierStroke, sample_times
@@ -87,7 +96,7 @@ def _sample_function(swimmer: Swimmer, model: str) -> Any:
 class ExactNLP:
     """Velocity or efficiency of a finite-amplitude model over Fourier coefficients, built once."""
 
-    def __init__(self, swimmer: Swimmer, settings: OptimiseSettings, limits: Limits) -> None:
+    def __init__(self, swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, validity: bool = False) -> None:
         import casadi as ca
 
         t0 = time.perf_counter()
@@ -118,6 +127,11 @@ class ExactNLP:
             g.append(p_mean / eps**2)
             self.lbg = np.append(self.lbg, -np.inf)
             self.ubg = np.append(self.ubg, limits.power)
+        if validity and constrained(settings.model):  # the model's matrix stays valid at every sample
+            pivots = ca.reshape(validity_pivots(swimmer, settings.model).map(m)(lt), -1, 1)
+            g.append(pivots)
+            self.lbg = np.append(self.lbg, np.zeros(pivots.numel()))
+            self.ubg = np.append(self.ubg, np.full(pivots.numel(), np.inf))
         opts = ipopt_options(settings, False)
         self.solver = ca.nlpsol("exact", "ipopt", {"x": x, "f": f, "g": ca.vertcat(*g)}, opts)
         self.warm_solver = ca.nlpsol(
@@ -174,6 +188,32 @@ def model_coefficient(
     return r.efficiency / (eps**2 * delta**2)
 
 
+def _valid_region_pass(
+    swimmer: Swimmer,
+    settings: OptimiseSettings,
+    limits: Limits,
+    starts: list[tuple[str, np.ndarray]],
+    assess: Any,
+    raw: np.ndarray,
+    best_x: np.ndarray,
+) -> StartsOutcome | None:
+    """IPOPT with the validity constraints, when the sequential LP's optimum left the model's valid range.
+
+    The sequential LP sees only the linear limits, and its points are scaled back into the valid range
+    by the assessor; when that scaling was needed, the best valid stroke may lie elsewhere on the edge
+    of the range, which IPOPT finds with the pivots of :func:`~optstroke.optimise.validity.validity_pivots`
+    as constraints (from the scaled optimum and the same starts). None when the optimum was valid.
+    """
+    if not constrained(settings.model) or valid_scale(swimmer, from_vector(raw, swimmer.n_arms), settings.model) >= 1:
+        return None
+    valid_nlp = ExactNLP(swimmer, settings, limits, validity=True)
+    out = run_starts(
+        [("optimum scaled into the valid range", best_x), *starts], valid_nlp.solve, assess, settings.harmonics
+    )
+    out.seconds += valid_nlp.build_seconds
+    return out
+
+
 def optimise_exact(
     swimmer: Swimmer,
     settings: OptimiseSettings,
@@ -190,12 +230,15 @@ def optimise_exact(
         raise ProblemError("optimise.phase_only", "finite-amplitude models optimise Fourier strokes; set it to false")
     if settings.objective == "power":
         raise ProblemError("optimise.objective", "'power' is available at leading order only; use model = 'leading'")
+    require_valid_at_rest(swimmer, settings.model)
     leading_settings = replace(settings, model="leading")
     leading = optimise_fourier(swimmer, leading_settings, initial=initial, workers=workers)
     limits = leading.limits
     nlp = ExactNLP(swimmer, settings, limits)
     rng = np.random.default_rng(settings.seed + 1)
-    starts: list[tuple[str, np.ndarray]] = [("leading-order optimum", to_vector(leading.stroke))]
+    # the leading-order optimum, scaled into the model's range of validity if it leaves it
+    leading_x = to_vector(leading.stroke) * valid_scale(swimmer, leading.stroke, settings.model)
+    starts: list[tuple[str, np.ndarray]] = [("leading-order optimum", leading_x)]
     k = settings.harmonics
     if initial is not None:
         starts.insert(0, ("initial", to_vector(initial.with_harmonics(k))))
@@ -207,11 +250,12 @@ def optimise_exact(
     # sequential LP on the model's quadrature (exact CasADi gradients), then IPOPT polishes the best
     slp = VelocitySLP(swimmer, limits, k, nlp.points, min(settings.max_iter, 60), None, ModelObjective(nlp))
     workers = available_cores() if workers is None else max(1, workers)
-    assess = scaled_assess(swimmer, limits, nlp.points, nlp.value)
+    # every point is scaled into the limits on the fine grid, then into the model's range of validity
+    assess = valid_assess(swimmer, settings.model, scaled_assess(swimmer, limits, nlp.points, nlp.value), nlp.value)
     run = run_starts(starts, slp.solve, assess, k, agree=settings.agree, workers=workers)
     records, seconds, iterations = run.records, run.seconds, run.iterations
     status = run.status
-    best_x, best_value = to_vector(leading.stroke), nlp.value(to_vector(leading.stroke))
+    best_x, best_value = leading_x, nlp.value(leading_x)
     method, method_check = "slp", None
     if run.best_x is not None and run.best_raw is not None and run.best_value > best_value:
         best_x, best_value = run.best_x, run.best_value
@@ -251,9 +295,18 @@ def optimise_exact(
                 refined = slp.refine(start, FINE_FACTOR * nlp.points, scale_into(swimmer, limits, nlp.points))
                 seconds += refined.seconds
                 iterations += refined.lps
-                refined_value = nlp.value(refined.x)
+                refined_x = refined.x * valid_scale(swimmer, from_vector(refined.x, swimmer.n_arms), settings.model)
+                refined_value = nlp.value(refined_x)
                 if refined_value > best_value:
-                    best_x, best_value, method = refined.x, refined_value, "slp"
+                    best_x, best_value, method = refined_x, refined_value, "slp"
+        if run.best_raw is not None and not interrupt.requested() and status != Status.INTERRUPTED:
+            valid_pass = _valid_region_pass(swimmer, settings, limits, starts, assess, run.best_raw, best_x)
+            if valid_pass is not None:
+                records += valid_pass.records
+                seconds += valid_pass.seconds
+                iterations += valid_pass.iterations
+                if valid_pass.best_x is not None and valid_pass.best_value > best_value:
+                    best_x, best_value, method = valid_pass.best_x, valid_pass.best_value, "ipopt"
     if starts:
         announce_best(k, len(starts), best_value)  # after the polish and the refinement
     statuses = [Status.INTERRUPTED] if leading.status == Status.INTERRUPTED or interrupt.requested() else [status]
@@ -280,6 +333,8 @@ def optimise_exact(
     result.ladder[0].update({"starts": len(run.records), "distinct_optima": run.distinct_optima})
     result.ladder[0]["stopped_early"] = run.stopped_early
     leading_on_model = nlp.value(to_vector(leading.stroke))
+    leading_validity = validity_record(swimmer, leading.stroke, settings.model)
+    result.extra["model_validity"] = validity_record(swimmer, stroke, settings.model)
     result.extra["quadrature_check"] = {
         "samples": settings.samples,
         "value_at_samples": nlp.value(to_vector(stroke), settings.samples),
@@ -289,6 +344,8 @@ def optimise_exact(
     result.extra["leading_order"] = {
         "value": leading.value,
         "value_on_model": leading_on_model,
+        "valid_on_model": leading_validity["model_valid"],
+        "smallest_eigenvalue_on_model": leading_validity["smallest_eigenvalue"],
         "gain_on_model": best_value / leading_on_model - 1 if leading_on_model else None,
         "stroke_distance": stroke_distance(stroke, leading.stroke),
         "seconds": leading.seconds,
