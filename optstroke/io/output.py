@@ -117,11 +117,12 @@ def ownership(folder: Path) -> str | None:
     before the marker) when its result.json or partial.json is optstroke's and every file has
     a name that optstroke writes. An empty folder holds nothing to lose and may be replaced.
     """
-    files, dirs = _entries(folder)
-    if not files and not dirs:
+    top = sorted(os.listdir(folder))
+    if not top:
         return None
     marker = _read_json(folder / MARKER)
     if isinstance(marker, dict) and marker.get("written_by") == "optstroke" and isinstance(marker.get("files"), list):
+        files, dirs = _entries(folder)
         listed = {str(f) for f in marker["files"]} | {MARKER}
         needed = {p.as_posix() for f in listed for p in Path(f).parents if p != Path(".")}
         foreign = sorted(files - listed) + sorted(dirs - needed)
@@ -129,10 +130,9 @@ def ownership(folder: Path) -> str | None:
         result, partial = _read_json(folder / "result.json"), _read_json(folder / "partial.json")
         legacy = isinstance(result, dict) and "version" in result
         legacy = legacy or (isinstance(partial, dict) and partial.get("partial") is True)
-        if not legacy:
-            first = sorted(files | dirs)[0]
-            return f"holds {first!r}, which optstroke did not write (the folder has no {MARKER})"
-        foreign = sorted(files - LEGACY_NAMES) + sorted(dirs)
+        if not legacy:  # named from the top level alone: a large foreign tree is not walked
+            return f"holds {top[0]!r}, which optstroke did not write (the folder has no {MARKER})"
+        foreign = [name for name in top if name not in LEGACY_NAMES or not (folder / name).is_file()]
     if foreign:
         return f"holds {foreign[0]!r}, which optstroke did not write"
     return None
