@@ -84,6 +84,20 @@ def _handler(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
+def _quiet_unraisable(previous: Any) -> Any:
+    """An unraisable-exception hook that drops the KeyboardInterrupt our handler raised inside a
+    finaliser or weakref callback (Python would print it as "Exception ignored in ...", with a
+    traceback); the flag is set all the same, and every other exception goes to ``previous``."""
+
+    def hook(unraisable: Any) -> None:
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            _state["requested"] = True
+            return
+        previous(unraisable)
+
+    return hook
+
+
 def requested() -> bool:
     """True once SIGINT or SIGTERM arrived during the current :func:`watch`."""
     return bool(_state["requested"])
@@ -103,6 +117,9 @@ def watch() -> Iterator[None]:
     quiet = None
     if _state["depth"] == 0 and not isinstance(sys.stderr, QuietStderr):
         quiet = sys.stderr = QuietStderr(sys.stderr)
+    hook = sys.unraisablehook
+    if _state["depth"] == 0:
+        sys.unraisablehook = _quiet_unraisable(hook)
     _state["depth"] += 1
     try:
         yield
@@ -110,6 +127,7 @@ def watch() -> Iterator[None]:
         _state["depth"] -= 1
         for s, h in previous.items():
             signal.signal(s, h)
+        sys.unraisablehook = hook
         if quiet is not None:
             quiet.flush()
             if sys.stderr is quiet:

@@ -299,3 +299,47 @@ def test_watch_installs_and_restores_the_filter():
         with interrupt.watch():  # nested: one filter
             assert sys.stderr.stream is before
     assert sys.stderr is before
+
+
+def test_a_signal_inside_a_finaliser_prints_no_traceback(capsys):
+    """A signal that lands while Python runs a finaliser (e.g. a weakref callback) is not shown as a traceback."""
+    import gc
+
+    from optstroke import interrupt
+
+    class Finalised:
+        def __del__(self):
+            raise KeyboardInterrupt  # what the signal handler does when the signal lands here
+
+    with interrupt.watch():
+        Finalised()
+        gc.collect()
+        assert interrupt.requested()  # the interrupt is recorded, not lost
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_interrupt_during_the_cross_check_keeps_the_optimum(tmp_path, monkeypatch):
+    """A signal after the optimisation (in the cvxpy cross-check) still leaves the optimum in OUT.partial."""
+    import optstroke.studies.solve as solve
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt  # what the signal handler raises when the signal lands here
+
+    monkeypatch.setattr(solve, "cross_checks", interrupted)
+    monkeypatch.setattr(solve, "write_solution", lambda problem, data, result, out, force, figures=True: None)
+    path = tmp_path / "p.toml"
+    path.write_text(PROBLEM.replace("harmonics = 3", "harmonics = 1"))
+    written = {}
+    original = solve.solve_problem
+
+    def keep(*args, **kwargs):
+        written["data"], result = original(*args, **kwargs)
+        return written["data"], result
+
+    monkeypatch.setattr(solve, "solve_problem", keep)
+    code, _, stderr = run_main(["solve", str(path), "--out", str(tmp_path / "o")])
+    assert code == 130, stderr
+    assert len(stderr.strip().splitlines()) == 1 and "o.partial" in stderr
+    data = written["data"]
+    assert data["status"] == "interrupted" and data["cross_checks"] == {"interrupted": True}
+    assert data["value"] == pytest.approx(7 / 36, rel=1e-9)  # the K = 1 optimum (closed form), not lost

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from optstroke import interrupt
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
 from optstroke.optimise.convex import block_ascent, block_efficiency_ascent, block_power_descent
@@ -151,7 +152,13 @@ def solve_problem(
     if design is not None:
         data["design"] = design.to_dict()
     if cross_check and stroke is not None:
-        data["cross_checks"] = cross_checks(problem, result)
+        checks: dict[str, Any] = {"interrupted": True}
+        with interrupt.stoppable():  # a signal here must not lose the optimum found above
+            checks = cross_checks(problem, result)
+        data["cross_checks"] = checks
+        if checks.get("interrupted") and result.status != Status.INTERRUPTED:
+            result.status = Status.INTERRUPTED  # the optimum stands; its cross-check was stopped
+            data.update(status=str(result.status), success=False)
     data["seconds_total"] = time.perf_counter() - t0
     return data, result
 
