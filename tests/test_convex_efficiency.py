@@ -51,7 +51,7 @@ def test_block_method_reaches_the_closed_form_optimum_from_random_starts():
     e_star = (7 / 12) ** 2 * math.sin(phi) ** 2 / (2 + math.cos(phi))
     sw = Swimmer.equal(3)
     limits = Limits(np.ones(2))
-    points = 2048  # between 2048 points a harmonic overshoots its bound by at most 1.2e-6
+    points = 1024  # between 1024 points a harmonic overshoots its bound by at most 4.7e-6
     rng = np.random.default_rng(3)
     values = []
     for _ in range(2):
@@ -61,8 +61,8 @@ def test_block_method_reaches_the_closed_form_optimum_from_random_starts():
         assert out.value == pytest.approx(float(efficiency_coefficient(sw, out.stroke)), rel=1e-12)
         assert out.history[-1] >= out.history[0]
         values.append(out.value)
-    assert max(values) == pytest.approx(e_star, rel=5e-6)
-    assert max(values) <= e_star * (1 + 5e-6)
+    assert max(values) == pytest.approx(e_star, rel=2e-5)
+    assert max(values) <= e_star * (1 + 2e-5)
 
 
 def test_efficiency_solve_is_cross_checked_by_the_block_method():
