@@ -145,6 +145,11 @@ class LazyNLP:
         return x, status, ret, iters, time.perf_counter() - t0
 
 
+#: LPs per ascent before IPOPT takes over: velocity optima are vertices (a few LPs); efficiency
+#: optima lie on faces, where the ascent zigzags, so IPOPT finishes every efficiency ascent early.
+MAX_LPS = {"velocity": 60, "efficiency": 20}
+
+
 def uses_slp(settings: OptimiseSettings) -> bool:
     """True when the sequential LP solves the problem: velocity or efficiency, no power budget, method auto or slp.
 
@@ -201,8 +206,9 @@ def optimise_fourier(
             points = settings.collocation_points_for(harmonics)
             if slp:
                 fallback = LazyNLP(swimmer, settings, limits, harmonics)
+                lps = MAX_LPS[settings.objective]
                 solver = VelocitySLP(
-                    swimmer, limits, harmonics, points, min(settings.max_iter, 60), fallback.solve, settings.objective
+                    swimmer, limits, harmonics, points, min(settings.max_iter, lps), fallback.solve, settings.objective
                 )
             else:
                 solver = FourierNLP(swimmer, settings, limits, harmonics)

@@ -318,12 +318,15 @@ class VelocitySLP:
         self.added_rows += new.shape[0]
         return int(new.shape[0])
 
-    def refine(self, x: np.ndarray, fine_points: int, scale: Callable[[np.ndarray], float], rounds: int = 8) -> Ascent:
+    def refine(
+        self, x: np.ndarray, fine_points: int, scale: Callable[[np.ndarray], float], rounds: int = 8, max_lps: int = 60
+    ) -> Ascent:
         """Constraint generation on the fine grid: add the violated fine-grid rows and ascend again, warm.
 
         ``scale(x)`` is the factor that brings ``x`` within the limits on the fine grid. Each
         round starts from the scaled point, so the value never falls below that of the
-        scaled point; it ends when the fine grid holds or after ``rounds`` rounds.
+        scaled point; it ends when the fine grid holds or after ``rounds`` rounds (of at most
+        ``max_lps`` LPs each).
         """
         t0 = time.perf_counter()
         lps = 0
@@ -331,7 +334,11 @@ class VelocitySLP:
         for _ in range(rounds):
             if self.add_fine_rows(x, fine_points) == 0:
                 break
-            r = self.ascend(x * scale(x))
+            limit, self.max_lps = self.max_lps, max(self.max_lps, max_lps)
+            try:
+                r = self.ascend(x * scale(x))
+            finally:
+                self.max_lps = limit
             lps += r.lps
             if r.status in (Status.SOLVER_ERROR, Status.INFEASIBLE):
                 break
