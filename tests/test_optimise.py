@@ -170,8 +170,9 @@ def test_iteration_limit_gives_not_converged_status(method):
     assert r.status == Status.NOT_CONVERGED
     if method == "ipopt":
         assert all(s.return_status == "Maximum_Iterations_Exceeded" for s in r.starts)
-    else:  # two LPs, then IPOPT with two iterations: neither converges
+    else:  # two LPs do not converge, nor does the IPOPT polish with two iterations
         assert all(s.return_status.startswith("frank-wolfe gap") and s.iterations == 2 for s in r.starts)
+        assert r.method_check is not None and r.method_check["status"] == "not_converged"
     assert check_limits(Swimmer.equal(3), r.stroke, r.limits, 800).largest_violation <= 1e-12
 
 

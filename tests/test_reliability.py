@@ -18,7 +18,7 @@ from optstroke.io.output import ownership, write_marker
 from optstroke.optimise import FourierNLP, optimise
 from optstroke.optimise.limits import check_limits
 from optstroke.optimise.settings import OptimiseSettings
-from optstroke.optimise.slp import VelocitySLP
+from optstroke.optimise.slp import SequentialLP
 from optstroke.optimise.status import Status, from_cvxpy, from_ipopt
 
 PROBLEM = """
@@ -46,7 +46,7 @@ def test_status_mapping_is_total():
     assert from_cvxpy("unbounded") is Status.SOLVER_ERROR
 
 
-@pytest.mark.parametrize("solver", [FourierNLP, VelocitySLP], ids=["ipopt", "slp"])
+@pytest.mark.parametrize("solver", [FourierNLP, SequentialLP], ids=["ipopt", "slp"])
 def test_ipopt_failure_keeps_best_feasible_point(monkeypatch, solver):
     calls = {"n": 0}
     original = solver.solve
@@ -70,7 +70,7 @@ def test_ipopt_failure_keeps_best_feasible_point(monkeypatch, solver):
 
 
 def test_ipopt_failure_through_cli_exits_3(monkeypatch, tmp_path):
-    for solver in (FourierNLP, VelocitySLP):
+    for solver in (FourierNLP, SequentialLP):
         monkeypatch.setattr(
             solver, "solve", lambda self, x0: (x0, Status.SOLVER_ERROR, "Error_In_Step_Computation", 1, 0.0)
         )

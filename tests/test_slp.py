@@ -16,7 +16,7 @@ from optstroke.optimise.fourier import random_start
 from optstroke.optimise.limits import Limits, check_limits, feasible_scale
 from optstroke.optimise.multistart import StartsOutcome
 from optstroke.optimise.settings import OptimiseSettings
-from optstroke.optimise.slp import VelocitySLP
+from optstroke.optimise.slp import SequentialLP
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import from_vector, velocity_coefficient
 
@@ -34,7 +34,7 @@ def four_sphere_ascent():
     """One converged ascent of N = 4, K = 3 under amplitude 1 and rate 4/pi, 96 collocation points."""
     sw = Swimmer.equal(4)
     limits = Limits.for_swimmer(sw, (1.0,) * 3, (RATE,) * 3)
-    slp = VelocitySLP(sw, limits, 3, 96)
+    slp = SequentialLP(sw, limits, 3, 96)
     x0 = random_start(sw, limits, 3, 96, np.random.default_rng(1))
     return sw, limits, slp, x0, slp.ascend(x0)
 

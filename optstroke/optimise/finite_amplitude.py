@@ -33,7 +33,7 @@ from optstroke.optimise.multistart import (
 )
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, orient_forward
 from optstroke.optimise.settings import OptimiseSettings
-from optstroke.optimise.slp import VelocitySLP
+from optstroke.optimise.slp import SequentialLP
 from optstroke.optimise.status import Status, best
 from optstroke.optimise.validity import (
     constrained,
@@ -248,7 +248,7 @@ def optimise_exact(
         starts = []
 
     # sequential LP on the model's quadrature (exact CasADi gradients), then IPOPT polishes the best
-    slp = VelocitySLP(swimmer, limits, k, nlp.points, min(settings.max_iter, 60), None, ModelObjective(nlp))
+    slp = SequentialLP(swimmer, limits, k, nlp.points, min(settings.max_iter, 60), None, ModelObjective(nlp))
     workers = available_cores() if workers is None else max(1, workers)
     # every point is scaled into the limits on the fine grid, then into the model's range of validity
     assess = valid_assess(swimmer, settings.model, scaled_assess(swimmer, limits, nlp.points, nlp.value), nlp.value)

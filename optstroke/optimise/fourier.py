@@ -27,7 +27,7 @@ from optstroke.optimise.multistart import (
 )
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, StartRecord, orient_forward
 from optstroke.optimise.settings import OptimiseSettings, check_well_posed
-from optstroke.optimise.slp import VelocitySLP
+from optstroke.optimise.slp import SequentialLP
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import (
     efficiency_coefficient,
@@ -199,16 +199,20 @@ def optimise_fourier(
     final_status = Status.SOLVER_ERROR
     final_x: np.ndarray | None = None
     final_value = 0.0
-    solver: VelocitySLP | FourierNLP | None = None
+    solver: SequentialLP | FourierNLP | None = None
     method, method_check = "ipopt", None
     with interrupt.stoppable():
         for harmonics in ladder:
             points = settings.collocation_points_for(harmonics)
             if slp:
-                fallback = LazyNLP(swimmer, settings, limits, harmonics)
+                # IPOPT finishes every efficiency ascent; a velocity ascent that zigzags on a face keeps
+                # its point (not converged), and the best point of the top rung is polished by IPOPT anyway
+                finish = (
+                    LazyNLP(swimmer, settings, limits, harmonics).solve if settings.objective == "efficiency" else None
+                )
                 lps = MAX_LPS[settings.objective]
-                solver = VelocitySLP(
-                    swimmer, limits, harmonics, points, min(settings.max_iter, lps), fallback.solve, settings.objective
+                solver = SequentialLP(
+                    swimmer, limits, harmonics, points, min(settings.max_iter, lps), finish, settings.objective
                 )
             else:
                 solver = FourierNLP(swimmer, settings, limits, harmonics)
@@ -240,15 +244,20 @@ def optimise_fourier(
                 "stopped_early": run.stopped_early,
             }
             rungs.append(rung)
-            if isinstance(solver, VelocitySLP) and run.best_raw is not None and run.best_x is not None:
+            if isinstance(solver, SequentialLP) and run.best_raw is not None and run.best_x is not None:
                 method = "slp" if settings.objective == "velocity" else "slp+ipopt"
                 top = harmonics == ladder[-1] and settings.objective == "velocity"
-                if top and run.status.success and not interrupt.requested():
+                usable = run.status.success or run.status == Status.NOT_CONVERGED
+                if top and usable and not interrupt.requested():
                     method_check = polish_slp_optimum(swimmer, settings, limits, solver, run.best_raw)
                     solve_seconds += method_check.pop("seconds_total")
                     build_seconds += method_check.pop("build_seconds")
                     x_polished, raw_polished = method_check.pop("x"), method_check.pop("x_raw")
                     method = "slp"
+                    polished_status = Status(method_check["status"])
+                    if polished_status.success and not final_status.success:
+                        final_status = polished_status  # IPOPT finished a point that zigzagged on a face
+                        rung["status"] = str(polished_status)
                     if method_check["improves"]:
                         method = "slp+ipopt"
                         run.best_x, run.best_value, run.best_raw = x_polished, method_check["value"], raw_polished
@@ -264,7 +273,7 @@ def optimise_fourier(
                     rung["value"] = refined.value
                     if method == "slp+ipopt":
                         method = "slp"  # the refined sequential-LP point beats the polish
-            if isinstance(solver, VelocitySLP) and run.best_x is not None:
+            if isinstance(solver, SequentialLP) and run.best_x is not None:
                 announce_best(harmonics, len(starts), run.best_value)  # after the polish and the refinement
             if run.best_x is not None:
                 warm = run.best_x
@@ -344,7 +353,7 @@ POLISH_GAIN = 1e-12
 
 
 def polish_slp_optimum(
-    swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, slp: VelocitySLP, x_slp: np.ndarray
+    swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, slp: SequentialLP, x_slp: np.ndarray
 ) -> dict[str, Any]:
     """Polish the sequential-LP optimum with IPOPT (warm, with the LP's multipliers): the cross-check.
 

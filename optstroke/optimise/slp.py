@@ -1,12 +1,16 @@
-"""Sequential-LP (Frank-Wolfe) ascent of the velocity ``v = x^T Q_v x`` over the collocation polytope.
+"""Sequential-LP (Frank-Wolfe) ascent over the collocation polytope of the amplitude, rate and no-contact limits.
 
-Velocity under amplitude, rate and no-contact limits (no power budget) maximises an
-indefinite quadratic form over a polytope (physics notes, "Structure that makes
-optimisation easy"; solver notes, "Where optstroke's solve time went"). Each step maximises
-the linearisation ``(2 Q_v x)^T y`` with HiGHS (ranged rows; the cost is changed in place so
-the simplex basis carries over), then takes the exact line search of the quadratic along
-``y - x``. The ascent stops at a vertex whose LP returns itself: a KKT point of the
-collocation problem, with the LP's row duals as its multipliers.
+Solves the velocity ``v = x^T Q_v x`` (paper eq. vel-self-prop-final+; physics notes, "Structure that
+makes optimisation easy"), the efficiency ``rho v^2 / p`` (eq. Eff) and the finite-amplitude models
+(physics notes, "Finite-amplitude (exact) model"); solver notes, "Where optstroke's solve time went".
+
+Each step maximises the linearisation ``g^T y`` (``g`` the gradient) with HiGHS (ranged rows; the
+cost is changed in place so the simplex basis carries over within an ascent; every ascent starts
+from a fresh LP, so results do not depend on the order of the starts), then takes a line search
+along ``y - x`` (exact for the quadratic and the rational efficiency). A converged ascent ends at a
+vertex whose LP returns itself: a KKT point of the collocation problem, with the LP's row duals as
+its multipliers. Fine-grid constraint generation adds the rows of the check grid that a point
+violates and ascends again.
 """
 
 from __future__ import annotations
@@ -98,7 +102,7 @@ class Ascent:
     seconds: float
 
 
-class VelocitySLP:
+class SequentialLP:
     """The collocation problem of one K as a HiGHS LP (built once) and the ascent over it.
 
     Parameters
