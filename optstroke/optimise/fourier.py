@@ -365,17 +365,19 @@ def polish_slp_optimum(
     t0 = time.perf_counter()
     confirm = slp.ascend(x_slp)  # one LP at a converged point: it returns the point, and its duals
     lam, residual = slp.multipliers(x_slp)
-    nlp = FourierNLP(swimmer, settings, limits, slp.harmonics, warm=True)
+    # the LP duals are multipliers only at a converged vertex; a point that zigzagged on a face gets a cold start
+    converged = confirm.status == Status.OPTIMAL and confirm.lps == 1
+    nlp = FourierNLP(swimmer, settings, limits, slp.harmonics, warm=converged)
     value = objective_function(swimmer, "velocity")
     fine = FINE_FACTOR * slp.points
     slp_value = value(x_slp * feasible_scale(swimmer, from_vector(x_slp, swimmer.n_arms), limits, fine))
     # CasADi minimises f = -v with the Lagrangian f + lam^T g: stationarity is A^T lam = 2 Q_v x
-    x_raw, status, ret, iters, secs = nlp.polish(x_slp, lam)
+    x_raw, status, ret, iters, secs = nlp.polish(x_slp, lam) if converged else nlp.solve(x_slp)
     x = x_raw * feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, fine)
     polished = value(x)
     difference = (value(x_raw) - value(x_slp)) / max(abs(value(x_slp)), 1e-300)
     return {
-        "method": "ipopt (casadi), warm from the sequential-LP optimum and its multipliers",
+        "method": "ipopt (casadi), from the sequential-LP optimum" + (" and its multipliers" if converged else ""),
         "value": polished,
         "collocation_value": value(x_raw),
         "sequential_lp_value": slp_value,
