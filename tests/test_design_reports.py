@@ -17,5 +17,9 @@ def testgain_verdict_follows_the_data() -> None:
     dip = _rows("velocity", {3: 0.2, 4: 0.25, 5: 0.24})
     verdict = gain_verdict(rising + dip)
     assert verdict["holds"] == {"efficiency": True, "velocity": False}
-    assert "holds for the efficiency and does not hold for the velocity" in verdict["lines"][0]
+    assert "velocity: the claim does not hold" in verdict["lines"][0]
+    assert "efficiency: the claim holds" in verdict["lines"][1]
     assert verdict["by_case"]["velocity-K9"]["increases_with_N"] is False
+    # a dip within the accuracy of the optima (0.05 points) does not count as a decrease
+    small = _rows("velocity", {3: 0.2, 4: 0.25, 5: 0.2495, 6: 0.26})
+    assert gain_verdict(small + rising)["holds"]["velocity"] is True

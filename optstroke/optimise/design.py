@@ -391,14 +391,17 @@ def active_bounds(
     return out
 
 
-def optimise_design(swimmer: Swimmer, settings: OptimiseSettings, design: DesignSettings) -> DesignResult:
+def optimise_design(
+    swimmer: Swimmer, settings: OptimiseSettings, design: DesignSettings, initial: FourierStroke | None = None
+) -> DesignResult:
     """Best geometry and stroke together (IPOPT on the joint NLP, multistart over the geometry).
 
     Steps: the homogeneous swimmer's optimum (the standard optimiser); on a finite-amplitude
     model also the leading-order co-design; the joint NLP from the homogeneous stroke on each
     start geometry (and from the leading-order design); every point is scored after scaling
     its stroke into the limits on the fine grid; finally the standard optimiser is re-run at
-    the best geometry as a check (its stroke is taken if it is better).
+    the best geometry as a check (its stroke is taken if it is better). ``initial`` (e.g. the
+    ``[stroke]`` of the problem) is an extra start on the given geometry.
     """
     from optstroke.optimise.dispatch import optimise
 
@@ -433,6 +436,11 @@ def optimise_design(swimmer: Swimmer, settings: OptimiseSettings, design: Design
         scale = 0.5 if sw is None else feasible_scale(sw, homogeneous.stroke, limits_of(sw), fine)
         starts.append((kind, np.concatenate([x_base * max(scale, 1e-2), geometry])))
     lo, hi = design.bounds()
+    if initial is not None:
+        given = np.clip(np.concatenate([swimmer.radius_array, swimmer.arm_array]), lo, hi)
+        starts.insert(
+            0, ("initial stroke, given geometry", np.concatenate([to_vector(initial.with_harmonics(k)), given]))
+        )
 
     def assess(kind: str, z0: np.ndarray, z_raw: np.ndarray) -> tuple[np.ndarray, float, float | None, float]:
         x, r, arms = nlp.split(z_raw)

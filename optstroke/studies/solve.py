@@ -96,7 +96,7 @@ def solve_problem(
     if problem.design is not None:
         from optstroke.optimise.design import optimise_design
 
-        design = optimise_design(problem.swimmer, settings, problem.design)
+        design = optimise_design(problem.swimmer, settings, problem.design, initial=problem.stroke)
         result = design.result
         result.extra["design_swimmer"] = design.swimmer
         problem = replace(problem, swimmer=design.swimmer)  # the optimal geometry, for the blocks below
