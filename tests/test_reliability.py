@@ -165,8 +165,8 @@ LONG_SWEEP = """
 radii = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
 arms = [1.0, 1.0, 1.0, 1.0, 1.0]
 [sweep]
-resolution = 28
-chunk = 24
+resolution = 34
+chunk = 16
 """
 
 
@@ -204,7 +204,8 @@ def test_interrupted_sweep_resumes(tmp_path):
     idx = [tuple(int(rng.integers(len(a))) for a in axes) for _ in range(200)]
     diffs = np.array([[axes[j][i[j]] for j in range(len(axes))] for i in idx])
     v, _ = harmonic_coefficients(problem.swimmer, phases_from_differences(diffs))
-    np.testing.assert_array_equal(np.array([saved["velocity"][i] for i in idx]), v)
+    # (the sweep's running-product kernel and harmonic_coefficients' sines agree to rounding)
+    np.testing.assert_allclose(np.array([saved["velocity"][i] for i in idx]), v, rtol=0, atol=1e-13)
 
 
 TIMING_KEYS = {"seconds", "build_seconds", "seconds_total", "solver_seconds", "refine_seconds"}

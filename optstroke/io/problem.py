@@ -385,7 +385,7 @@ class SweepSettings:
     amplitudes: tuple[float, ...]
     ratio_arm: int | None = None
     ratios: tuple[float, ...] | None = None
-    chunk: int = 262_144
+    chunk: int = 65_536
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form."""
@@ -434,7 +434,7 @@ def parse_sweep(table: dict[str, Any], n_arms: int) -> SweepSettings:
     total = math.prod(resolution) * (len(ratios) if ratios else 1)
     if total > MAX_GRID_POINTS:
         raise ProblemError("sweep.resolution", f"grid of {total} points exceeds the limit {MAX_GRID_POINTS}; lower it")
-    chunk = _integer("sweep.chunk", table.get("chunk", 262_144), 1, 10_000_000)
+    chunk = _integer("sweep.chunk", table.get("chunk", 65_536), 1, 10_000_000)
     return SweepSettings(resolution, tuple(ranges), amplitudes, ratio_arm, ratios, chunk)
 
 

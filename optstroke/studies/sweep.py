@@ -27,6 +27,7 @@ from optstroke.io.problem import SweepSettings
 from optstroke.physics.leading_order import harmonic_coefficients
 from optstroke.physics.stroke import phases_from_differences
 from optstroke.physics.swimmer import Swimmer
+from optstroke.studies.local_workers import WorkerPlan, run_chunks, shared_array
 
 AXIS_NAMES = ("phi", "psi", "chi")
 
@@ -47,22 +48,64 @@ def grid_axes(settings: SweepSettings) -> list[np.ndarray]:
 
 @dataclass(frozen=True)
 class SweepTask:
-    """Everything a worker needs to evaluate one chunk (picklable)."""
+    """Everything a worker needs to evaluate one chunk (picklable).
+
+    ``pair_weights`` and ``gram`` are the swimmer's coupling matrix ``W`` and Gram matrix
+    ``G`` (see :func:`sweep_task`), computed once instead of once per chunk.
+    """
 
     radii: tuple[float, ...]
     arms: tuple[float, ...]
     axes: tuple[np.ndarray, ...]
     amplitudes: np.ndarray  # (R, N-1): one row per amplitude-ratio value (R = 1 without a ratio axis)
+    pair_weights: np.ndarray | None = None
+    gram: np.ndarray | None = None
+
+
+def sweep_task(swimmer: Swimmer, settings: SweepSettings) -> SweepTask:
+    """The task of a sweep: swimmer, grid axes, amplitude rows and the swimmer's ``W`` and ``G``."""
+    return SweepTask(
+        swimmer.radii,
+        swimmer.arms,
+        tuple(grid_axes(settings)),
+        amplitude_rows(settings),
+        swimmer.coupling_matrix,
+        swimmer.gram_matrix,
+    )
 
 
 def evaluate_chunk(task: SweepTask, start: int, stop: int) -> tuple[int, np.ndarray, np.ndarray]:
-    """``(start, v, p)`` for flat grid indices ``start:stop`` (ratio axis last)."""
-    swimmer = Swimmer(task.radii, task.arms)
+    """``(start, v, p)`` for flat grid indices ``start:stop`` (ratio axis last).
+
+    The sums of :func:`~optstroke.physics.leading_order.harmonic_coefficients`,
+    ``v = 1/2 sum_{a<b} W_ab A_a A_b sin(phi_a - phi_b)`` and
+    ``p = 1/2 sum_{a,b} G_ab A_a A_b cos(phi_a - phi_b)``, evaluated without a sine or
+    cosine per grid point: ``phi_a - phi_b`` is the sum of the phase differences
+    ``d_a + ... + d_{b-1}``, so ``exp(i (phi_a - phi_b))`` is a running product of
+    ``exp(i d_j)``, looked up from tables on the (short) grid axes.
+    """
+    if task.pair_weights is None or task.gram is None:
+        swimmer = Swimmer(task.radii, task.arms)
+        w, g = swimmer.coupling_matrix, swimmer.gram_matrix
+    else:
+        w, g = task.pair_weights, task.gram
     shape = tuple(a.size for a in task.axes) + (task.amplitudes.shape[0],)
     idx = np.unravel_index(np.arange(start, stop), shape)
-    diffs = np.stack([ax[i] for ax, i in zip(task.axes, idx[:-1], strict=True)], axis=-1)
-    phases = phases_from_differences(diffs)
-    v, p = harmonic_coefficients(swimmer, phases, task.amplitudes[idx[-1]])
+    turns = [np.exp(1j * ax)[i] for ax, i in zip(task.axes, idx[:-1], strict=True)]
+    rows = task.amplitudes
+    ratio = idx[-1] if rows.shape[0] > 1 else 0  # per point only when a ratio axis is swept
+    n = stop - start
+    v = np.zeros(n)
+    p = np.zeros(n) + 0.5 * ((rows**2) @ np.diag(g))[ratio]
+    na = len(task.arms)
+    for a in range(na):
+        rotation = np.ones(n, dtype=complex)
+        for b in range(a + 1, na):
+            rotation *= turns[b - 1]
+            aa = rows[:, a] * rows[:, b]
+            if w[a, b] != 0.0:
+                v += (0.5 * w[a, b] * aa)[ratio] * rotation.imag
+            p += (g[a, b] * aa)[ratio] * rotation.real
     return start, v, p
 
 
@@ -141,6 +184,7 @@ class GridValues:
     velocity: np.ndarray
     power: np.ndarray
     resumed_chunks: int
+    workers: WorkerPlan = field(default_factory=lambda: WorkerPlan(0, "one process asked for"))
 
 
 def run_grid(
@@ -163,28 +207,31 @@ def grid_values(
     progress: Callable[[int], None] | None = None,
     checkpoint: Path | None = None,
     checkpoint_seconds: float = 10.0,
+    helpers: int | None = None,
 ) -> GridValues:
     """``v`` and ``p`` over the whole grid, chunk by chunk, with optional checkpoints.
 
     With ``checkpoint``, finished chunks are saved there every ``checkpoint_seconds`` and
     on SIGINT/SIGTERM (then :class:`~optstroke.interrupt.Interrupted` is raised); a later
-    call with the same problem resumes from the saved chunks.
+    call with the same problem resumes from the saved chunks. ``workers`` is an upper
+    bound: helper processes start only when they pay (see
+    :func:`~optstroke.studies.local_workers.plan_helpers`); ``helpers`` forces their
+    number (tests).
     """
-    axes = grid_axes(settings)
-    amps = amplitude_rows(settings)
-    task = SweepTask(swimmer.radii, swimmer.arms, tuple(axes), amps)
-    shape = tuple(a.size for a in axes) + (amps.shape[0],)
+    task = sweep_task(swimmer, settings)
+    shape = tuple(a.size for a in task.axes) + (task.amplitudes.shape[0],)
     total = math.prod(shape)
     ranges = list(chunks(total, settings.chunk))
     key = fingerprint(task, settings.chunk)
-    v = np.empty(total)
-    p = np.empty(total)
+    local_parallel = dask_address is None and (workers > 1 or helpers is not None)
+    v = shared_array(total) if local_parallel else np.empty(total)
+    p = shared_array(total) if local_parallel else np.empty(total)
     done = np.zeros(len(ranges), dtype=bool)
     if checkpoint is not None and checkpoint.exists():
         try:
             with np.load(checkpoint) as saved:
                 if str(saved["key"]) == key and saved["done"].size == done.size:
-                    v, p, done = saved["v"].copy(), saved["p"].copy(), saved["done"].copy()
+                    v[:], p[:], done[:] = saved["v"], saved["p"], saved["done"]
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
             pass  # unreadable checkpoint: start afresh
     resumed = int(done.sum())
@@ -192,22 +239,26 @@ def grid_values(
         progress(sum(b - a for (a, b), d in zip(ranges, done, strict=True) if d))
     last_save = time.monotonic()
 
-    def store(result: tuple[int, np.ndarray, np.ndarray]) -> None:
+    def finished(i: int) -> None:
         nonlocal last_save
-        start, cv, cp = result
-        v[start : start + cv.size] = cv
-        p[start : start + cp.size] = cp
-        done[start // settings.chunk] = True
+        done[i] = True
         if progress is not None:
-            progress(cv.size)
+            progress(ranges[i][1] - ranges[i][0])
         if checkpoint is not None and time.monotonic() - last_save > checkpoint_seconds:
             _save_checkpoint(checkpoint, key, v, p, done)
             last_save = time.monotonic()
 
-    todo = [r for r, d in zip(ranges, done, strict=True) if not d]
+    def compute(i: int) -> None:
+        a, b = ranges[i]
+        _, v[a:b], p[a:b] = evaluate_chunk(task, a, b)
+
+    todo = [i for i, d in enumerate(done) if not d]
     try:
         with interrupt.watch():
-            _evaluate(task, todo, store, workers, dask_address)
+            if dask_address is not None:
+                plan = _evaluate_dask(task, ranges, todo, v, p, finished, dask_address)
+            else:
+                plan = run_chunks(compute, todo, workers, finished, helpers)
     except KeyboardInterrupt:
         if checkpoint is not None:
             _save_checkpoint(checkpoint, key, v, p, done)
@@ -216,36 +267,32 @@ def grid_values(
             + (f"; saved to {checkpoint.parent}, re-run the same command to resume" if checkpoint else ""),
             partial=checkpoint,
         ) from None
-    return GridValues(v.reshape(shape), p.reshape(shape), resumed)
+    return GridValues(v.reshape(shape), p.reshape(shape), resumed, plan)
 
 
-def _evaluate(
+def _evaluate_dask(
     task: SweepTask,
     ranges: list[tuple[int, int]],
-    store: Callable[[tuple[int, np.ndarray, np.ndarray]], None],
-    workers: int,
-    dask_address: str | None,
-) -> None:
-    """Evaluate the chunks locally, in processes, or on Dask, handing each result to ``store``."""
-    if not ranges:
-        return
-    if dask_address is not None:
-        from distributed import Client, as_completed
+    todo: list[int],
+    v: np.ndarray,
+    p: np.ndarray,
+    finished: Callable[[int], None],
+    dask_address: str,
+) -> WorkerPlan:
+    """Evaluate the chunks ``todo`` on a Dask cluster, storing each result as it arrives."""
+    if not todo:
+        return WorkerPlan(0, "nothing left to evaluate")
+    from distributed import Client, as_completed
 
-        with Client(dask_address) as client:
-            remote = client.scatter(task, broadcast=True)
-            futures = [client.submit(evaluate_chunk, remote, a, b, pure=False) for a, b in ranges]
-            for future in as_completed(futures):
-                store(future.result())
-    elif workers > 1:
-        from concurrent.futures import ProcessPoolExecutor
-
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            for result in pool.map(evaluate_chunk, [task] * len(ranges), *zip(*ranges, strict=True)):
-                store(result)
-    else:
-        for a, b in ranges:
-            store(evaluate_chunk(task, a, b))
+    with Client(dask_address) as client:
+        remote = client.scatter(task, broadcast=True)
+        futures = {client.submit(evaluate_chunk, remote, *ranges[i], pure=False): i for i in todo}
+        for future in as_completed(futures):
+            start, cv, cp = future.result()
+            v[start : start + cv.size] = cv
+            p[start : start + cp.size] = cp
+            finished(futures[future])
+    return WorkerPlan(0, f"chunks evaluated on the Dask cluster at {dask_address}")
 
 
 def refine_maximum(
@@ -315,5 +362,5 @@ def run_sweep(
         seconds,
         refine_seconds,
         None if squeeze else np.asarray(settings.ratios),
-        extra={"resumed_chunks": resumed},
+        extra={"resumed_chunks": resumed, "workers": values.workers},
     )

@@ -73,6 +73,8 @@ def sweep_problem(
         "refine_seconds": result.refine_seconds,
         "seconds_total": time.perf_counter() - t0,
         "workers": workers,
+        "workers_used": result.extra["workers"].processes if dask_address is None else None,
+        "workers_note": result.extra["workers"].reason,
         "dask": dask_address,
         "resumed_chunks": result.extra.get("resumed_chunks", 0),
     }
