@@ -10,7 +10,8 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import ProblemError
-from optstroke.io.figures import leading_order_positions, pyplot
+from optstroke.io.describe import solve_caption, swimmer_text
+from optstroke.io.figures import caption_block, display_model, pyplot, trajectory
 from optstroke.io.output import FILE_MODE, check_output_file, mark_gif, note_written
 from optstroke.io.problem import problem_from_result
 from optstroke.io.results import read_result
@@ -26,16 +27,23 @@ def load_result(path: Path) -> tuple[Swimmer, FourierStroke, dict[str, Any]]:
 
 
 def positions(
-    swimmer: Swimmer, stroke: FourierStroke, periods: float, frames: int
+    swimmer: Swimmer, stroke: FourierStroke, periods: float, frames: int, model: str = "leading"
 ) -> tuple[np.ndarray, np.ndarray, str]:
-    """Times, sphere positions (N, frames) and a note on the model used."""
-    if swimmer.has_scales:
-        from optstroke.physics.finite_amplitude import trajectories
+    """Times, sphere positions (N, frames) and a note on the model used.
 
-        tau, x = trajectories(swimmer, stroke, periods, "rpy", frames)
-        return tau, x, f"RPY model, eps = {swimmer.eps:g}, delta = {swimmer.delta:g}"
-    tau, x, eps, delta = leading_order_positions(swimmer, stroke, periods, frames)
-    return tau, x, f"leading order, shown at eps = {eps:g}, delta = {delta:g}"
+    ``model`` is the model the stroke was solved on; a leading-order stroke of a swimmer with
+    eps and delta is drawn on the RPY model (:func:`~optstroke.io.figures.display_model`).
+    """
+    return trajectory(swimmer, stroke, display_model(model, swimmer.has_scales), periods, frames)
+
+
+def animation_caption(data: dict[str, Any], note: str) -> list[str]:
+    """Title lines of the animation: swimmer, problem and value (for a solve result), and the model drawn."""
+    if {"settings", "limits", "objective", "value", "status"} <= data.keys():
+        lines = solve_caption(data)
+    else:
+        lines = [swimmer_text(data["swimmer"])]
+    return [*lines, f"drawn on the {note}; spheres to scale (radius a_i = 2 delta R_i / 3)"]
 
 
 def animate(result_path: Path, out: Path, periods: float = 3.0, fps: int = 20, force: bool = False) -> Path:
@@ -45,17 +53,17 @@ def animate(result_path: Path, out: Path, periods: float = 3.0, fps: int = 20, f
 
     if out.suffix.lower() != ".gif":
         raise ProblemError("--out", f"{out}: the animation is written as GIF; give a file name ending in .gif")
-    swimmer, stroke, _ = load_result(result_path)
+    swimmer, stroke, data = load_result(result_path)
     check_output_file(out, force, [(result_path, "the result file")])  # before any work
     frames = int(max(10, min(600, periods * 40)))
-    tau, x, note = positions(swimmer, stroke, periods, frames)
+    tau, x, note = positions(swimmer, stroke, periods, frames, str(data.get("model", "leading")))
     delta = swimmer.delta if swimmer.delta is not None else 0.1
     radii = (2 * delta / 3) * swimmer.radius_array
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(8, 2.6))
+    fig, ax = plt.subplots(figsize=(9, 3.6))
     span = float(x.max() - x.min())
     ax.set_xlim(x.min() - radii.max() - 0.1 * span, x.max() + radii.max() + 0.1 * span)
-    ax.set_ylim(-0.25 * span - radii.max(), 0.25 * span + radii.max())
+    ax.set_ylim(-0.3 * span - radii.max(), 0.25 * span + radii.max())
     ax.set_aspect("equal")
     ax.set_yticks([])
     ax.set_xlabel("x (units of the mean arm L)")
@@ -66,8 +74,9 @@ def animate(result_path: Path, out: Path, periods: float = 3.0, fps: int = 20, f
     centre0 = float(swimmer.radius_array @ x[:, 0] / swimmer.rho)
     ax.axvline(centre0, color="gray", ls=":", lw=1)
     (marker,) = ax.plot([], [], "rv", ms=8)
-    text = ax.text(0.01, 0.95, "", transform=ax.transAxes, va="top", fontsize=8)
-    ax.set_title(note, fontsize=9)
+    caption_block(fig, animation_caption(data, note), fontsize=7.5)
+    fig.subplots_adjust(bottom=0.22)
+    text = fig.text(0.01, 0.01, "", va="bottom", fontsize=8)
 
     def draw(frame: int) -> list[Any]:
         xs = x[:, frame]
@@ -76,7 +85,10 @@ def animate(result_path: Path, out: Path, periods: float = 3.0, fps: int = 20, f
             c.center = (xi, 0.0)
         centre = float(swimmer.radius_array @ xs / swimmer.rho)
         marker.set_data([centre], [0.2 * span])
-        text.set_text(f"t = {tau[frame] / (2 * np.pi):.2f} periods   net displacement {centre - centre0:+.4f} L")
+        text.set_text(
+            f"t = {tau[frame] / (2 * np.pi):.2f} periods; red marker: the drag-weighted centre, moved"
+            f" {centre - centre0:+.4f} L from its start (dotted line)"
+        )
         return [arms, marker, text, *circles]
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)

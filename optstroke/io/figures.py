@@ -1,12 +1,18 @@
-"""Figures (PNG, matplotlib with the Agg backend, imported lazily)."""
+"""Figures of a solve (PNG, matplotlib with the Agg backend, imported lazily).
+
+Arm oscillations, the loop in shape space and the sphere positions; titles and captions come
+from :mod:`optstroke.io.describe` (issue 10, item 4). Positions: physics notes, "Finite-amplitude model".
+"""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from optstroke.io.describe import MODEL_NAMES
 from optstroke.physics.leading_order import velocity_coefficient
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.swimmer import Swimmer
@@ -22,58 +28,138 @@ def pyplot() -> Any:
     return plt
 
 
-def arms_figure(stroke: FourierStroke, path: Path, title: str = "") -> None:
-    """Arm oscillations ``lt_alpha(tau)`` and their rates over one period."""
+TAU_LABEL = r"$\tau = \omega t$ (rad; one period is $2\pi$)"
+
+
+def caption_block(fig: Any, lines: list[str], top: bool = True, fontsize: float = 8.5) -> None:
+    """Write caption lines (wrapped) at the top or the bottom of a figure and make room for them."""
+    import textwrap
+
+    width = max(60, int(fig.get_figwidth() * 15))
+    wrapped = [w for line in lines for w in textwrap.wrap(line, width)]
+    height = (len(wrapped) * 1.35 * fontsize + 6) / (72 * fig.get_figheight())
+    if top:
+        fig.text(0.01, 0.995, "\n".join(wrapped), ha="left", va="top", fontsize=fontsize)
+        fig.tight_layout(rect=(0, 0, 1, 1 - height))
+    else:
+        fig.text(0.01, 0.005, "\n".join(wrapped), ha="left", va="bottom", fontsize=fontsize)
+        fig.tight_layout(rect=(0, height, 1, 1))
+
+
+def arms_figure(
+    stroke: FourierStroke,
+    path: Path,
+    caption: list[str] | None = None,
+    amplitude: np.ndarray | None = None,
+    rate: np.ndarray | None = None,
+) -> None:
+    """Arm oscillations ``lt_alpha(tau)`` and their rates over one period, with the limits dashed.
+
+    ``caption``: the lines of :func:`optstroke.io.describe.solve_caption` (swimmer, problem, value).
+    """
     plt = pyplot()
     tau = sample_times(721)
     lt, dlt = stroke.evaluate(tau)
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6.2), sharex=True)
     for a in range(stroke.n_arms):
         ax1.plot(tau, lt[a], label=f"arm {a + 1}")
         ax2.plot(tau, dlt[a])
-    ax1.set_ylabel(r"$\tilde l_\alpha$")
+    for ax, bound, name in ((ax1, amplitude, "amplitude"), (ax2, rate, "rate")):
+        if bound is not None and np.allclose(bound, bound[0]):
+            ax.axhline(bound[0], color="k", ls="--", lw=0.7, label="limits" if name == "amplitude" else None)
+            ax.axhline(-bound[0], color="k", ls="--", lw=0.7)
+    ax1.set_ylabel(r"$\tilde l_\alpha$ (units of $\varepsilon L$)")
     ax2.set_ylabel(r"$d\tilde l_\alpha/d\tau$")
-    ax2.set_xlabel(r"$\tau$")
-    ax1.legend(ncol=min(stroke.n_arms, 5), fontsize=8)
-    ax1.set_title(title or "arm oscillations over one period")
+    ax2.set_xlabel(TAU_LABEL)
+    ax2.set_xlim(0, 2 * np.pi)
+    ax1.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    ax1.set_title(r"arm oscillations $l_\alpha = L_\alpha + \varepsilon\,\tilde l_\alpha(\tau)$", fontsize=9)
     ax1.grid(alpha=0.3)
     ax2.grid(alpha=0.3)
-    fig.tight_layout()
+    caption_block(fig, caption or ["arm oscillations over one period"])
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
 
-def loop_axes(stroke: FourierStroke) -> tuple[np.ndarray, np.ndarray, str, str]:
+@dataclass(frozen=True)
+class LoopAxes:
+    """Coordinates of a loop in shape space and what they are.
+
+    ``directions`` holds the unit vectors (rows) onto which the arm oscillations are projected;
+    ``share`` the fraction of the oscillation's variance that the two directions carry.
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    xlabel: str
+    ylabel: str
+    directions: np.ndarray
+    share: float
+
+
+def loop_axes(stroke: FourierStroke) -> LoopAxes:
     """The loop in shape space: the two arms (N = 3) or the first two principal directions."""
     lt, _ = stroke.evaluate(sample_times(721))
     if stroke.n_arms == 2:
-        return lt[0], lt[1], r"$\tilde l_1$", r"$\tilde l_2$"
+        return LoopAxes(lt[0], lt[1], r"$\tilde l_1$ (arm 1)", r"$\tilde l_2$ (arm 2)", np.eye(2), 1.0)
     centred = lt - lt.mean(axis=1, keepdims=True)
-    u, _, _ = np.linalg.svd(centred, full_matrices=False)
-    proj = u[:, :2].T @ centred
-    return proj[0], proj[1], "principal direction 1", "principal direction 2"
+    u, sv, _ = np.linalg.svd(centred, full_matrices=False)
+    u = u[:, :2] * np.sign(u[np.argmax(np.abs(u[:, :2]), axis=0), [0, 1]])  # largest entry positive
+    proj = u.T @ centred
+    share = float((sv[:2] ** 2).sum() / max((sv**2).sum(), 1e-300))
+    return LoopAxes(proj[0], proj[1], r"$d_1 \cdot \tilde l$", r"$d_2 \cdot \tilde l$", u.T, share)
 
 
-def loop_figure(strokes: list[tuple[str, FourierStroke]], path: Path, title: str = "", square: bool = False) -> None:
-    """Loops of one or several strokes in shape space."""
+def loop_caption(stroke: FourierStroke) -> str:
+    """What the loop's axes and arrow mean (the directions d1, d2 spelt out for N > 3)."""
+    axes = loop_axes(stroke)
+    arrow = "The arrow starts at tau = 0 and points the way the loop is run as tau grows."
+    if stroke.n_arms == 2:
+        return f"Axes: the oscillations lt_1, lt_2 of arms 1 and 2 (units of eps L). {arrow}"
+    d1, d2 = (", ".join(f"{x:+.2f}" for x in d) for d in axes.directions)
+    return (
+        f"Axes: projections of lt = (lt_1, ..., lt_{stroke.n_arms}) onto its two principal directions"
+        f" (largest variance over the period), d1 = ({d1}), d2 = ({d2}); they carry {100 * axes.share:.1f} %"
+        f" of the variance. {arrow}"
+    )
+
+
+def loop_figure(
+    strokes: list[tuple[str, FourierStroke]],
+    path: Path,
+    caption: list[str] | None = None,
+    square: bool = False,
+) -> None:
+    """Loops of one or several strokes in shape space; the caption defines the axes and the arrow."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(5.5, 5.5))
+    fig, ax = plt.subplots(figsize=(6.4, 6.4))
     for label, stroke in strokes:
-        x, y, xl, yl = loop_axes(stroke)
-        ax.plot(x, y, label=label)
-        ax.annotate("", xy=(x[10], y[10]), xytext=(x[0], y[0]), arrowprops={"arrowstyle": "->"})
+        loop = loop_axes(stroke)
+        ax.plot(loop.x, loop.y, label=label)
+        ax.annotate("", xy=(loop.x[12], loop.y[12]), xytext=(loop.x[0], loop.y[0]), arrowprops={"arrowstyle": "->"})
     if square:
         ax.plot([-1, 1, 1, -1, -1], [-1, -1, 1, 1, -1], "k--", lw=0.8, label="square (2/pi)")
-    ax.set_xlabel(xl)
-    ax.set_ylabel(yl)
+    ax.set_xlabel(loop.xlabel)
+    ax.set_ylabel(loop.ylabel)
     ax.set_aspect("equal")
     ax.grid(alpha=0.3)
     if len(strokes) > 1 or square:
-        ax.legend(fontsize=8)
-    ax.set_title(title or "loop in shape space")
-    fig.tight_layout()
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+    ax.set_title("loop in shape space", fontsize=9)
+    lines = list(caption or [])
+    caption_block(fig, [*lines, loop_caption(strokes[-1][1])], top=False)
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def display_model(model: str, has_scales: bool) -> str:
+    """The model a trajectory is drawn on: the solved one; ``rpy`` for a leading-order solve with eps and delta.
+
+    Without eps and delta only the leading-order kinematics can be drawn (``leading``).
+    """
+    if model != "leading":
+        return model
+    return "rpy" if has_scales else "leading"
 
 
 def leading_order_positions(
@@ -93,30 +179,48 @@ def leading_order_positions(
     return tau, x, eps, delta
 
 
-def positions_figure(swimmer: Swimmer, stroke: FourierStroke, path: Path, periods: float = 3.0) -> None:
-    """Sphere positions over a few periods (exact friction model when eps and delta are given)."""
-    plt = pyplot()
-    if swimmer.has_scales:
+def trajectory(
+    swimmer: Swimmer, stroke: FourierStroke, model: str, periods: float, points: int
+) -> tuple[np.ndarray, np.ndarray, str]:
+    """Times, sphere positions (N, points) and a note naming the model they were computed on.
+
+    ``model`` comes from :func:`display_model`.
+    """
+    if model != "leading":
         from optstroke.physics.finite_amplitude import trajectories
 
-        tau, x = trajectories(swimmer, stroke, periods, "friction", 400)
-        note = f"friction model, eps = {swimmer.eps:g}, delta = {swimmer.delta:g}"
-    else:
-        tau, x, eps, delta = leading_order_positions(swimmer, stroke, periods)
-        note = f"leading order, shown at eps = {eps:g}, delta = {delta:g}"
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+        tau, x = trajectories(swimmer, stroke, periods, model, points)
+        return tau, x, f"{MODEL_NAMES.get(model, model)}, eps = {swimmer.eps:g}, delta = {swimmer.delta:g}"
+    tau, x, eps, delta = leading_order_positions(swimmer, stroke, periods, points)
+    return tau, x, f"leading-order kinematics, drawn at eps = {eps:g}, delta = {delta:g} (not given)"
+
+
+def positions_figure(
+    swimmer: Swimmer,
+    stroke: FourierStroke,
+    path: Path,
+    periods: float = 3.0,
+    model: str = "leading",
+    caption: list[str] | None = None,
+) -> str:
+    """Sphere positions over a few periods on ``display_model(model, ...)``; returns the model used."""
+    plt = pyplot()
+    shown = display_model(model, swimmer.has_scales)
+    tau, x, note = trajectory(swimmer, stroke, shown, periods, 400)
+    fig, ax = plt.subplots(figsize=(8.4, 5.2))
     for i in range(swimmer.n_spheres):
         ax.plot(tau / (2 * np.pi), x[i] - x[i, 0], label=f"sphere {i + 1}")
     centroid = (swimmer.radius_array @ x) / swimmer.rho
-    ax.plot(tau / (2 * np.pi), centroid - centroid[0], "k", lw=2, label="drag-weighted centre")
-    ax.set_xlabel("time (periods)")
-    ax.set_ylabel("displacement from start (units of L)")
-    ax.set_title(f"sphere positions ({note})", fontsize=9)
+    ax.plot(tau / (2 * np.pi), centroid - centroid[0], "k", lw=2, label="drag-weighted\ncentre")
+    ax.set_xlabel(r"$t/T = \tau / 2\pi$ (periods)")
+    ax.set_ylabel(r"$x_i(t) - x_i(0)$ (units of the mean arm $L$)")
+    ax.set_title(f"sphere positions on the {note}", fontsize=9)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    caption_block(fig, list(caption or []))
     fig.savefig(path, dpi=120)
     plt.close(fig)
+    return shown
 
 
 def design_figure(swimmers: list[tuple[str, Swimmer]], path: Path, title: str, note: str = "") -> None:

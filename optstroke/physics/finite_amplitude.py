@@ -245,25 +245,31 @@ def exact(swimmer: Swimmer, stroke: FourierStroke, model: str = "friction", samp
 def trajectories(
     swimmer: Swimmer, stroke: FourierStroke, periods: float = 3.0, model: str = "friction", points: int = 600
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Sphere positions over time by integrating ``x_1t`` (scipy ``solve_ivp``, DOP853).
+    """Sphere positions over time: ``x_1`` is the time integral of the rigid velocity ``x_1t``.
+
+    ``x_1t`` depends on the time alone (force balance on the current shape and its rate), so
+    it is sampled on ``max(512, 32 K)`` points of one period and integrated term by term in
+    its Fourier series (exact for the sampled band; the tests compare it with an ODE solver).
 
     Returns
     -------
     tau, positions
         Times (points,) and positions (N, points) in units of L, sphere 1 starting at 0.
     """
-    from scipy.integrate import solve_ivp
-
     check_no_contact(swimmer, stroke)
     eps, delta = _scales(swimmer)
-
-    def rhs(t: float, _y: np.ndarray) -> np.ndarray:
-        xt, _ = sphere_rates(swimmer, stroke, np.array([t]), eps, delta, model)
-        return xt[0, 0]
-
+    m = max(512, 32 * stroke.harmonics)
+    xt, _ = sphere_rates(swimmer, stroke, sample_times(m), eps, delta, model)
+    coeffs = np.fft.rfft(xt[0, 0]) / m
     t_eval = np.linspace(0.0, 2.0 * np.pi * periods, points)
-    sol = solve_ivp(rhs, (0.0, t_eval[-1]), [0.0], t_eval=t_eval, method="DOP853", rtol=1e-11, atol=1e-13)
+    k = np.arange(1, coeffs.size, dtype=float)
+    weight = np.full(k.size, 2.0)
+    if m % 2 == 0:
+        weight[-1] = 1.0  # the Nyquist term appears once
+    # the integral of c e^{ik tau} from 0 to t is c (e^{ik t} - 1) / (ik)
+    series = (weight * coeffs[1:] / (1j * k)) @ (np.exp(1j * np.outer(k, t_eval)) - 1.0)
+    x1 = coeffs[0].real * t_eval + series.real
     lt, _ = stroke.evaluate(t_eval)
     lengths = swimmer.arm_array[:, None] + eps * lt
-    positions = sol.y[0][None, :] + np.concatenate([np.zeros((1, points)), np.cumsum(lengths, axis=0)], axis=0)
+    positions = x1[None, :] + np.concatenate([np.zeros((1, points)), np.cumsum(lengths, axis=0)], axis=0)
     return t_eval, positions

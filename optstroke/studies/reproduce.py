@@ -46,7 +46,8 @@ def _run_record(name: str, data: dict[str, Any]) -> dict[str, Any]:
 
 def two_over_pi(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     """K against the correlation ``<lt_1 d lt_2/d tau> = 18 v / 7`` and its ratio to 2/pi."""
-    from optstroke.io.figures import loop_figure, pyplot
+    from optstroke.io.describe import limits_text, model_text, swimmer_text
+    from optstroke.io.figures import caption_block, loop_figure, pyplot
 
     data, result = _run(problems, "two-over-pi.toml")
     strokes = result.extra["rung_strokes"]
@@ -97,23 +98,42 @@ def two_over_pi(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     with staged_output_dir(out, force) as stage:
         write_summary(stage, summary, md)
         picks = [k for k in sorted(strokes) if k in (1, 3, 9, 25)] or sorted(strokes)
+        task = (
+            f"{model_text(data['model'])}: maximise velocity over strokes of K harmonics;"
+            f" limits {limits_text(data['limits'], data['constraint_check'])}"
+        )
+        top = rows[-1]
         loop_figure(
             [(f"K = {k}", strokes[k]) for k in picks],
             stage / "loops.png",
-            "optimal loops approach the square",
+            [
+                swimmer_text(data["swimmer"]),
+                task,
+                f"Optimal loops for K = {', '.join(map(str, picks))} approach the square (dashed), whose correlation"
+                f" <lt_1 dlt_2/dtau> is 2/pi; at K = {top['harmonics']} the correlation is"
+                f" {top['ratio_to_two_over_pi']:.4f} x 2/pi.",
+            ],
             square=True,
         )
         plt = pyplot()
-        fig, ax = plt.subplots(figsize=(6, 4))
+        fig, ax = plt.subplots(figsize=(7.5, 4.8))
         ks = [r["harmonics"] for r in rows]
-        ax.plot(ks, [r["correlation"] for r in rows], "o-", label="optimum")
-        ax.axhline(TWO_OVER_PI, color="k", ls="--", label="2/pi")
-        ax.axhline(0.5, color="gray", ls=":", label="harmonic, 1/2")
+        ax.plot(ks, [r["correlation"] for r in rows], "o-", label="optimum at K")
+        ax.axhline(TWO_OVER_PI, color="k", ls="--", label="square loop, 2/pi")
+        ax.axhline(0.5, color="gray", ls=":", label="best harmonic, 1/2")
         ax.set_xlabel("harmonics K")
-        ax.set_ylabel(r"$\langle \tilde l_1\, d\tilde l_2/d\tau\rangle$")
-        ax.legend()
+        ax.set_ylabel(r"correlation $\langle \tilde l_1\, d\tilde l_2/d\tau\rangle = 18 v/7$")
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
+        caption_block(
+            fig,
+            [
+                swimmer_text(data["swimmer"]),
+                task,
+                "Value: the correlation of the optimum at each K (leading order, V0 = eps^2 delta v, v = 7/18 x"
+                " correlation).",
+            ],
+        )
         fig.savefig(stage / "convergence.png", dpi=120)
         plt.close(fig)
     return summary

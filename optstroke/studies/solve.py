@@ -17,8 +17,14 @@ from optstroke.optimise.convex import block_ascent, block_efficiency_ascent, blo
 from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.optimise.result import OptimisationResult
+from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
-from optstroke.physics.leading_order import efficiency_coefficient, power_coefficient, velocity_coefficient
+from optstroke.physics.leading_order import (
+    correlation_matrix,
+    efficiency_coefficient,
+    power_coefficient,
+    velocity_coefficient,
+)
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.swimmer import Swimmer
 from optstroke.studies.evaluation import evaluation_block
@@ -133,6 +139,9 @@ def solve_problem(
     if result.phase_differences is not None:
         data["phase_differences"] = result.phase_differences
     if stroke is not None:
+        square = square_loop_comparison(problem, settings, stroke)
+        if square is not None:
+            data["square_loop"] = square
         data.update(evaluation_block(problem.swimmer, stroke))
     data["swimmer"] = problem.swimmer.to_dict()
     if problem.normalisation is not None:
@@ -163,6 +172,35 @@ def solve_problem(
     return data, result
 
 
+def square_loop_comparison(
+    problem: Problem, settings: OptimiseSettings, stroke: FourierStroke
+) -> dict[str, float] | None:
+    """For N = 3 under amplitude A and rate 4A/pi: the correlation against the square loop's 2 A^2/pi.
+
+    The square loop run once at uniform speed is feasible under exactly these limits, and its
+    correlation ``<lt_1 d lt_2/d tau> = 2 A^2/pi`` is the limit of the optimum as K grows (physics
+    notes, "Pitfall: amplitude bounds alone"). None for any other problem.
+    """
+    amp, rate = settings.amplitude, settings.rate
+    if problem.swimmer.n_spheres != 3 or settings.objective != "velocity" or rate is None or settings.power is not None:
+        return None
+    a = float(amp[0])
+    if not (np.allclose(amp, a, rtol=1e-9) and np.allclose(rate, 4 * a / np.pi, rtol=1e-6)):
+        return None
+    corr = float(correlation_matrix(stroke)[0, 1])
+    square = 2 * a**2 / np.pi
+    return {"correlation": corr, "square_loop_correlation": square, "ratio": corr / square}
+
+
+def contact_is_active(result: OptimisationResult, points: int = 2400) -> bool:
+    """True when some arm comes within 1e-3 of its no-contact floor on ``points`` times."""
+    lowest = result.limits.lowest
+    if lowest is None:
+        return False
+    lt, _ = result.stroke.evaluate(sample_times(points))
+    return bool(np.min(lt - np.asarray(lowest)[:, None]) <= 1e-3)
+
+
 def stroke_csv(stroke: FourierStroke, points: int = 720) -> str:
     """CSV text: tau, lt_alpha, d lt_alpha/d tau on ``points`` times of one period."""
     tau = sample_times(points)
@@ -187,12 +225,14 @@ def write_solution(
             return
         write_text_atomic(stage / "stroke.csv", stroke_csv(result.stroke))
         if figures:
-            from optstroke.io.figures import arms_figure, design_figure, loop_figure, positions_figure
+            from optstroke.io.describe import solve_caption
+            from optstroke.io.figures import arms_figure, design_figure, display_model, loop_figure, positions_figure
 
-            title = f"{data['objective']} optimum, value {data['value']:.6g} ({data['status']})"
-            arms_figure(result.stroke, stage / "arms.png", title)
-            loop_figure([("optimum", result.stroke)], stage / "loop.png", "loop in shape space")
-            positions_figure(swimmer, result.stroke, stage / "positions.png")
+            caption = solve_caption(data, contact_is_active(result))
+            data["positions_model"] = display_model(data["model"], swimmer.has_scales)
+            arms_figure(result.stroke, stage / "arms.png", caption, result.limits.amplitude, result.limits.rate)
+            loop_figure([("optimum", result.stroke)], stage / "loop.png", caption)
+            positions_figure(swimmer, result.stroke, stage / "positions.png", model=data["model"], caption=caption)
         if figures and "design" in data:
             d = data["design"]
             homogeneous = Swimmer.equal(swimmer.n_spheres, swimmer.eps, swimmer.delta)
@@ -217,6 +257,29 @@ def design_title(data: dict[str, Any]) -> str:
         f"N = {n}, {data['model']} model, {data['objective']}, K = {settings['harmonics']}:"
         f" gain x{d['gain']:.3f} over the homogeneous swimmer (size: {d['size']})"
     )
+
+
+def collocation_lines(data: dict[str, Any]) -> list[str]:
+    """Words for the collocation value beside the reported (fine-grid) value."""
+    if "collocation_value" not in data:
+        return []
+    check = data["constraint_check"]
+    cv, value = float(data["collocation_value"]), float(data["value"])
+    k = data["settings"]["harmonics"]
+    where = f"at {check['collocation_points']} points only" if check.get("collocation_points") else "at its points only"
+    first = (
+        f"  collocation optimum {cv:.10g}: the optimum with the limits imposed {where}, an upper bound"
+        f" for K = {k} (if IPOPT found the global optimum)"
+    )
+    if abs(cv - value) <= 1e-12 * max(abs(cv), 1e-300):
+        return [first + f"; its stroke already holds every limit on the {check['points']}-point fine grid"]
+    change = 100 * (cv - value) / max(abs(cv), 1e-300)
+    return [
+        first + ";",
+        f"    between those points its stroke overshoots the limits, so the stroke reported is scaled down until they"
+        f" hold on the {check['points']}-point fine grid: {value:.10g} ({abs(change):.3g} % "
+        + ("less)" if change > 0 else "more)"),
+    ]
 
 
 def format_solution(data: dict[str, Any], out: Path) -> str:
@@ -262,6 +325,13 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
         )
     check = data["constraint_check"]
     lines.append(f"  fine-grid check on {check['points']} points: largest violation {check['largest_violation']:.3g}")
+    lines += collocation_lines(data)
+    if "square_loop" in data:
+        sq = data["square_loop"]
+        lines.append(
+            f"  correlation <lt_1 dlt_2/dtau> = {sq['correlation']:.6f} = {sq['ratio']:.4f} x 2 A^2/pi, the value"
+            " of the square loop run once at uniform speed (the 2/pi optimum, approached as K grows)"
+        )
     solver = data["solver"]
     lines.append(
         f"  solver {solver['seconds']:.3f} s, {solver['iterations']} iterations, {len(solver['starts'])} starts"
@@ -276,7 +346,12 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
     cc = data.get("cross_checks", {})
     if "block_ascent" in cc:
         b = cc["block_ascent"]
-        lines.append(f"  block ascent (cvxpy) {b['value']:.10g} from {b['start_value']:.10g}: agrees = {b['agrees']}")
+        verdict = "confirms it as a local optimum" if b["agrees"] else "finds more: the solver stopped short"
+        lines.append(
+            f"  block ascent (cvxpy) from the collocation optimum {b['start_value']:.10g} reaches {b['value']:.10g}"
+            f" (relative gain {b['relative_gain']:.1e}, at most 1e-6 allowed): it {verdict}; both are values of"
+            " the collocation problem, not of the fine-grid stroke"
+        )
     if "block_efficiency_ascent" in cc:
         b = cc["block_efficiency_ascent"]
         lines.append(

@@ -13,7 +13,15 @@ from typing import Any
 
 import numpy as np
 
-from optstroke.io.figures import pyplot
+from optstroke.io.describe import (
+    difference_label,
+    difference_name,
+    inline_html,
+    sweep_caption,
+    sweep_scales_text,
+    swimmer_text,
+)
+from optstroke.io.figures import caption_block, pyplot
 from optstroke.io.output import markdown_table, staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
 from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
@@ -84,12 +92,6 @@ def sweep_problem(
     return data, result
 
 
-def _png(fig: Any, path: Path) -> None:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    pyplot().close(fig)
-
-
 def _field(result: SweepResult, name: str, objective: str) -> np.ndarray:
     values = getattr(result, name)
     if result.ratios is not None:  # figures use the ratio of the maximum
@@ -98,74 +100,85 @@ def _field(result: SweepResult, name: str, objective: str) -> np.ndarray:
     return values
 
 
-def figures(result: SweepResult, folder: Path) -> list[str]:
-    """Write the figures for the sweep's dimension; returns the file names."""
+def _image(ax: Any, x: np.ndarray, y: np.ndarray, values: np.ndarray, objective: str) -> Any:
+    """A heat map of ``values[i, j]`` over the uniform axes ``x``, ``y``; velocity white at v = 0."""
+    dx = (x[-1] - x[0]) / max(x.size - 1, 1)
+    dy = (y[-1] - y[0]) / max(y.size - 1, 1)
+    extent = (x[0] - dx / 2, x[-1] + dx / 2, y[0] - dy / 2, y[-1] + dy / 2)
+    if objective == "velocity":
+        top = float(np.max(np.abs(values))) or 1.0
+        style: dict[str, Any] = {"cmap": "RdBu_r", "vmin": -top, "vmax": top}
+    else:
+        style = {"cmap": "viridis", "vmin": 0.0}
+    return ax.imshow(values.T, origin="lower", extent=extent, aspect="auto", interpolation="nearest", **style)
+
+
+def figures(result: SweepResult, folder: Path, data: dict[str, Any]) -> list[str]:
+    """Write the figures for the sweep's dimension; returns the file names.
+
+    Each names the swimmer, the strokes and the maximum (:func:`optstroke.io.describe.sweep_caption`);
+    the maximum is a red star, explained in the caption rather than in a legend over the data.
+    """
     plt = pyplot()
-    names = result.names
     dims = len(result.axes)
+    labels = [difference_label(j) for j in range(dims)]
+    names = [difference_name(j) for j in range(dims)]
     written = []
     for objective in ("velocity", "efficiency"):
         values = _field(result, objective, objective)
         best = result.maxima[objective]
+        caption = sweep_caption(data, objective)
         if dims == 1:
-            fig, ax = plt.subplots(figsize=(6, 4))
+            fig, ax = plt.subplots(figsize=(7, 4.6))
             ax.plot(result.axes[0], values)
-            ax.plot(best["phase_differences"][0], best["value"], "r*", ms=12, label="refined maximum")
+            ax.plot(best["phase_differences"][0], best["value"], "r*", ms=12)
             ax.axhline(0, color="k", lw=0.5)
-            ax.set_xlabel(names[0])
+            ax.set_xlabel(labels[0])
             ax.set_ylabel(LABELS[objective])
-            ax.legend()
             ax.grid(alpha=0.3)
         elif dims == 2:
-            fig, ax = plt.subplots(figsize=(6, 5))
-            mesh = ax.pcolormesh(
-                result.axes[0],
-                result.axes[1],
-                values.T,
-                shading="auto",
-                cmap="RdBu_r" if objective == "velocity" else "viridis",
-            )
+            fig, ax = plt.subplots(figsize=(7, 6.2))
+            mesh = _image(ax, result.axes[0], result.axes[1], values, objective)
             fig.colorbar(mesh, ax=ax, label=LABELS[objective])
             ax.contour(
                 result.axes[0], result.axes[1], _field(result, "velocity", objective).T, [0.0], colors="k", linewidths=1
             )
-            ax.plot(*best["phase_differences"], "r*", ms=14, label="maximum")
-            ax.set_xlabel(names[0])
-            ax.set_ylabel(names[1])
-            ax.set_title(f"{LABELS[objective]} (black: v = 0)")
-            ax.legend(loc="upper right")
+            ax.plot(*best["phase_differences"], "r*", ms=14)
+            ax.set_xlabel(labels[0])
+            ax.set_ylabel(labels[1])
+            ax.set_title(f"{LABELS[objective]}; black lines: v = 0", fontsize=9)
         else:
             pairs = list(itertools.combinations(range(dims), 2))
-            fig, axs = plt.subplots(2, len(pairs), figsize=(4.2 * len(pairs), 7.5), squeeze=False)
+            fig, axs = plt.subplots(2, len(pairs), figsize=(4.4 * len(pairs), 8.6), squeeze=False)
             idx_best = [
                 int(np.argmin(np.abs(ax - x))) for ax, x in zip(result.axes, best["phase_differences"], strict=True)
             ]
             for col, (i, j) in enumerate(pairs):
+                others = tuple(k for k in range(dims) if k not in (i, j))
                 sl = [idx_best[k] if k not in (i, j) else slice(None) for k in range(dims)]
                 slab = values[tuple(sl)]
                 if i > j:
                     slab = slab.T
-                others = tuple(k for k in range(dims) if k not in (i, j))
                 proj = values.max(axis=others)
-                for row, (img, what) in enumerate(
-                    ((slab, "slice through the maximum"), (proj, "maximum over the rest"))
-                ):
+                fixed = ", ".join(f"{names[k]} = {result.axes[k][idx_best[k]]:.2f}" for k in others)
+                rest = ", ".join(names[k] for k in others)
+                for row, (img, what) in enumerate(((slab, f"slice at {fixed}"), (proj, f"maximum over {rest}"))):
                     ax = axs[row, col]
-                    mesh = ax.pcolormesh(
-                        result.axes[i],
-                        result.axes[j],
-                        img.T,
-                        shading="auto",
-                        cmap="RdBu_r" if objective == "velocity" else "viridis",
-                    )
+                    mesh = _image(ax, result.axes[i], result.axes[j], img, objective)
                     fig.colorbar(mesh, ax=ax)
                     ax.plot(best["phase_differences"][i], best["phase_differences"][j], "r*", ms=12)
-                    ax.set_xlabel(names[i])
-                    ax.set_ylabel(names[j])
+                    ax.set_xlabel(labels[i], fontsize=8)
+                    ax.set_ylabel(labels[j], fontsize=8)
                     ax.set_title(what, fontsize=9)
-            fig.suptitle(LABELS[objective])
+            caption = [
+                *caption,
+                f"Colour: {LABELS[objective]}; top row: slices through the maximum's grid point,"
+                " bottom row: the largest value over the other phase differences.",
+            ]
+        caption_block(fig, caption)
         name = f"{objective}.png"
-        _png(fig, folder / name)
+        fig.savefig(folder / name, dpi=110)
+        plt.close(fig)
         written.append(name)
     return written
 
@@ -236,43 +249,138 @@ def write_sweep(problem: Problem, data: dict[str, Any], result: SweepResult, out
         )
         if len(result.axes) <= 2:
             write_text_atomic(stage / "sweep.csv", csv_text(result))
-        images = figures(result, stage)
-        header = ["objective", "refined maximum", "phase differences", "grid maximum"]
-        if "paper" in data:
-            header += ["paper", "paper phases", "comparison"]
-        rows = maxima_table(data)
+        images = figures(result, stage, data)
         title = problem.title or "phase sweep"
-        intro = (
-            f"Harmonic strokes, amplitudes {list(problem.require_sweep().amplitudes)}, over "
-            f"{data['grid_points']} grid points of ({', '.join(data['axes'])}); maxima refined by BFGS from the best"
-            " grid point. `v`: velocity coefficient (`V0 = eps^2 delta v`), `e`: efficiency coefficient"
-            " (`E = eps^2 delta^2 e`)."
-        )
-        timing = (
-            f"Grid evaluation {data['seconds']:.3f} s, refinement {data['refine_seconds']:.3f} s"
-            f" (optstroke {data['version']})."
-        )
-        md = [f"# {title}", "", intro, "", markdown_table(header, rows), "", timing, ""]
-        md += [f"![{img}]({img})\n" for img in images]
-        write_text_atomic(stage / "report.md", "\n".join(md) + "\n")
-        body = [
-            f"<h1>{html.escape(title)}</h1>",
-            f"<p>{html.escape(intro)}</p>",
-            "<table border='1' cellpadding='4'>",
-            "<tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in header) + "</tr>",
-        ]
-        body += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows]
-        body.append("</table>")
-        body.append(f"<p>{html.escape(timing)}</p>")
-        for img in images:
-            b64 = base64.b64encode((stage / img).read_bytes()).decode()
-            body.append(f"<h2>{html.escape(img[:-4])}</h2><img alt='{img}' src='data:image/png;base64,{b64}'>")
-        page = (
-            "<!DOCTYPE html><html><head><meta charset='utf-8'><title>"
-            + html.escape(title)
-            + "</title></head><body>"
-            + "\n".join(body)
-            + "</body></html>\n"
-        )
+        md, page = report_pages(title, data, images, {img: (stage / img).read_bytes() for img in images})
+        write_text_atomic(stage / "report.md", md)
         write_text_atomic(stage / "report.html", page)
         write_text_atomic(stage / "result.json", to_json(data))
+
+
+REPORT_CSS = """
+body { font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; max-width: 62em; margin: 2em auto;
+       padding: 0 1em; line-height: 1.5; color: #222; }
+h1 { font-size: 1.6em; margin-bottom: 0.2em; }
+h2 { font-size: 1.2em; margin-top: 1.6em; border-bottom: 1px solid #ccc; }
+.math { font-family: "DejaVu Serif", "Times New Roman", serif; white-space: nowrap; }
+table { border-collapse: collapse; margin: 1em 0; font-size: 0.95em; }
+th, td { border: 1px solid #bbb; padding: 0.35em 0.7em; text-align: left; vertical-align: top; }
+th { background: #f0f0f0; }
+td.num { text-align: right; font-variant-numeric: tabular-nums; }
+figure { margin: 1.5em 0; }
+figure img { max-width: 100%; border: 1px solid #ddd; }
+figcaption { font-size: 0.9em; color: #444; margin-top: 0.4em; }
+.meta { font-size: 0.85em; color: #666; }
+"""
+
+
+def report_sections(data: dict[str, Any]) -> list[tuple[str, str]]:
+    """``(heading, text)`` paragraphs of a sweep report; formulas between backticks."""
+    sweep = data["sweep"]
+    dims = len(data["maxima"]["velocity"]["phase_differences"])
+    differences = ", ".join(f"`{difference_name(j)} = phi_{j + 1} - phi_{j + 2}`" for j in range(dims))
+    resolution = " x ".join(str(n) for n in sweep["resolution"])
+    strokes = (
+        f"Harmonic strokes `lt_a = A_a cos(tau + phi_a)`, `tau = omega t`, with amplitudes"
+        f" {', '.join(f'{a:g}' for a in sweep['amplitudes'])} (units of `eps L`), over the phase"
+        f" differences {differences} (radians) on a {resolution} grid ({data['grid_points']} strokes)."
+    )
+    if sweep.get("ratios") is not None:
+        strokes += (
+            f" A further axis scales arm {sweep['ratio_arm']}'s amplitude by"
+            f" {', '.join(f'{r:g}' for r in sweep['ratios'])}; the figures show the maximum's ratio."
+        )
+    strokes += (
+        " The maxima found on the grid are refined by BFGS; the efficiency maximum is reported for its"
+        " forward-swimming twin (`v > 0`)."
+    )
+    values = (
+        "`v`: velocity coefficient, the leading-order velocity is `V0 = eps^2 delta v` (units of `omega L`)."
+        " `e`: efficiency coefficient (Lighthill), `E = eps^2 delta^2 e`. " + sweep_scales_text(data["swimmer"])
+    )
+    return [("Swimmer", swimmer_text(data["swimmer"]) + "."), ("Strokes", strokes), ("Values", values)]
+
+
+def report_table(data: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
+    """Header and rows of the maxima table, with physical values when eps and delta are given."""
+    dims = len(data["maxima"]["velocity"]["phase_differences"])
+    names = ", ".join(difference_name(j) for j in range(dims))
+    header = ["objective", "refined maximum", f"at ({names})", "grid maximum"]
+    rows = maxima_table(data)
+    sw = data["swimmer"]
+    if sw.get("eps") is not None and sw.get("delta") is not None:
+        eps, delta = float(sw["eps"]), float(sw["delta"])
+        header.insert(2, "physical value")
+        for row, objective in zip(rows, ("velocity", "efficiency"), strict=True):
+            value = data["maxima"][objective]["value"]
+            row.insert(
+                2,
+                f"`V0 = {eps**2 * delta * value:.4g} omega L`"
+                if objective == "velocity"
+                else f"`E = {eps**2 * delta**2 * value:.4g}`",
+            )
+    if "paper" in data:
+        header += ["paper", "paper phases", "comparison"]
+    return header, rows
+
+
+def figure_caption(data: dict[str, Any], objective: str, number: int) -> str:
+    """The caption of a sweep figure in a report (formulas between backticks)."""
+    best = data["maxima"][objective]
+    symbol = "v" if objective == "velocity" else "e"
+    dims = len(best["phase_differences"])
+    where = ", ".join(f"{difference_name(j)} = {x:.4f}" for j, x in enumerate(best["phase_differences"]))
+    kind = {1: "against phi", 2: "over (phi, psi)"}.get(dims, "in slices and maximum-projections")
+    text = (
+        f"Figure {number}. {LABELS[objective].capitalize().replace(f' {symbol}', '')} `{symbol}` {kind};"
+        f" red star: the refined maximum `{symbol} = {best['value']:.6g}` at `{where}`"
+    )
+    if dims == 2:
+        text += "; black lines: `v = 0`"
+    if data["sweep"].get("ratios") is not None:
+        text += f"; shown at the maximum's amplitude ratio {float(best['ratio']):g} of arm {data['sweep']['ratio_arm']}"
+    return text + "."
+
+
+def report_pages(title: str, data: dict[str, Any], images: list[str], pngs: dict[str, bytes]) -> tuple[str, str]:
+    """report.md and a self-contained report.html (inline CSS, formulas, table, figures with captions)."""
+    sections = report_sections(data)
+    header, rows = report_table(data)
+    workers = data.get("workers_note", "")
+    timing = (
+        f"Grid evaluation {data['seconds']:.3f} s ({workers}), refinement {data['refine_seconds']:.3f} s;"
+        f" optstroke {data['version']}."
+    )
+    captions = {f"{objective}.png": figure_caption(data, objective, k + 1) for k, objective in enumerate(LABELS)}
+    md = [f"# {title}", ""]
+    for heading, text in sections:
+        md += [f"**{heading}.** {text}", ""]
+    md += [markdown_table(header, rows), "", timing, ""]
+    for img in images:
+        md += [f"![{img}]({img})", "", f"*{captions.get(img, img)}*", ""]
+    body = [f"<h1>{html.escape(title)}</h1>"]
+    body += [f"<p><b>{html.escape(h)}.</b> {inline_html(t)}</p>" for h, t in sections]
+    body.append("<h2>Maxima</h2>")
+    body.append("<table>")
+    body.append("<tr>" + "".join(f"<th>{inline_html(h)}</th>" for h in header) + "</tr>")
+    for r in rows:
+        cells = "".join(
+            f"<td class='{'num' if c[:1].isdigit() or c[:1] == '-' else 'text'}'>{inline_html(c)}</td>" for c in r
+        )
+        body.append(f"<tr>{cells}</tr>")
+    body.append("</table>")
+    body.append(f"<p class='meta'>{inline_html(timing)}</p>")
+    body.append("<h2>Figures</h2>")
+    for img in images:
+        b64 = base64.b64encode(pngs[img]).decode()
+        body.append(
+            f"<figure><img alt='{html.escape(img)}' src='data:image/png;base64,{b64}'>"
+            f"<figcaption>{inline_html(captions.get(img, img))}</figcaption></figure>"
+        )
+    page = (
+        "<!DOCTYPE html>\n<html lang='en'><head><meta charset='utf-8'>"
+        f"<title>{html.escape(title)}</title><style>{REPORT_CSS}</style></head>\n<body>\n"
+        + "\n".join(body)
+        + "\n</body></html>\n"
+    )
+    return "\n".join(md) + "\n", page
