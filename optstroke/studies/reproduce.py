@@ -206,7 +206,7 @@ def paper_examples(problems: Path, out: Path, force: bool) -> dict[str, Any]:
 
 def nonharmonic_efficiency(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     """Efficiency of the best K-harmonic stroke under ``|lt| <= 1`` against the best harmonic stroke."""
-    from optstroke.io.figures import pyplot
+    from optstroke.io.figures import caption_block, pyplot
 
     rows, runs, curves = [], [], {}
     for n in (3, 4, 5):
@@ -266,14 +266,24 @@ def nonharmonic_efficiency(problems: Path, out: Path, force: bool) -> dict[str, 
     with staged_output_dir(out, force) as stage:
         write_summary(stage, summary, md)
         plt = pyplot()
-        fig, ax = plt.subplots(figsize=(6, 4))
+        fig, ax = plt.subplots(figsize=(7.5, 5))
         for n, pts in curves.items():
             ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=f"N = {n}")
         ax.set_xlabel("harmonics K")
-        ax.set_ylabel("efficiency / best harmonic efficiency")
+        ax.set_ylabel("e at K / e of the best harmonic stroke")
         ax.grid(alpha=0.3)
-        ax.legend()
-        fig.tight_layout()
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+        best = {n: pts[-1][1] for n, pts in curves.items()}
+        caption_block(
+            fig,
+            [
+                "N = 3, 4, 5 equal spheres, equal arms",
+                "leading order: maximise efficiency over strokes of K harmonics (continuation K = 1, 2, ...);"
+                " limits |lt| <= 1 (active)",
+                "Value: the efficiency coefficient e (E = eps^2 delta^2 e) of the optimum at K over that of the"
+                " best harmonic stroke; at the largest K: " + ", ".join(f"N = {n}: {g:.3f}" for n, g in best.items()),
+            ],
+        )
         fig.savefig(stage / "gain.png", dpi=120)
         plt.close(fig)
     return summary

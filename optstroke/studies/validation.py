@@ -12,7 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from optstroke.io.figures import pyplot
+from optstroke.io.describe import MODEL_NAMES
+from optstroke.io.figures import caption_block, pyplot
 from optstroke.io.output import markdown_table, staged_output_dir, write_summary
 from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.settings import OptimiseSettings
@@ -153,11 +154,21 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
             for name, _, _ in strokes:
                 ax.loglog(GRID, np.abs(np.diag(grids[(name, model)]["velocity"]) - 1), "o-", ms=3, label=name)
             ax.loglog(GRID, GRID, "k--", lw=0.8, label="slope 1")
-            ax.set_title(f"{model}: |V/V0 - 1| on eps = delta = h")
-            ax.set_xlabel("h")
+            ax.set_title(f"{MODEL_NAMES[model]}: |V/V0 - 1| on eps = delta = h", fontsize=10)
+            ax.set_xlabel("h = eps = delta")
             ax.grid(alpha=0.3, which="both")
-        axs[0].legend(fontsize=7)
-        fig.tight_layout()
+        axs[0].set_ylabel("|V / V0 - 1| (relative error of the leading order)")
+        axs[-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+        caption_block(
+            fig,
+            [
+                "Equal spheres and arms: the paper's phase-only optima (N = 3, 4, 5, velocity and efficiency,"
+                " |lt| <= 1) and the 2/pi stroke (N = 3, K = 15, |lt| <= 1, |dlt/dtau| <= 4/pi), found at leading"
+                " order and evaluated on each finite-amplitude model.",
+                "Value: the mean velocity V of the model against the leading order V0 = eps^2 delta v; slope 1"
+                " means an O(eps) + O(delta) error.",
+            ],
+        )
         fig.savefig(stage / "orders.png", dpi=110)
         plt.close(fig)
         fig, axs = plt.subplots(1, 3, figsize=(14, 4.2))
@@ -170,9 +181,17 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
             ax.set_yscale("log")
             ax.set_xlabel("eps")
             ax.set_ylabel("delta")
-            ax.set_title(f"{model}: V/V0, N = 4 velocity optimum", fontsize=9)
-            fig.colorbar(mesh, ax=ax)
-        fig.tight_layout()
+            ax.set_title(f"{MODEL_NAMES[model]}: V / V0", fontsize=10)
+            fig.colorbar(mesh, ax=ax, label="V / V0")
+        caption_block(
+            fig,
+            [
+                "N = 4 equal spheres, equal arms; the leading-order velocity optimum over harmonic strokes of unit"
+                " amplitude (phases free), evaluated on each finite-amplitude model at eps, delta in [1e-3, 0.3].",
+                "Value: the model's mean velocity V over the leading order V0 = eps^2 delta v (1 = agreement);"
+                " black lines: contours of V / V0.",
+            ],
+        )
         fig.savefig(stage / "ratio-maps.png", dpi=110)
         plt.close(fig)
     return summary
