@@ -80,7 +80,7 @@ def test_solve_caption_names_everything(two_over_pi_k3):
 
 
 def test_square_loop_ratio_and_console_words(two_over_pi_k3, tmp_path):
-    problem, data, _ = two_over_pi_k3
+    _, data, _ = two_over_pi_k3
     # for three equal spheres with unit arms v = (7/18) <lt_1 dlt_2/dtau> (paper, eq. 3-vel)
     v = data["asymptotic"]["velocity_coefficient"]
     sq = data["square_loop"]
