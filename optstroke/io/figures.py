@@ -72,8 +72,12 @@ def arms_figure(
     ax2.set_ylabel(r"$d\tilde l_\alpha/d\tau$")
     ax2.set_xlabel(TAU_LABEL)
     ax2.set_xlim(0, 2 * np.pi)
-    ax1.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
-    ax1.set_title(r"arm oscillations $l_\alpha = L_\alpha + \varepsilon\,\tilde l_\alpha(\tau)$", fontsize=9)
+    title = r"arm oscillations $l_\alpha = L_\alpha + \varepsilon\,\tilde l_\alpha(\tau)$"
+    if stroke.n_arms <= 12:
+        ax1.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+    else:  # a legend of dozens of arms would not fit beside the plot
+        title += f" ({stroke.n_arms} arms, colours in arm order; limits dashed)"
+    ax1.set_title(title, fontsize=9)
     ax1.grid(alpha=0.3)
     ax2.grid(alpha=0.3)
     caption_block(fig, caption or ["arm oscillations over one period"])
@@ -208,13 +212,14 @@ def positions_figure(
     shown = display_model(model, swimmer.has_scales)
     tau, x, note = trajectory(swimmer, stroke, shown, periods, 400)
     fig, ax = plt.subplots(figsize=(8.4, 5.2))
+    many = swimmer.n_spheres > 12  # a legend of dozens of spheres would not fit beside the plot
     for i in range(swimmer.n_spheres):
-        ax.plot(tau / (2 * np.pi), x[i] - x[i, 0], label=f"sphere {i + 1}")
+        ax.plot(tau / (2 * np.pi), x[i] - x[i, 0], label=None if many else f"sphere {i + 1}")
     centroid = (swimmer.radius_array @ x) / swimmer.rho
     ax.plot(tau / (2 * np.pi), centroid - centroid[0], "k", lw=2, label="drag-weighted\ncentre")
     ax.set_xlabel(r"$t/T = \tau / 2\pi$ (periods)")
     ax.set_ylabel(r"$x_i(t) - x_i(0)$ (units of the mean arm $L$)")
-    ax.set_title(f"sphere positions on the {note}", fontsize=9)
+    ax.set_title(f"sphere positions on the {note}" + (", colours in sphere order" if many else ""), fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     caption_block(fig, list(caption or []))
