@@ -269,7 +269,7 @@ def collocation_lines(data: dict[str, Any]) -> list[str]:
     where = f"at {check['collocation_points']} points only" if check.get("collocation_points") else "at its points only"
     first = (
         f"  collocation optimum {cv:.10g}: the optimum with the limits imposed {where}, an upper bound"
-        f" for K = {k} (if IPOPT found the global optimum)"
+        f" for K = {k} (if the solver found the global optimum)"
     )
     if abs(cv - value) <= 1e-12 * max(abs(cv), 1e-300):
         return [first + f"; its stroke already holds every limit on the {check['points']}-point fine grid"]
