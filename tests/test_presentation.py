@@ -91,7 +91,7 @@ def test_square_loop_ratio_and_console_words(two_over_pi_k3, tmp_path):
     assert "x 2 A^2/pi" in text and "square loop" in text
     assert "collocation optimum" in text and "upper bound" in text
     if data["collocation_value"] != data["value"]:
-        assert "scaled down until they hold on the" in text
+        assert "until they hold on the" in text and "scaled" in text
     assert "both are values of the collocation problem" in text
 
 

@@ -274,9 +274,11 @@ def collocation_lines(data: dict[str, Any]) -> list[str]:
     if abs(cv - value) <= 1e-12 * max(abs(cv), 1e-300):
         return [first + f"; its stroke already holds every limit on the {check['points']}-point fine grid"]
     change = 100 * (cv - value) / max(abs(cv), 1e-300)
+    slp = str(data.get("solver", {}).get("method", "")).startswith("slp")
+    how = "refined (fine-grid rows added to the LP) and scaled" if slp else "scaled down"
     return [
         first + ";",
-        f"    between those points its stroke overshoots the limits, so the stroke reported is scaled down until they"
+        f"    between those points its stroke overshoots the limits, so the stroke reported is {how} until they"
         f" hold on the {check['points']}-point fine grid: {value:.10g} ({abs(change):.3g} % "
         + ("less)" if change > 0 else "more)"),
     ]
