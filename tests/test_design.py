@@ -168,7 +168,8 @@ def test_n3_efficiency_against_grid() -> None:
     z0 = np.array([r1[i], r2[i], l1[i]])
     fine = minimize(neg, z0, method="L-BFGS-B", bounds=[(0.5, 2.0), (0.5, 2.0), (0.5, 1.5)])
     assert result.result.value == pytest.approx(-fine.fun, rel=2e-5)
-    assert result.result.value <= -fine.fun * (1 + 1e-9)  # feasible strokes never beat the exact optimum
+    # strokes feasible on the check grid never beat the exact optimum by more than their overshoot between points
+    assert result.result.value <= -fine.fun * (1 + 1e-6)
     assert sorted(result.swimmer.arms) == pytest.approx([0.5, 1.5], abs=1e-6)
 
 

@@ -20,7 +20,14 @@ import numpy as np
 
 from optstroke import interrupt
 from optstroke.errors import ProblemError
-from optstroke.optimise.fourier import POLISH_GAIN, WARM_OPTIONS, optimise_fourier, random_start, scale_into
+from optstroke.optimise.fourier import (
+    POLISH_GAIN,
+    REFINE_GUARD,
+    WARM_OPTIONS,
+    optimise_fourier,
+    random_start,
+    scale_into,
+)
 from optstroke.optimise.limits import Limits, check_limits, linear_constraints, time_matrices
 from optstroke.optimise.multistart import (
     StartsOutcome,
@@ -290,9 +297,27 @@ def optimise_exact(
                 status = ip_status  # IPOPT finished an ascent that stopped on a face
             if method_check["improves"]:
                 best_x, best_value, method = x_ip, ip_value, "slp+ipopt"
+            start = x_raw if method == "slp+ipopt" else confirm.x
             if not interrupt.requested():
-                start = x_raw if method == "slp+ipopt" else confirm.x
-                refined = slp.refine(start, FINE_FACTOR * nlp.points, scale_into(swimmer, limits, nlp.points))
+                # IPOPT from the leading-order optimum, as before the sequential LP: its interior path can
+                # reach a better optimum on a strongly nonlinear model (friction at eps = delta >= 0.2)
+                x0 = to_vector(leading.stroke)
+                ref_raw, ref_status, ref_ret, ref_iters, ref_secs = nlp.solve(x0)
+                x_ref, ref_value, _, _ = assess("leading-order optimum", x0, ref_raw)
+                seconds += ref_secs
+                iterations += ref_iters
+                method_check["ipopt_from_leading_order"] = {
+                    "value": ref_value,
+                    "status": str(ref_status),
+                    "return_status": ref_ret,
+                    "iterations": ref_iters,
+                    "seconds": ref_secs,
+                }
+                if ref_status.success and ref_value > best_value:
+                    best_x, best_value, method, start = x_ref, ref_value, "ipopt", ref_raw
+            if not interrupt.requested():
+                dense = REFINE_GUARD * FINE_FACTOR * nlp.points
+                refined = slp.refine(start, dense, scale_into(swimmer, limits, nlp.points))
                 seconds += refined.seconds
                 iterations += refined.lps
                 refined_x = refined.x * valid_scale(swimmer, from_vector(refined.x, swimmer.n_arms), settings.model)

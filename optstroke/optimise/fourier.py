@@ -145,9 +145,9 @@ class LazyNLP:
         return x, status, ret, iters, time.perf_counter() - t0
 
 
-#: LPs per ascent before IPOPT takes over: velocity optima are vertices (a few LPs); efficiency
-#: optima lie on faces, where the ascent zigzags, so IPOPT finishes every efficiency ascent early.
-MAX_LPS = {"velocity": 60, "efficiency": 20}
+#: LPs per ascent: velocity optima are vertices (a few LPs); efficiency optima lie on faces, where
+#: the ascent zigzags and IPOPT finishes it (20 LPs were cheaper, but reached lower optima: N = 3, K = 5).
+MAX_LPS = {"velocity": 60, "efficiency": 60}
 
 
 def uses_slp(settings: OptimiseSettings) -> bool:
@@ -263,7 +263,8 @@ def optimise_fourier(
                         run.best_x, run.best_value, run.best_raw = x_polished, method_check["value"], raw_polished
                 refined = None
                 if not interrupt.requested():
-                    refined = solver.refine(run.best_raw, FINE_FACTOR * points, scale_into(swimmer, limits, points))
+                    dense = REFINE_GUARD * FINE_FACTOR * points  # rows where the guard grid is violated
+                    refined = solver.refine(run.best_raw, dense, scale_into(swimmer, limits, points))
                     solve_seconds += refined.seconds
                     iterations += refined.lps
                 rung["fine_grid_rows_added"] = solver.added_rows
@@ -334,9 +335,11 @@ def objective_function(swimmer: Swimmer, objective: str) -> Any:
     return value
 
 
-#: The fine-grid refinement scales its strokes into the limits on a grid this many times denser than the
-#: check grid: a stroke at its limits on every check point overshoots between them by up to about 1e-6.
-REFINE_GUARD = 8
+#: The fine-grid refinement generates rows on, and scales into, a grid this many times denser than the
+#: check grid. 1: the check grid itself, the engine's promise. A stroke at its limits on many check points
+#: overshoots between them (by about 1e-6 at K = 8); 8 removes most of that, but costs up to 2e-5 of the
+#: objective, below some earlier optima that held on the check grid only.
+REFINE_GUARD = 1
 
 
 def scale_into(swimmer: Swimmer, limits: Limits, points: int) -> Any:

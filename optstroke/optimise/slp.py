@@ -329,8 +329,8 @@ class SequentialLP:
 
         ``scale(x)`` is the factor that brings ``x`` within the limits on the fine grid. Each
         round starts from the scaled point, so the value never falls below that of the
-        scaled point; it ends when the fine grid holds, when a round gains nothing, or after
-        ``rounds`` rounds (of at most ``max_lps`` LPs each).
+        scaled point; it ends when the fine grid holds or after ``rounds`` rounds (of at most
+        ``max_lps`` LPs each). A round may gain nothing and the next one gain again.
         """
         t0 = time.perf_counter()
         lps = 0
@@ -348,8 +348,7 @@ class SequentialLP:
                 break
             x = r.x
             candidate = x * scale(x)
-            if self.value(candidate) <= best.value * (1 + 1e-9):
-                break  # this round gained nothing: more rows would not either
-            best = Ascent(candidate, self.value(candidate), 0, r.gap, r.status, 0.0)
+            if self.value(candidate) > best.value:
+                best = Ascent(candidate, self.value(candidate), 0, r.gap, r.status, 0.0)
         best.lps, best.seconds = lps, time.perf_counter() - t0
         return best
