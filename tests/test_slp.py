@@ -13,12 +13,13 @@ from optstroke.errors import ProblemError
 from optstroke.io.problem import problem_from_dict
 from optstroke.optimise import optimise
 from optstroke.optimise.fourier import random_start
-from optstroke.optimise.limits import Limits, check_limits, feasible_scale
+from optstroke.optimise.limits import Limits, check_limits, feasible_scale, peak_values
 from optstroke.optimise.multistart import StartsOutcome
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.slp import SequentialLP
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import from_vector, velocity_coefficient
+from optstroke.physics.stroke import FourierStroke
 
 RATE = 4 / math.pi
 
@@ -137,3 +138,13 @@ def test_method_and_agree_keys_are_validated():
         problem_from_dict({**base, "optimise": {"objective": "efficiency", "power": 1.0, "method": "slp"}})
     with pytest.raises(ProblemError, match=r"optimise\.agree"):
         problem_from_dict({**base, "optimise": {"agree": -1}})
+
+
+def test_peak_values_find_the_maxima_between_grid_points():
+    rng = np.random.default_rng(3)
+    stroke = FourierStroke(rng.normal(size=(2, 6)), rng.normal(size=(2, 6)))
+    lt_peak, dlt_peak = peak_values(stroke, points=64)  # a coarse grid: the Newton steps find the peaks
+    lt, dlt = stroke.evaluate(np.linspace(0, 2 * np.pi, 400_000, endpoint=False))  # brute force
+    assert lt_peak == pytest.approx(np.abs(lt).max(axis=1), rel=1e-9)
+    assert dlt_peak == pytest.approx(np.abs(dlt).max(axis=1), rel=1e-9)
+    assert np.all(lt_peak >= np.abs(lt).max(axis=1)) and np.all(dlt_peak >= np.abs(dlt).max(axis=1))

@@ -28,7 +28,7 @@ from optstroke.optimise.fourier import (
     random_start,
     scale_into,
 )
-from optstroke.optimise.limits import Limits, check_limits, linear_constraints, time_matrices
+from optstroke.optimise.limits import Limits, check_limits, continuous_scale, linear_constraints, time_matrices
 from optstroke.optimise.multistart import (
     StartsOutcome,
     announce_best,
@@ -338,6 +338,10 @@ def optimise_exact(
     stroke = orient_forward(from_vector(best_x, swimmer.n_arms), swimmer)
     if settings.objective == "velocity" and model_coefficient(swimmer, stroke, settings.model, "velocity") < 0:
         stroke = FourierStroke(stroke.cos, -stroke.sin)
+    scale = continuous_scale(stroke, limits)  # the limits hold at every time, not only on the check grid
+    if scale < 1.0:
+        stroke = stroke.scaled(scale)
+        best_value = nlp.value(to_vector(stroke))
     check = check_limits(swimmer, stroke, limits, FINE_FACTOR * nlp.points).to_dict()
     check["collocation_points"] = nlp.points
     result = OptimisationResult(

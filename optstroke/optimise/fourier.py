@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from optstroke import interrupt
-from optstroke.optimise.limits import Limits, check_limits, feasible_scale, linear_constraints
+from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
 from optstroke.optimise.multistart import (
     announce_best,
     available_cores,
@@ -298,6 +298,12 @@ def optimise_fourier(
         final_value = 0.0
     else:
         stroke = orient_forward(from_vector(final_x, swimmer.n_arms), swimmer).with_harmonics(k_final)
+        scale = continuous_scale(stroke, limits)  # the limits hold at every time, not only on the check grid
+        if scale < 1.0:
+            stroke = stroke.scaled(scale)
+            final_value = objective_function(swimmer, settings.objective)(to_vector(stroke))
+            if rungs and rungs[-1]["harmonics"] == k_final and rungs[-1]["value"] is not None:
+                rungs[-1]["value"] = final_value
     points = settings.collocation_points_for(k_final)
     check = check_limits(swimmer, stroke, limits, FINE_FACTOR * points).to_dict()
     check["collocation_points"] = points

@@ -189,3 +189,46 @@ def feasible_scale(swimmer: Swimmer, stroke: FourierStroke, limits: Limits, poin
             ratio = np.where(neg, (limits.lowest[:, None]) / np.where(neg, lt, -1.0), np.inf)
             scale = min(scale, float(np.min(ratio)))
     return max(0.0, scale)
+
+
+def peak_values(stroke: FourierStroke, points: int = 4096) -> tuple[np.ndarray, np.ndarray]:
+    """Largest ``|lt_alpha|`` and ``|d lt_alpha/d tau|`` over all times, per arm (N-1,), to rounding.
+
+    The grid maxima on ``points`` times are refined by Newton steps on the derivative, from every
+    grid point within 1e-3 of its arm's grid maximum, so the peaks between grid points count too.
+    """
+    k = np.arange(1, stroke.harmonics + 1, dtype=float)
+    tau = sample_times(points)
+    out = []
+    for order in (0, 1):  # lt, then dlt: the coefficients of the derivative are (k b, -k a)
+        a, b = (stroke.cos, stroke.sin) if order == 0 else (stroke.sin * k, -stroke.cos * k)
+        phase = np.outer(tau, k)
+        values = np.cos(phase) @ a.T + np.sin(phase) @ b.T  # (points, N-1)
+        peaks = np.max(np.abs(values), axis=0)
+        for alpha in range(a.shape[0]):
+            near = np.flatnonzero(np.abs(values[:, alpha]) >= peaks[alpha] * (1 - 1e-3))[:256]
+            t = tau[near].copy()
+            for _ in range(8):  # Newton on f'(t) = 0
+                ph = np.outer(t, k)
+                c, s = np.cos(ph), np.sin(ph)
+                d1 = (-s * k) @ a[alpha] + (c * k) @ b[alpha]
+                d2 = (-c * k**2) @ a[alpha] + (-s * k**2) @ b[alpha]
+                step = np.where(np.abs(d2) > 1e-300, d1 / np.where(np.abs(d2) > 1e-300, d2, 1.0), 0.0)
+                t = t - np.clip(step, -np.pi / points, np.pi / points)
+            ph = np.outer(t, k)
+            refined = np.abs(np.cos(ph) @ a[alpha] + np.sin(ph) @ b[alpha])
+            peaks[alpha] = max(peaks[alpha], float(np.max(refined)) if refined.size else 0.0)
+        out.append(peaks)
+    return out[0], out[1]
+
+
+def continuous_scale(stroke: FourierStroke, limits: Limits) -> float:
+    """Largest ``s <= 1`` with ``|s lt| <= amplitude`` and ``|s dlt| <= rate`` at every time, not only on a grid.
+
+    The no-contact and power limits are handled by :func:`feasible_scale` (any smaller multiple keeps them).
+    """
+    lt_peak, dlt_peak = peak_values(stroke)
+    scale = float(np.min(limits.amplitude / np.maximum(lt_peak, 1e-300)))
+    if limits.rate is not None:
+        scale = min(scale, float(np.min(limits.rate / np.maximum(dlt_peak, 1e-300))))
+    return min(1.0, scale)
