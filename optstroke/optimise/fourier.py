@@ -304,6 +304,7 @@ def optimise_fourier(
             final_value = objective_function(swimmer, settings.objective)(to_vector(stroke))
             if rungs and rungs[-1]["harmonics"] == k_final and rungs[-1]["value"] is not None:
                 rungs[-1]["value"] = final_value
+                announce_best(k_final, rungs[-1]["starts"], final_value)
     points = settings.collocation_points_for(k_final)
     check = check_limits(swimmer, stroke, limits, FINE_FACTOR * points).to_dict()
     check["collocation_points"] = points
