@@ -91,3 +91,21 @@ def test_helpers_start_only_when_they_pay():
     assert plan_helpers(4, long, 8.0, 100).helpers == 3  # at most workers - 1
     assert plan_helpers(4, long, 8.0, 2).helpers == 1  # at most chunks - 1
     assert plan_helpers(2, long, 1.0, 1).helpers == 0
+
+
+def test_starts_do_not_fork_from_a_multithreaded_process():
+    """A fork while another thread holds a lock can hang the child: the multistart then runs in-process."""
+    import threading
+
+    from optstroke.optimise.multistart import fork_is_safe, start_pool
+
+    stop = threading.Event()
+    helper = threading.Thread(target=stop.wait)
+    helper.start()
+    try:
+        assert not fork_is_safe()
+        with start_pool(lambda x0: (x0, None, "", 0, 0.0), workers=2, n_starts=4) as pool:  # type: ignore[arg-type]
+            assert pool is None
+    finally:
+        stop.set()
+        helper.join()

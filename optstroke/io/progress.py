@@ -35,6 +35,7 @@ class SolveProgress:
     def __init__(self, stream: TextIO, names: list[str]) -> None:
         from tqdm import tqdm
 
+        tqdm.monitor_interval = 0  # no monitor thread: the multistart forks workers only from a single thread
         self.names = names
         size = shutil.get_terminal_size((100, 24))
         self.run = 0

@@ -10,6 +10,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -120,6 +121,21 @@ def _worker_solve(x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
     return _POOL_SOLVE[0](x0)
 
 
+def fork_is_safe() -> bool:
+    """Whether this process may fork workers: fork exists and the process runs a single thread.
+
+    A fork taken while another thread (a progress monitor, a solver's pool, a test runner's
+    helper) holds a lock can leave the child waiting for that lock forever; with more than one
+    thread the starts run in this process instead, which gives the same result.
+    """
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return False
+    try:
+        return len(os.listdir("/proc/self/task")) == 1
+    except OSError:  # no procfs: count the Python threads only
+        return threading.active_count() == 1
+
+
 @contextmanager
 def start_pool(solve: Solve, workers: int, n_starts: int) -> Iterator[Any]:
     """Worker processes forked after the solver was built (None for one worker or one start).
@@ -127,7 +143,7 @@ def start_pool(solve: Solve, workers: int, n_starts: int) -> Iterator[Any]:
     Each worker has one BLAS thread (:mod:`optstroke.blas_threads`); every solve is a pure
     function of its start, so the results do not depend on the number of workers.
     """
-    if workers <= 1 or n_starts <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+    if workers <= 1 or n_starts <= 1 or not fork_is_safe():
         yield None
         return
     _POOL_SOLVE[:] = [solve]
