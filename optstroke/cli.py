@@ -83,19 +83,27 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
 
     from optstroke.io.progress import solve_progress
-    from optstroke.optimise.settings import check_well_posed
+    from optstroke.optimise.settings import check_certifiable, check_well_posed
     from optstroke.studies.solve import format_solution, solve_problem, write_solution
 
     if args.model is not None:
         settings = replace(settings, model=args.model)
+    if args.certify:
+        settings = replace(settings, certify=True)
     check_well_posed(settings)
+    if settings.certify:
+        check_certifiable(settings)
     if settings.model != "leading" and not problem.swimmer.has_scales:
         raise ProblemError(
             "swimmer.eps", f"--model {settings.model} needs swimmer.eps and swimmer.delta in the problem"
         )
     with solve_progress(settings, sys.stderr, enabled=sys.stderr.isatty() and not args.json):
         data, result = solve_problem(
-            problem, cross_check=not args.no_cross_check, model=args.model, workers=args.workers
+            problem,
+            cross_check=not args.no_cross_check,
+            model=args.model,
+            workers=args.workers,
+            certify=True if args.certify else None,
         )
     _note_units(problem)
     if str(result.status) == "interrupted":
@@ -276,6 +284,11 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive_int,
         default=None,
         help="processes for the starts (default: the available cores); the result does not depend on it",
+    )
+    so.add_argument(
+        "--certify",
+        action="store_true",
+        help="also compute a certified global upper bound and the gap (branch-and-bound; optimise.certify_*)",
     )
     so.add_argument(
         "--model",

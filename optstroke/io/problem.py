@@ -18,7 +18,7 @@ import numpy as np
 from optstroke.errors import ProblemError
 from optstroke.io.results import read_result
 from optstroke.optimise.design_settings import SIZES, TOTAL_LENGTHS, DesignSettings, check_design
-from optstroke.optimise.settings import METHODS, MODELS, OBJECTIVES, OptimiseSettings
+from optstroke.optimise.settings import METHODS, MODELS, OBJECTIVES, OptimiseSettings, check_certifiable
 from optstroke.physics.stroke import MAX_HARMONICS, FourierStroke, harmonic_stroke
 from optstroke.physics.swimmer import Swimmer
 
@@ -49,6 +49,10 @@ OPTIMISE_KEYS = (
     "target_velocity",
     "method",
     "agree",
+    "certify",
+    "certify_gap",
+    "certify_seconds",
+    "certify_nodes",
 )
 SWEEP_KEYS = ("resolution", "ranges", "amplitudes", "ratio_arm", "ratios", "chunk")
 DESIGN_KEYS = ("radii", "arms", "total_length", "size", "starts")
@@ -338,7 +342,7 @@ def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
             "'slp' solves the leading-order velocity or efficiency under amplitude and rate limits only (no"
             " power budget, not phase_only); use 'auto' or 'ipopt'",
         )
-    return OptimiseSettings(
+    settings = OptimiseSettings(
         objective=objective,
         harmonics=harmonics,
         amplitude=amplitude,
@@ -357,7 +361,14 @@ def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
         target_velocity=target,
         method=method,
         agree=_integer("optimise.agree", table.get("agree", 3), 0, MAX_STARTS),
+        certify=_boolean("optimise.certify", table.get("certify", False)),
+        certify_gap=_number("optimise.certify_gap", table.get("certify_gap", 0.01), positive=True),
+        certify_seconds=_number("optimise.certify_seconds", table.get("certify_seconds", 60.0), positive=True),
+        certify_nodes=_integer("optimise.certify_nodes", table.get("certify_nodes", 200_000), 1, 10_000_000),
     )
+    if settings.certify:
+        check_certifiable(settings)
+    return settings
 
 
 @dataclass(frozen=True)

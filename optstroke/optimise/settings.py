@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from optstroke.errors import IllPosedError
+from optstroke.errors import IllPosedError, ProblemError
 
 OBJECTIVES = ("velocity", "efficiency", "power")
 MODELS = ("leading", "friction", "oseen", "rpy")
@@ -61,6 +61,11 @@ class OptimiseSettings:
     agree
         A rung of the ladder stops early once this many starts agree with its best value
         (relative difference below :data:`AGREE_TOLERANCE`); 0 runs every start.
+    certify
+        Also compute a certified global upper bound on the optimum (:mod:`optstroke.optimise.certify`).
+    certify_gap, certify_seconds, certify_nodes
+        Stop the certificate's branch-and-bound at this relative gap, after this many seconds, or
+        after this many node LPs, whichever comes first.
     """
 
     objective: str = "velocity"
@@ -81,6 +86,10 @@ class OptimiseSettings:
     target_velocity: float | None = None
     method: str = "auto"
     agree: int = 3
+    certify: bool = False
+    certify_gap: float = 0.01
+    certify_seconds: float = 60.0
+    certify_nodes: int = 200_000
 
     def collocation_points_for(self, harmonics: int) -> int:
         """Collocation points used at ``harmonics`` harmonics (default ``max(16 K, 128)``)."""
@@ -116,3 +125,21 @@ def check_well_posed(settings: OptimiseSettings) -> None:
             " its loop K times per period); add optimise.rate (an actuator speed limit, e.g. 4*amplitude/pi)"
             " or optimise.power (a power budget), or set harmonics = 1",
         )
+
+
+def check_certifiable(settings: OptimiseSettings) -> None:
+    """Refuse problems that the certificate (:mod:`optstroke.optimise.certify`) does not cover.
+
+    Raises
+    ------
+    ProblemError
+        For finite-amplitude models, phase-only strokes and the least-power objective.
+    """
+    if settings.model != "leading":
+        raise ProblemError(
+            "optimise.certify", "covers the leading-order model only; set model = 'leading' or drop certify"
+        )
+    if settings.objective not in ("velocity", "efficiency"):
+        raise ProblemError("optimise.certify", "covers objective = 'velocity' or 'efficiency'; drop certify")
+    if settings.phase_only:
+        raise ProblemError("optimise.certify", "covers Fourier strokes; set phase_only = false or drop certify")

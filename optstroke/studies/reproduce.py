@@ -20,6 +20,7 @@ from optstroke.io.problem import load_problem
 from optstroke.physics.leading_order import correlation_matrix, velocity_coefficient
 from optstroke.physics.stroke import harmonic_stroke, phases_from_differences
 from optstroke.physics.swimmer import Swimmer
+from optstroke.studies.certificates import certificates
 from optstroke.studies.design_reports import co_design_report, frontier_n4_report, gain_vs_n_report
 from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
 from optstroke.studies.solve import solve_problem
@@ -412,6 +413,7 @@ REPRODUCTIONS: dict[str, Callable[[Path, Path, bool], dict[str, Any]]] = {
     "paper-sweep-N5": paper_sweep(5),
     "two-over-pi": two_over_pi,
     "nonharmonic-efficiency": nonharmonic_efficiency,
+    "certificates": certificates,
     "asymptotics-validation": lambda problems, out, force: _validation("asymptotics_validation", out, force),
     "finite-amplitude": lambda problems, out, force: _validation("finite_amplitude_comparison", out, force),
     "co-design": co_design_report,

@@ -11,13 +11,14 @@ from typing import Any
 import numpy as np
 
 from optstroke import interrupt
+from optstroke.errors import ProblemError
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
 from optstroke.optimise.convex import block_ascent, block_efficiency_ascent, block_power_descent
 from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.optimise.result import OptimisationResult
-from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.settings import OptimiseSettings, check_certifiable
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import (
     correlation_matrix,
@@ -84,19 +85,47 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
     return out
 
 
+def certificate_block(problem: Problem, settings: OptimiseSettings, result: OptimisationResult) -> dict[str, Any]:
+    """The ``certificate`` block: a certified upper bound on the optimum and the gap to ``result.value``.
+
+    The reported stroke's value is the lower bound; IPOPT's collocation value (feasible for the
+    collocation problem) prunes the branch-and-bound. Without a usable optimum nothing is certified.
+    """
+    from optstroke.optimise.certify import certify
+
+    if not result.status.success or not result.value > 0:
+        return {"attempted": False, "reason": f"no positive optimum to certify (status {result.status})"}
+    incumbent = result.extra.get("collocation_value")
+    cert = certify(problem.swimmer, settings, result.value, incumbent)
+    return {"attempted": True, **cert.to_dict()}
+
+
 def solve_problem(
-    problem: Problem, cross_check: bool = True, model: str | None = None, workers: int | None = None
+    problem: Problem,
+    cross_check: bool = True,
+    model: str | None = None,
+    workers: int | None = None,
+    certify: bool | None = None,
 ) -> tuple[dict[str, Any], OptimisationResult]:
     """Optimise the problem and build the ``result.json`` dictionary.
 
     ``model`` overrides ``optimise.model`` (``leading``, ``friction``, ``oseen`` or ``rpy``);
     ``workers`` is the number of processes for the starts (default: the available cores).
+    ``certify`` overrides ``optimise.certify`` (add the ``certificate`` block).
     """
     from dataclasses import replace
 
     settings = problem.require_optimise()
     if model is not None:
         settings = replace(settings, model=model)
+    if certify is not None:
+        settings = replace(settings, certify=certify)
+    if settings.certify:
+        check_certifiable(settings)
+        if problem.design is not None:
+            raise ProblemError(
+                "optimise.certify", "bounds the stroke of a fixed swimmer, not a co-design; drop certify or [design]"
+            )
     t0 = time.perf_counter()
     design = None
     if problem.design is not None:
@@ -168,6 +197,12 @@ def solve_problem(
         if checks.get("interrupted") and result.status != Status.INTERRUPTED:
             result.status = Status.INTERRUPTED  # the optimum stands; its cross-check was stopped
             data.update(status=str(result.status), success=False)
+    if settings.certify:
+        data["certificate"] = (
+            certificate_block(problem, settings, result)
+            if stroke is not None
+            else {"attempted": False, "reason": "no stroke meets the limits on the fine grid"}
+        )
     data["seconds_total"] = time.perf_counter() - t0
     return data, result
 
@@ -364,5 +399,14 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
         lines.append(f"  block descent (cvxpy) {b['value']:.10g} from {b['start_value']:.10g}: agrees = {b['agrees']}")
     if cc:
         lines.append(f"  v/p = {cc['velocity_per_power']:.6g} <= bound {cc['velocity_per_power_bound']:.6g}")
+    cert = data.get("certificate")
+    if cert is not None and cert.get("attempted"):
+        reached = "reached" if cert["target_reached"] else f"NOT reached (stopped by {cert['stopped_by']})"
+        lines.append(
+            f"  certified upper bound {cert['upper_bound']:.10g}: gap {100 * cert['gap']:.3g} % (target"
+            f" {100 * cert['target_gap']:.3g} % {reached}), {cert['nodes']} node LPs, {cert['seconds']:.1f} s"
+        )
+    elif cert is not None:
+        lines.append(f"  certificate not attempted: {cert['reason']}")
     lines.append(f"  written to {out}")
     return "\n".join(lines)
