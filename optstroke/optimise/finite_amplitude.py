@@ -20,6 +20,7 @@ import numpy as np
 
 from optstroke import interrupt
 from optstroke.errors import ProblemError
+from optstroke.optimise.force_balance import model_sample_function
 from optstroke.optimise.fourier import (
     POLISH_GAIN,
     REFINE_GUARD,
@@ -57,46 +58,20 @@ from optstroke.physics.swimmer import Swimmer
 
 
 def _sample_function(swimmer: Swimmer, model: str) -> Any:
-    """CasADi function (lt, dlt) -> (x1t, power) at one time, for arm oscillations of shape (N-1,)."""
+    """CasADi function (lt, dlt) -> (x1t, power) at one time, for arm oscillations of shape (N-1,).
+
+    The force balance of :func:`optstroke.optimise.force_balance.model_sample_function`, with this
+    swimmer's radii and mean arms put in for the geometry symbols.
+    """
     import casadi as ca
 
     n = swimmer.n_spheres
     eps, delta = swimmer.eps, swimmer.delta
     assert eps is not None and delta is not None
-    r = swimmer.radius_array
     lt = ca.SX.sym("lt", n - 1)
     dlt = ca.SX.sym("dlt", n - 1)
-    lengths = swimmer.arm_array + eps * lt
-    pos = [ca.SX(0)]
-    rate = [ca.SX(0)]
-    for a in range(n - 1):
-        pos.append(pos[-1] + lengths[a])
-        rate.append(rate[-1] + eps * dlt[a])
-    shape_rate = ca.vertcat(*rate)  # S l_t
-    if model == "friction":
-        a_mat = ca.SX(n, n)
-        for i in range(n):
-            for k in range(n):
-                a_mat[i, k] = r[i] if i == k else -delta * r[i] * r[k] / ca.fabs(pos[i] - pos[k])
-        row = ca.mtimes(ca.DM.ones(1, n), a_mat)
-        x1t = -ca.mtimes(row, shape_rate) / ca.sum2(row)
-        xt = x1t + shape_rate
-        power = ca.mtimes([xt.T, a_mat, xt])
-    else:
-        radius = (2 * delta / 3) * r
-        mob = ca.SX(n, n)
-        for i in range(n):
-            for k in range(n):
-                if i == k:
-                    mob[i, k] = 1 / r[i]
-                else:
-                    d = ca.fabs(pos[i] - pos[k])
-                    corr = 1 - (radius[i] ** 2 + radius[k] ** 2) / (3 * d**2) if model == "rpy" else 1
-                    mob[i, k] = delta / d * corr
-        w = ca.solve(mob, ca.DM.ones(n, 1))  # A^T I = A I (A symmetric)
-        x1t = -ca.mtimes(w.T, shape_rate) / ca.sum1(w)
-        xt = x1t + shape_rate
-        power = ca.mtimes(xt.T, ca.solve(mob, xt))
+    geometry = model_sample_function(n, eps, delta, model)
+    x1t, power = geometry(lt, dlt, ca.DM(swimmer.radius_array), ca.DM(swimmer.arm_array))
     return ca.Function("sample", [lt, dlt], [x1t, power])
 
 
