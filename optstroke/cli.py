@@ -234,6 +234,25 @@ def _cmd_problems(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+# the names of optstroke.studies.reproduce.REPRODUCTIONS, kept here so that --help imports nothing heavy
+# (tests/test_docs.py checks that the two agree)
+REPRODUCTION_NAMES = (
+    "paper-notes",
+    "paper-examples",
+    "paper-sweep-N3",
+    "paper-sweep-N4",
+    "paper-sweep-N5",
+    "two-over-pi",
+    "nonharmonic-efficiency",
+    "certificates",
+    "asymptotics-validation",
+    "finite-amplitude",
+    "co-design",
+    "frontier-N4",
+    "gain-vs-N",
+)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for documentation and tests)."""
     parser = _Parser(
@@ -348,9 +367,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser(
         "reproduce",
         help="regenerate the reproductions in results/",
-        description="Regenerate results/ from the problems shipped in problems/: paper-notes, paper-examples,"
-        " paper-sweep-N3, paper-sweep-N4, paper-sweep-N5, two-over-pi, nonharmonic-efficiency,"
-        " asymptotics-validation, finite-amplitude, co-design, frontier-N4, gain-vs-N (all when no name is given).",
+        description="Regenerate results/ from the problems shipped in problems/: "
+        + ", ".join(REPRODUCTION_NAMES)
+        + " (all when no name is given).",
         epilog="example:\n  optimise-stroke reproduce --force\n  optimise-stroke reproduce two-over-pi --force",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -148,9 +148,8 @@ def test_the_checker_catches_a_cycle_and_an_upward_import(tmp_path):
 
 
 def readme_python_api_names() -> list[tuple[str, str]]:
-    """(module, name) for every ``from optstroke... import ...`` line in the README's Python API section."""
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
+    """(module, name) for every ``from optstroke... import ...`` line of docs/python-api.md."""
+    section = (ROOT / "docs" / "python-api.md").read_text()
     pairs = []
     for module, names in re.findall(r"^from (optstroke[\w.]*) import ([^\n#]+)", section, flags=re.M):
         pairs += [(module, n.strip()) for n in names.strip("() ").split(",") if n.strip()]
