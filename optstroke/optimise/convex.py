@@ -15,9 +15,9 @@ import numpy as np
 
 from optstroke.optimise.limits import Limits, arm_matrices
 from optstroke.optimise.status import Status, from_cvxpy
+from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import from_vector, power_form, to_vector, velocity_form
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
 
 
 class ArmSubproblem:
@@ -121,7 +121,7 @@ def _arm_slices(n_arms: int, harmonics: int) -> list[slice]:
 
 
 def block_ascent(
-    swimmer: Swimmer,
+    swimmer: Forms,
     limits: Limits,
     start: FourierStroke,
     points: int,
@@ -181,7 +181,7 @@ def block_ascent(
 
 
 def block_power_descent(
-    swimmer: Swimmer, limits: Limits, start: FourierStroke, points: int, target: float, sweeps: int = 50
+    swimmer: Forms, limits: Limits, start: FourierStroke, points: int, target: float, sweeps: int = 50
 ) -> BlockAscentResult:
     """Minimise ``p`` arm by arm (a QP per arm, cvxpy) keeping ``v`` at its value at ``start`` (>= target).
 
@@ -332,7 +332,7 @@ def velocity_per_root_power(x: np.ndarray, qv: np.ndarray, qp: np.ndarray) -> fl
 
 
 def block_efficiency_ascent(
-    swimmer: Swimmer,
+    swimmer: Forms,
     limits: Limits,
     start: FourierStroke,
     points: int,

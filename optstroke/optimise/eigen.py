@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import from_vector, power_form, velocity_form
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,7 @@ class EigenBound:
     stroke: FourierStroke
 
 
-def velocity_per_power_bound(swimmer: Swimmer) -> EigenBound:
+def velocity_per_power_bound(swimmer: Forms) -> EigenBound:
     """Largest generalised eigenvalue of ``(Q_v, Q_p)`` at K = 1 (scipy ``eigh``)."""
     qv, qp = velocity_form(swimmer, 1), power_form(swimmer, 1)
     values, vectors = scipy.linalg.eigh(qv, qp)
@@ -42,7 +42,7 @@ def velocity_per_power_bound(swimmer: Swimmer) -> EigenBound:
     return EigenBound(float(values[-1]), from_vector(x, swimmer.n_arms))
 
 
-def min_power_stroke(swimmer: Swimmer, target_velocity: float) -> tuple[FourierStroke, float]:
+def min_power_stroke(swimmer: Forms, target_velocity: float) -> tuple[FourierStroke, float]:
     """Stroke of least power with ``v = target_velocity`` (no other limits): exact, ``p = v / lambda_max``."""
     bound = velocity_per_power_bound(swimmer)
     stroke = bound.stroke.scaled(np.sqrt(abs(target_velocity) / bound.velocity_per_power))

@@ -29,6 +29,7 @@ from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, StartReco
 from optstroke.optimise.settings import OptimiseSettings, check_well_posed
 from optstroke.optimise.slp import SequentialLP
 from optstroke.optimise.status import Status
+from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import (
     efficiency_coefficient,
     from_vector,
@@ -38,7 +39,6 @@ from optstroke.physics.leading_order import (
     velocity_form,
 )
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
 
 
 class FourierNLP:
@@ -55,7 +55,7 @@ class FourierNLP:
     """
 
     def __init__(
-        self, swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, harmonics: int, warm: bool = False
+        self, swimmer: Forms, settings: OptimiseSettings, limits: Limits, harmonics: int, warm: bool = False
     ) -> None:
         import casadi as ca
 
@@ -116,7 +116,7 @@ WARM_OPTIONS: dict[str, Any] = {
 }
 
 
-def random_start(swimmer: Swimmer, limits: Limits, harmonics: int, points: int, rng: np.random.Generator) -> np.ndarray:
+def random_start(swimmer: Forms, limits: Limits, harmonics: int, points: int, rng: np.random.Generator) -> np.ndarray:
     """A random start away from the saddle ``v = 0``: moving forward, and at 90 % of the limits.
 
     The harmonics decay like ``k^-1.5``; the stroke is time-reversed when its velocity is
@@ -132,7 +132,7 @@ def random_start(swimmer: Swimmer, limits: Limits, harmonics: int, points: int, 
 class LazyNLP:
     """The IPOPT NLP of one K, built on first use (the sequential LP rarely needs it)."""
 
-    def __init__(self, swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, harmonics: int) -> None:
+    def __init__(self, swimmer: Forms, settings: OptimiseSettings, limits: Limits, harmonics: int) -> None:
         self.args = (swimmer, settings, limits, harmonics)
         self.nlp: FourierNLP | None = None
 
@@ -159,7 +159,7 @@ def uses_slp(settings: OptimiseSettings) -> bool:
 
 
 def optimise_fourier(
-    swimmer: Swimmer,
+    swimmer: Forms,
     settings: OptimiseSettings,
     ladder: list[int] | None = None,
     initial: FourierStroke | None = None,
@@ -332,7 +332,7 @@ def optimise_fourier(
     return result
 
 
-def objective_function(swimmer: Swimmer, objective: str) -> Any:
+def objective_function(swimmer: Forms, objective: str) -> Any:
     """``x -> v`` or ``x -> e`` of a coefficient vector (numpy)."""
     coefficient = velocity_coefficient if objective == "velocity" else efficiency_coefficient
 
@@ -349,7 +349,7 @@ def objective_function(swimmer: Swimmer, objective: str) -> Any:
 REFINE_GUARD = 1
 
 
-def scale_into(swimmer: Swimmer, limits: Limits, points: int) -> Any:
+def scale_into(swimmer: Forms, limits: Limits, points: int) -> Any:
     """``x -> s``: the factor that keeps ``x`` within the limits on a grid ``REFINE_GUARD`` x the check grid."""
 
     def scale(x: np.ndarray) -> float:
@@ -363,7 +363,7 @@ POLISH_GAIN = 1e-12
 
 
 def polish_slp_optimum(
-    swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, slp: SequentialLP, x_slp: np.ndarray
+    swimmer: Forms, settings: OptimiseSettings, limits: Limits, slp: SequentialLP, x_slp: np.ndarray
 ) -> dict[str, Any]:
     """Polish the sequential-LP optimum with IPOPT (warm, with the LP's multipliers): the cross-check.
 

@@ -18,13 +18,13 @@ from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts, 
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, StartRecord, orient_forward
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
+from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import from_vector, power_form, to_vector, velocity_coefficient, velocity_form
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
 
 
 def largest_reachable_velocity(
-    swimmer: Swimmer, settings: OptimiseSettings, limits: Limits, start: FourierStroke
+    swimmer: Forms, settings: OptimiseSettings, limits: Limits, start: FourierStroke
 ) -> tuple[float, np.ndarray]:
     """The velocity optimum at K under the same limits (IPOPT multistart, scaled to hold on the fine grid).
 
@@ -44,7 +44,7 @@ def largest_reachable_velocity(
 
 
 def optimise_min_power(
-    swimmer: Swimmer,
+    swimmer: Forms,
     settings: OptimiseSettings,
     initial: FourierStroke | None = None,
     reachable: tuple[float, np.ndarray] | None = None,

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import power_coefficient
 from optstroke.physics.stroke import FourierStroke, sample_times
-from optstroke.physics.swimmer import Swimmer
 
 
 @dataclass(frozen=True)
@@ -43,18 +43,14 @@ class Limits:
     @classmethod
     def for_swimmer(
         cls,
-        swimmer: Swimmer,
+        swimmer: Forms,
         amplitude: tuple[float, ...],
         rate: tuple[float, ...] | None = None,
         power: float | None = None,
         contact_margin: float = 1e-3,
     ) -> Limits:
         """Limits of a swimmer, with the no-contact bound when eps and delta are known."""
-        lowest = None
-        if swimmer.has_scales:
-            a = swimmer.sphere_radii_in_arm_units()
-            assert swimmer.eps is not None
-            lowest = (a[:-1] + a[1:] + contact_margin - swimmer.arm_array) / swimmer.eps
+        lowest = swimmer.contact_lowest(contact_margin)
         return cls(
             np.asarray(amplitude, float),
             None if rate is None else np.asarray(rate, float),
@@ -144,7 +140,7 @@ class LimitCheck:
         return dict(self.__dict__)
 
 
-def check_limits(swimmer: Swimmer, stroke: FourierStroke, limits: Limits, points: int) -> LimitCheck:
+def check_limits(swimmer: Forms, stroke: FourierStroke, limits: Limits, points: int) -> LimitCheck:
     """Evaluate every limit of ``stroke`` on ``points`` equally spaced times."""
     lt, dlt = stroke.evaluate(sample_times(points))
     amp = float(np.max(np.abs(lt) / limits.amplitude[:, None]))
@@ -165,7 +161,7 @@ def check_limits(swimmer: Swimmer, stroke: FourierStroke, limits: Limits, points
     return LimitCheck(points, amp, rate, power, contact_ok, max(0.0, *excess))
 
 
-def feasible_scale(swimmer: Swimmer, stroke: FourierStroke, limits: Limits, points: int) -> float:
+def feasible_scale(swimmer: Forms, stroke: FourierStroke, limits: Limits, points: int) -> float:
     """Largest factor ``0 <= s <= 1`` such that ``s * stroke`` satisfies all limits on the fine grid.
 
     Returns 0 when the no-contact bound excludes every zero-mean stroke (spheres within the

@@ -25,8 +25,8 @@ from optstroke.optimise.limits import Limits, feasible_scale
 from optstroke.optimise.result import FINE_FACTOR, StartRecord
 from optstroke.optimise.settings import AGREE_TOLERANCE, OptimiseSettings
 from optstroke.optimise.status import Status, best, from_ipopt
+from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import from_vector
-from optstroke.physics.swimmer import Swimmer
 
 
 def ipopt_options(settings: OptimiseSettings, constant: bool) -> dict[str, Any]:
@@ -160,7 +160,7 @@ Assess = Callable[[str, np.ndarray, np.ndarray], tuple[np.ndarray, float, float 
 
 
 def scaled_assess(
-    swimmer: Swimmer, limits: Limits, points: int, value: Callable[[np.ndarray], float], keep_warm: bool = False
+    swimmer: Forms, limits: Limits, points: int, value: Callable[[np.ndarray], float], keep_warm: bool = False
 ) -> Assess:
     """Assessor for :func:`run_starts`: scale each point down until the limits hold on the fine grid, then score it.
 

@@ -16,15 +16,15 @@ from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts
 from optstroke.optimise.result import OptimisationResult
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
+from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import harmonic_coefficients, velocity_coefficient
 from optstroke.physics.stroke import FourierStroke, harmonic_stroke
-from optstroke.physics.swimmer import Swimmer
 
 
 class PhaseNLP:
     """Phases of harmonic strokes with fixed amplitudes; ``phi_{N-1} = 0`` fixes the time origin."""
 
-    def __init__(self, swimmer: Swimmer, settings: OptimiseSettings) -> None:
+    def __init__(self, swimmer: Forms, settings: OptimiseSettings) -> None:
         import casadi as ca
 
         t0 = time.perf_counter()
@@ -70,7 +70,7 @@ def wrap_phase(x: np.ndarray) -> np.ndarray:
 
 
 def optimise_phases(
-    swimmer: Swimmer, settings: OptimiseSettings, initial: FourierStroke | None = None
+    swimmer: Forms, settings: OptimiseSettings, initial: FourierStroke | None = None
 ) -> OptimisationResult:
     """Maximise velocity or efficiency over the phases of harmonic strokes of fixed amplitudes.
 

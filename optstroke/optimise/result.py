@@ -13,9 +13,9 @@ import numpy as np
 
 from optstroke.optimise.limits import Limits
 from optstroke.optimise.status import Status
+from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import velocity_coefficient
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
 
 FINE_FACTOR = 10
 """The limits are checked on a grid this many times finer than the collocation grid."""
@@ -97,7 +97,7 @@ class OptimisationResult:
         }
 
 
-def orient_forward(stroke: FourierStroke, swimmer: Swimmer) -> FourierStroke:
+def orient_forward(stroke: FourierStroke, swimmer: Forms) -> FourierStroke:
     """Time-reverse a stroke (``b -> -b``) if its velocity is negative; efficiency is unchanged."""
     if velocity_coefficient(swimmer, stroke) < 0:
         return FourierStroke(stroke.cos, -stroke.sin)

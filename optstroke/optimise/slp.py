@@ -28,9 +28,9 @@ import scipy.sparse as sp
 
 from optstroke.optimise.limits import Limits, linear_constraints, time_matrices
 from optstroke.optimise.status import Status
+from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import power_form, velocity_form
 from optstroke.physics.stroke import sample_times
-from optstroke.physics.swimmer import Swimmer
 
 #: Relative Frank-Wolfe gap ``g^T (y - x) / |v|`` below which the ascent has converged.
 GAP_TOLERANCE = 1e-12
@@ -125,7 +125,7 @@ class SequentialLP:
 
     def __init__(
         self,
-        swimmer: Swimmer,
+        swimmer: Forms,
         limits: Limits,
         harmonics: int,
         points: int,

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from optstroke.physics.forms import Forms
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.swimmer import Swimmer
 
@@ -34,7 +35,7 @@ def correlation_matrix(stroke: FourierStroke) -> np.ndarray:
     return 0.5 * (ab - np.swapaxes(ab, -1, -2))
 
 
-def _check(swimmer: Swimmer, stroke: FourierStroke) -> None:
+def _check(swimmer: Forms, stroke: FourierStroke) -> None:
     if stroke.n_arms != swimmer.n_arms:
         from optstroke.errors import ProblemError
 
@@ -43,7 +44,7 @@ def _check(swimmer: Swimmer, stroke: FourierStroke) -> None:
         )
 
 
-def velocity_coefficient(swimmer: Swimmer, stroke: FourierStroke) -> np.ndarray:
+def velocity_coefficient(swimmer: Forms, stroke: FourierStroke) -> np.ndarray:
     """Velocity coefficient ``v`` through the coupling matrix ``W`` (production path).
 
     ``v = sum_{alpha<beta} W_{alpha beta} <lt_alpha d(lt_beta)/dtau>``, the triplet sum
@@ -102,7 +103,7 @@ def velocity_coefficient_matrix(swimmer: Swimmer, stroke: FourierStroke, samples
     return -total.mean(axis=-1) / swimmer.rho
 
 
-def power_coefficient(swimmer: Swimmer, stroke: FourierStroke) -> np.ndarray:
+def power_coefficient(swimmer: Forms, stroke: FourierStroke) -> np.ndarray:
     """Power coefficient ``p = <x1_tau^T diag(R) x1_tau>``; mean power is ``eps^2 p``.
 
     Closed form ``p = 1/2 sum_k k^2 (a_k^T G a_k + b_k^T G b_k)`` with
@@ -125,7 +126,7 @@ def power_coefficient_sampled(swimmer: Swimmer, stroke: FourierStroke, samples: 
     return np.mean(np.sum(swimmer.radius_array[:, None] * x1**2, axis=-2), axis=-1)
 
 
-def efficiency_coefficient(swimmer: Swimmer, stroke: FourierStroke) -> np.ndarray:
+def efficiency_coefficient(swimmer: Forms, stroke: FourierStroke) -> np.ndarray:
     """Efficiency coefficient ``e = rho v^2 / p``; Lighthill efficiency is ``eps^2 delta^2 e`` (eq. Eff)."""
     v = velocity_coefficient(swimmer, stroke)
     p = power_coefficient(swimmer, stroke)
@@ -134,7 +135,7 @@ def efficiency_coefficient(swimmer: Swimmer, stroke: FourierStroke) -> np.ndarra
 
 
 def harmonic_coefficients(
-    swimmer: Swimmer, phases: ArrayLike, amplitudes: ArrayLike | None = None
+    swimmer: Forms, phases: ArrayLike, amplitudes: ArrayLike | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(v, p)`` of harmonic strokes ``A_alpha cos(tau + phi_alpha)``, fast path for sweeps.
 
@@ -166,7 +167,7 @@ def harmonic_coefficients(
     return v, p
 
 
-def velocity_form(swimmer: Swimmer, harmonics: int) -> np.ndarray:
+def velocity_form(swimmer: Forms, harmonics: int) -> np.ndarray:
     """Symmetric ``Q_v`` with ``v = x^T Q_v x`` for the coefficient vector ``x``.
 
     ``x`` is laid out arm by arm as ``[a_{alpha,1..K}, b_{alpha,1..K}]`` (see :func:`to_vector`).
@@ -178,7 +179,7 @@ def velocity_form(swimmer: Swimmer, harmonics: int) -> np.ndarray:
     return 0.25 * (np.kron(ws, e12) + np.kron(ws.T, e12.T))
 
 
-def power_form(swimmer: Swimmer, harmonics: int) -> np.ndarray:
+def power_form(swimmer: Forms, harmonics: int) -> np.ndarray:
     """Symmetric positive-definite ``Q_p`` with ``p = x^T Q_p x`` (layout of :func:`to_vector`)."""
     k2 = np.arange(1.0, harmonics + 1) ** 2
     return 0.5 * np.kron(swimmer.gram_matrix, np.diag(np.concatenate([k2, k2])))

@@ -196,6 +196,17 @@ class Swimmer:
             raise ProblemError(f"{self._key}.delta", "is needed to know the sphere size; give swimmer.delta")
         return (2.0 * self.delta / 3.0) * self.radius_array
 
+    def contact_lowest(self, margin: float) -> np.ndarray | None:
+        """Per-arm lower bound on ``lt_alpha`` keeping neighbours ``margin`` apart (``L + eps lt > a + a' + margin``).
+
+        None without ``eps`` and ``delta``. Part of the :class:`optstroke.physics.forms.Forms` protocol.
+        """
+        if not self.has_scales:
+            return None
+        a = self.sphere_radii_in_arm_units()
+        assert self.eps is not None
+        return (a[:-1] + a[1:] + margin - self.arm_array) / self.eps
+
     def to_dict(self) -> dict[str, object]:
         """Plain-data form, as in problem files and JSON output."""
         out: dict[str, object] = {"radii": list(self.radii), "arms": list(self.arms)}
