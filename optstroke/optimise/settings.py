@@ -11,7 +11,9 @@ from typing import Any
 
 from optstroke.errors import IllPosedError, ProblemError
 
-OBJECTIVES = ("velocity", "efficiency", "power")
+OBJECTIVES = ("velocity", "efficiency", "power", "translation", "rotation")
+#: Objectives of a swimmer that translates and rotates (a tree): see docs/tree-optimisation.md.
+TWIST_OBJECTIVES = ("translation", "rotation")
 MODELS = ("leading", "friction", "oseen", "rpy")
 #: ``optimise.method``: the sequential LP where it applies (``auto``), or always IPOPT.
 METHODS = ("auto", "slp", "ipopt")
@@ -66,6 +68,12 @@ class OptimiseSettings:
     certify_gap, certify_seconds, certify_nodes
         Stop the certificate's branch-and-bound at this relative gap, after this many seconds, or
         after this many node LPs, whichever comes first.
+    direction
+        Tree swimmers: the body-frame direction of ``objective = "translation"`` or ``"efficiency"``.
+    axis
+        Tree swimmers: the body-frame axis of ``objective = "rotation"``.
+    target_twist
+        Tree swimmers, ``objective = "power"``: the twist coefficient ``[Ux, Uy, Uz, Wx, Wy, Wz]`` to reach.
     """
 
     objective: str = "velocity"
@@ -90,6 +98,9 @@ class OptimiseSettings:
     certify_gap: float = 0.01
     certify_seconds: float = 60.0
     certify_nodes: int = 200_000
+    direction: tuple[float, ...] | None = None
+    axis: tuple[float, ...] | None = None
+    target_twist: tuple[float, ...] | None = None
 
     def collocation_points_for(self, harmonics: int) -> int:
         """Collocation points used at ``harmonics`` harmonics (default ``max(16 K, 128)``)."""
@@ -101,6 +112,10 @@ class OptimiseSettings:
         out["amplitude"] = list(self.amplitude)
         out["rate"] = None if self.rate is None else list(self.rate)
         out["ladder"] = None if self.ladder is None else list(self.ladder)
+        for key in ("direction", "axis", "target_twist"):  # tree keys: only when given
+            value = out.pop(key)
+            if value is not None:
+                out[key] = list(value)
         return out
 
 
@@ -113,7 +128,7 @@ def check_well_posed(settings: OptimiseSettings) -> None:
         For a velocity objective under amplitude bounds alone with more than one harmonic.
     """
     if (
-        settings.objective == "velocity"
+        settings.objective in ("velocity", *TWIST_OBJECTIVES)
         and not settings.phase_only
         and settings.harmonics > 1
         and settings.rate is None
