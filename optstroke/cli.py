@@ -285,7 +285,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Optimise the stroke under amplitude, rate, power and no-contact limits (CasADi/IPOPT with"
         " multistart and continuation in K; cvxpy block ascent and the exact eigenvalue bound as cross-checks)."
         " Objectives (optimise.objective): velocity (maximise v), efficiency (maximise e = rho v^2 / p), power"
-        " (least p that reaches optimise.target_velocity). A [stroke] table is the first start. Writes"
+        " (least p that reaches optimise.target_velocity, or a tree's optimise.target_twist); tree swimmers also"
+        " translation (along optimise.direction) and rotation (about optimise.axis), see docs/tree-optimisation.md."
+        " A [stroke] table is the first start. Writes"
         " result.json, stroke.csv and figures to --out; a progress bar is shown on a terminal.",
         epilog="example:\n  optimise-stroke solve problems/two-over-pi-K15.toml --out runs/k15\n"
         "  optimise-stroke solve problems/paper-N4-efficiency.toml --out runs/n4e --json\n"

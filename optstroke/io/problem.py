@@ -18,7 +18,14 @@ import numpy as np
 from optstroke.errors import ProblemError
 from optstroke.io.results import read_result
 from optstroke.optimise.design_settings import SIZES, TOTAL_LENGTHS, DesignSettings, check_design
-from optstroke.optimise.settings import METHODS, MODELS, OBJECTIVES, OptimiseSettings, check_certifiable
+from optstroke.optimise.settings import (
+    METHODS,
+    MODELS,
+    OBJECTIVES,
+    TWIST_OBJECTIVES,
+    OptimiseSettings,
+    check_certifiable,
+)
 from optstroke.physics.stroke import MAX_HARMONICS, FourierStroke, harmonic_stroke
 from optstroke.physics.swimmer import Swimmer
 
@@ -53,6 +60,9 @@ OPTIMISE_KEYS = (
     "certify_gap",
     "certify_seconds",
     "certify_nodes",
+    "direction",
+    "axis",
+    "target_twist",
 )
 SWEEP_KEYS = ("resolution", "ranges", "amplitudes", "ratio_arm", "ratios", "chunk")
 DESIGN_KEYS = ("radii", "arms", "total_length", "size", "starts")
@@ -292,12 +302,58 @@ def parse_stroke(table: dict[str, Any], n_arms: int, folder: Path | None = None)
     return FourierStroke(a, b)
 
 
-def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
-    """Validate the ``[optimise]`` table."""
+def _twist_keys(table: dict[str, Any], objective: str, tree: bool) -> dict[str, tuple[float, ...] | None]:
+    """``direction``, ``axis`` and ``target_twist`` of a tree swimmer's objective (docs/tree-optimisation.md)."""
+    out: dict[str, tuple[float, ...] | None] = {"direction": None, "axis": None, "target_twist": None}
+    wanted = {"direction": ("translation", "efficiency"), "axis": ("rotation",), "target_twist": ("power",)}
+    if not tree:
+        if objective in TWIST_OBJECTIVES:
+            raise ProblemError(
+                "optimise.objective",
+                f"{objective!r} needs a tree swimmer (swimmer.parents and swimmer.directions); for the line use"
+                " 'velocity'",
+            )
+        for key in out:
+            if key in table:
+                raise ProblemError(f"optimise.{key}", "applies to tree swimmers only (swimmer.parents and directions)")
+        return out
+    for key, size in (("direction", 3), ("axis", 3), ("target_twist", 6)):
+        if key not in table:
+            continue
+        if objective not in wanted[key]:
+            raise ProblemError(
+                f"optimise.{key}", f"only applies to objective = {' or '.join(map(repr, wanted[key]))}; drop it"
+            )
+        value = table[key]
+        if not isinstance(value, list) or len(value) != size:
+            raise ProblemError(f"optimise.{key}", f"must be a list of {size} numbers, got {value!r}")
+        vector = tuple(_number(f"optimise.{key}[{i}]", x) for i, x in enumerate(value))
+        if not any(vector):
+            raise ProblemError(f"optimise.{key}", "must not be zero")
+        out[key] = vector
+    for key, objectives in wanted.items():
+        if objective in objectives and out[key] is None:
+            raise ProblemError(f"optimise.{key}", f"objective = {objective!r} of a tree swimmer needs it; add it")
+    if table.get("phase_only", False) is True:
+        raise ProblemError("optimise.phase_only", "tree objectives optimise Fourier strokes; set it to false")
+    if table.get("certify", False) is True:
+        raise ProblemError("optimise.certify", "covers the line swimmer's velocity and efficiency; drop it")
+    if objective == "velocity":
+        raise ProblemError(
+            "optimise.objective",
+            "a tree swimmer's objective is 'translation' (with direction), 'rotation' (with axis), 'efficiency' (with"
+            " direction) or 'power' (with target_twist)",
+        )
+    return out
+
+
+def parse_optimise(table: dict[str, Any], n_arms: int, tree: bool = False) -> OptimiseSettings:
+    """Validate the ``[optimise]`` table (``tree``: the swimmer is a tree, with the twist objectives)."""
     _unknown_keys(table, OPTIMISE_KEYS, "optimise")
     objective = table.get("objective", "velocity")
     if objective not in OBJECTIVES:
         raise ProblemError("optimise.objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    twist_keys = _twist_keys(table, objective, tree)
     model = table.get("model", "leading")
     if model not in MODELS:
         raise ProblemError("optimise.model", f"must be one of {', '.join(MODELS)}, got {model!r}")
@@ -309,7 +365,12 @@ def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
     rate = None if "rate" not in table else _per_arm("optimise.rate", table["rate"], n_arms)
     power = None if "power" not in table else _number("optimise.power", table["power"], positive=True)
     target = table.get("target_velocity")
-    if objective == "power":
+    if objective == "power" and tree:
+        if target is not None:
+            raise ProblemError("optimise.target_velocity", "a tree swimmer's target is optimise.target_twist; use it")
+        if "power" in table:
+            raise ProblemError("optimise.power", "a power bound and objective = 'power' conflict; drop optimise.power")
+    elif objective == "power":
         if target is None:
             raise ProblemError("optimise.target_velocity", "objective = 'power' needs the velocity to reach; add it")
         target = _number("optimise.target_velocity", target, positive=True)
@@ -365,6 +426,7 @@ def parse_optimise(table: dict[str, Any], n_arms: int) -> OptimiseSettings:
         certify_gap=_number("optimise.certify_gap", table.get("certify_gap", 0.01), positive=True),
         certify_seconds=_number("optimise.certify_seconds", table.get("certify_seconds", 60.0), positive=True),
         certify_nodes=_integer("optimise.certify_nodes", table.get("certify_nodes", 200_000), 1, 10_000_000),
+        **twist_keys,
     )
     if settings.certify:
         check_certifiable(settings)

@@ -28,7 +28,7 @@ TWIST_TOLERANCE = 1e-7
 def twist_residual(forms: StrokeForms, x: np.ndarray, target: np.ndarray) -> float:
     """``|t(x) - target| / |target|``."""
     t = twist_coefficient(forms, from_vector(x, forms.n_arms))
-    return float(np.linalg.norm(t - target) / max(np.linalg.norm(target), 1e-300))
+    return float(np.linalg.norm(t - target)) / max(float(np.linalg.norm(target)), 1e-300)
 
 
 def optimise_twist_power(
