@@ -1,0 +1,143 @@
+"""Free swimming of a tree: the body twist from zero total force and torque, and the connection ``A(l)``.
+
+Sphere velocities ``u_i = U + Omega x (X_i - o) + dX_i/dt`` (body frame), forces ``f = R u``; the swimmer is
+free, ``sum f_i = 0`` and ``sum (X_i - o) x f_i = 0``, so ``(U, Omega) = A(l) dl/dt`` (physics notes).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from optstroke.errors import ProblemError
+from optstroke.physics.tree.geometry import TreeSwimmer
+from optstroke.physics.tree.mobility import TREE_MODELS, mobility_matrices, resistance_matrices
+
+
+def check_model(tree: TreeSwimmer, model: str) -> None:
+    """Refuse a model that does not apply: ``friction`` is the paper's model of spheres on one line.
+
+    Raises
+    ------
+    ProblemError
+        For an unknown model, or ``friction`` on spheres that are not collinear.
+    """
+    if model not in TREE_MODELS:
+        raise ProblemError("optimise.model", f"unknown model {model!r}; use one of {', '.join(TREE_MODELS)}")
+    if model == "friction" and tree.collinear_axis is None:
+        raise ProblemError(
+            "optimise.model",
+            "friction is the paper's model of spheres on one line and this swimmer's spheres are not collinear;"
+            " use oseen or rpy",
+        )
+
+
+def model_applies(tree: TreeSwimmer, model: str) -> bool:
+    """True when :func:`check_model` accepts the model."""
+    try:
+        check_model(tree, model)
+    except ProblemError:
+        return False
+    return True
+
+
+def _spin_basis(tree: TreeSwimmer) -> np.ndarray:
+    """Basis (6, 6) or (6, 5) of the twists kept: without the spin about the spheres' line when they are collinear."""
+    e = tree.collinear_axis
+    if e is None:
+        return np.eye(6)
+    # orthonormal complement of (0, e) in R^6
+    q, _ = np.linalg.qr(np.column_stack([np.concatenate([np.zeros(3), e]), np.eye(6)]))
+    return q[:, 1:6]
+
+
+def rigid_map(relative: np.ndarray) -> np.ndarray:
+    """``K`` (..., 3s, 6) with ``u_i = U + Omega x r_i = K (U, Omega)`` for ``r_i`` = ``relative`` (..., s, 3)."""
+    r = relative
+    zero = np.zeros_like(r[..., 0])
+    # -[r]x rows: Omega x r = -r x Omega
+    cross = np.stack(
+        [
+            np.stack([zero, r[..., 2], -r[..., 1]], axis=-1),
+            np.stack([-r[..., 2], zero, r[..., 0]], axis=-1),
+            np.stack([r[..., 1], -r[..., 0], zero], axis=-1),
+        ],
+        axis=-2,
+    )  # (..., s, 3, 3)
+    ident = np.broadcast_to(np.eye(3), cross.shape)
+    k = np.concatenate([ident, cross], axis=-1)  # (..., s, 3, 6)
+    return k.reshape(k.shape[:-3] + (3 * r.shape[-2], 6))
+
+
+@dataclass(frozen=True)
+class Connection:
+    """The connection and the sphere velocities and forces per unit arm rate, at a batch of shapes.
+
+    Attributes
+    ----------
+    twist
+        ``A`` (..., 6, m): ``(U, Omega) = A dl/dt``.
+    velocity
+        ``Y`` (..., 3s, m): sphere velocities ``u = Y dl/dt`` (rigid and shape parts).
+    force
+        ``F`` (..., 3s, m): sphere forces ``f = F dl/dt``.
+    """
+
+    twist: np.ndarray
+    velocity: np.ndarray
+    force: np.ndarray
+
+    def power_matrix(self) -> np.ndarray:
+        """``G = Y^T F`` (..., m, m), symmetric positive semi-definite: power ``dl/dt^T G dl/dt``."""
+        g = np.einsum("...ia,...ib->...ab", self.velocity, self.force)
+        return 0.5 * (g + np.swapaxes(g, -1, -2))
+
+
+def connection(tree: TreeSwimmer, lengths: np.ndarray, model: str = "rpy", delta: float | None = None) -> Connection:
+    """The connection at arm lengths (..., m) (real or complex), vectorised over the leading dimensions.
+
+    Parameters
+    ----------
+    tree
+        The swimmer.
+    lengths
+        Arm lengths ``l`` in units of L, shape (..., m).
+    model
+        ``rpy``, ``oseen`` or ``friction`` (spheres on one line only).
+    delta
+        Size parameter; default ``tree.delta``, and 0 (no interactions) when that is not given either.
+    """
+    check_model(tree, model)
+    dl = (tree.delta or 0.0) if delta is None else float(delta)
+    lengths = np.asarray(lengths)
+    rel = tree.sphere_positions(lengths)  # (..., s, 3)
+    k = rigid_map(rel) @ _spin_basis(tree)  # (..., 3s, q)
+    e = tree.arm_displacements  # (s, m, 3)
+    per_rate = np.swapaxes(e, 1, 2).reshape(3 * tree.n_spheres, tree.n_arms)  # E: shape velocity per arm rate
+    shape = np.broadcast_to(per_rate, k.shape[:-1] + (tree.n_arms,))
+    q = k.shape[-1]
+    rhs = np.concatenate([k, shape], axis=-1)
+    if model == "friction":
+        z = resistance_matrices(rel, tree.sphere_radii, dl, model) @ rhs
+    else:
+        z = np.linalg.solve(mobility_matrices(rel, tree.sphere_radii, dl, model), rhs)  # R [K, E]
+    kt = np.swapaxes(k, -1, -2)
+    h = kt @ z[..., :q]  # K^T R K
+    b = kt @ z[..., q:]  # K^T R E
+    eta = -np.linalg.solve(h, b)  # (..., q, m)
+    twist = _spin_basis(tree) @ eta
+    velocity = k @ eta + shape
+    force = z[..., :q] @ eta + z[..., q:]
+    return Connection(twist, velocity, force)
+
+
+def body_twist(
+    tree: TreeSwimmer, lengths: np.ndarray, rates: np.ndarray, model: str = "rpy", delta: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Body twist ``(U, Omega)`` (..., 6) and power ``sum u_i . f_i`` (...) at lengths and rates (..., m)."""
+    c = connection(tree, lengths, model, delta)
+    rates = np.asarray(rates)
+    twist = np.einsum("...ja,...a->...j", c.twist, rates)
+    power = np.einsum("...a,...ab,...b->...", rates, c.power_matrix(), rates)
+    return twist, power

@@ -1,0 +1,106 @@
+"""Rigid motion on SE(3): exponential, rotation vector, and a fourth-order Magnus integrator of ``dg/dt = g xi^``.
+
+``g = (Q, c)`` as a 4 x 4 matrix; ``dc/dt = Q U``, ``dQ/dt = Q [Omega]x`` for the body twist ``xi = (U, Omega)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+#: Gauss-Legendre nodes of the two-point rule on [0, 1].
+GAUSS_NODES = np.array([0.5 - np.sqrt(3.0) / 6.0, 0.5 + np.sqrt(3.0) / 6.0])
+
+
+def bracket(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Lie bracket of twists ``[(U1, W1), (U2, W2)] = (W1 x U2 - W2 x U1, W1 x W2)``, over the last axis."""
+    u1, w1, u2, w2 = x[..., :3], x[..., 3:], y[..., :3], y[..., 3:]
+    return np.concatenate([np.cross(w1, u2) - np.cross(w2, u1), np.cross(w1, w2)], axis=-1)
+
+
+def skew(w: np.ndarray) -> np.ndarray:
+    """``[w]x`` (..., 3, 3) with ``[w]x v = w x v``."""
+    z = np.zeros_like(w[..., 0])
+    return np.stack(
+        [
+            np.stack([z, -w[..., 2], w[..., 1]], axis=-1),
+            np.stack([w[..., 2], z, -w[..., 0]], axis=-1),
+            np.stack([-w[..., 1], w[..., 0], z], axis=-1),
+        ],
+        axis=-2,
+    )
+
+
+def se3_exp(xi: np.ndarray) -> np.ndarray:
+    """``exp(xi^)`` (..., 4, 4) for twists ``xi = (u, w)`` (..., 6), closed form (Rodrigues), series near 0."""
+    u, w = xi[..., :3], xi[..., 3:]
+    t2 = np.einsum("...d,...d->...", w, w)
+    t = np.sqrt(t2)
+    small = t < 1e-4
+    ts = np.where(small, 1.0, t)
+    a = np.where(small, 1 - t2 / 6 + t2**2 / 120, np.sin(ts) / ts)
+    b = np.where(small, 0.5 - t2 / 24 + t2**2 / 720, (1 - np.cos(ts)) / ts**2)
+    c = np.where(small, 1 / 6 - t2 / 120 + t2**2 / 5040, (ts - np.sin(ts)) / ts**3)
+    k = skew(w)
+    k2 = k @ k
+    eye = np.eye(3)
+    rot = eye + a[..., None, None] * k + b[..., None, None] * k2
+    v = eye + b[..., None, None] * k + c[..., None, None] * k2
+    g = np.zeros(xi.shape[:-1] + (4, 4))
+    g[..., :3, :3] = rot
+    g[..., :3, 3] = np.einsum("...ij,...j->...i", v, u)
+    g[..., 3, 3] = 1.0
+    return g
+
+
+def rotation_vector(q: np.ndarray) -> np.ndarray:
+    """Rotation vector (axis times angle in [0, pi]) of rotation matrices (..., 3, 3)."""
+    from scipy.spatial.transform import Rotation
+
+    flat = q.reshape(-1, 3, 3)
+    return Rotation.from_matrix(flat).as_rotvec().reshape(q.shape[:-2] + (3,))
+
+
+def product(g: np.ndarray) -> np.ndarray:
+    """Ordered product ``g[0] g[1] ... g[N-1]`` of (N, 4, 4), by pairwise (vectorised) reduction."""
+    while g.shape[0] > 1:
+        if g.shape[0] % 2:
+            g = np.concatenate([g, np.eye(4)[None]], axis=0)
+        g = g[0::2] @ g[1::2]
+    return g[0]
+
+
+def magnus_steps(twist: Callable[[np.ndarray], np.ndarray], t0: float, t1: float, steps: int) -> np.ndarray:
+    """Fourth-order Magnus step exponentials ``exp(Omega_n)`` (steps, 4, 4) of ``dg/dt = g xi(t)^``.
+
+    ``Omega_n = h/2 (xi_1 + xi_2) + sqrt(3)/12 h^2 [xi_1, xi_2]`` with ``xi_j`` at the two Gauss-Legendre
+    points of step n; ``twist`` maps times (M,) to twists (M, 6) and is called once, on all 2 N points.
+    """
+    h = (t1 - t0) / steps
+    starts = t0 + h * np.arange(steps)
+    times = (starts[:, None] + h * GAUSS_NODES[None, :]).ravel()
+    xi = np.asarray(twist(times)).reshape(steps, 2, 6)
+    x1, x2 = xi[:, 0], xi[:, 1]
+    omega = 0.5 * h * (x1 + x2) + (np.sqrt(3.0) / 12.0) * h**2 * bracket(x1, x2)
+    return se3_exp(omega)
+
+
+def integrate(twist: Callable[[np.ndarray], np.ndarray], t0: float, t1: float, steps: int) -> np.ndarray:
+    """``g(t1)`` (4, 4) from ``g(t0) = identity`` by :func:`magnus_steps` (global error O(h^4))."""
+    return product(magnus_steps(twist, t0, t1, steps))
+
+
+def path(twist: Callable[[np.ndarray], np.ndarray], t0: float, t1: float, steps: int) -> np.ndarray:
+    """``g`` at the step ends (steps + 1, 4, 4), starting from the identity at ``t0``."""
+    e = magnus_steps(twist, t0, t1, steps)
+    out = np.empty((steps + 1, 4, 4))
+    out[0] = np.eye(4)
+    for n in range(steps):
+        out[n + 1] = out[n] @ e[n]
+    return out
+
+
+def mean_twist_of(g: np.ndarray, period: float = 2.0 * np.pi) -> np.ndarray:
+    """Mean twist ``(c, rotation vector of Q) / period`` (6,) of a net motion ``g = (Q, c)``."""
+    return np.concatenate([g[:3, 3], rotation_vector(g[:3, :3])]) / period
