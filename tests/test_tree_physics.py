@@ -183,13 +183,15 @@ def test_small_eps_integration_tends_to_the_leading_order_for_a_rotating_swimmer
     errors = []
     for eps in (0.02, 0.01, 0.005):
         tree = tetrahedral(eps, 0.1)
-        lo = tree_leading_order(tree, stroke)
-        ex = tree_exact(tree, stroke, "rpy", steps=256)
-        assert np.linalg.norm(lo.mean_twist[3:]) > 1e-3 * eps**2  # it rotates
-        errors.append(np.abs(ex.mean_twist - lo.mean_twist).max() / np.abs(lo.mean_twist).max())
-    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+        lo = tree_leading_order(tree, stroke).mean_twist
+        ex = tree_exact(tree, stroke, "rpy", steps=256).mean_twist
+        assert np.linalg.norm(lo[3:]) > 1e-3 * eps**2 and np.linalg.norm(lo[:3]) > 1e-4 * eps**2  # it rotates
+        # translation and rotation separately: each part's sign and size is checked
+        errors.append([np.linalg.norm(ex[p] - lo[p]) / np.linalg.norm(lo[p]) for p in (slice(0, 3), slice(3, 6))])
+    errors = np.array(errors)
+    orders = np.log2(errors[:-1] / errors[1:])
     assert np.all(np.abs(orders - 1.0) < 0.15), (errors, orders)  # relative difference O(eps)
-    assert errors[-1] < 5e-3
+    assert np.all(errors[-1] < [0.05, 5e-3])
 
 
 def quaternion_reference(tree: TreeSwimmer, stroke: FourierStroke, model: str) -> np.ndarray:

@@ -28,6 +28,7 @@ from optstroke.optimise.settings import (
 )
 from optstroke.physics.stroke import MAX_HARMONICS, FourierStroke, harmonic_stroke
 from optstroke.physics.swimmer import Swimmer
+from optstroke.physics.tree.geometry import TreeSwimmer
 
 #: Largest number of points per sweep axis, and of grid points in one sweep (documented limits).
 MAX_RESOLUTION = 4096
@@ -35,7 +36,9 @@ MAX_GRID_POINTS = 50_000_000
 MAX_STARTS = 1000
 
 TOP_KEYS = ("title", "description", "swimmer", "stroke", "optimise", "sweep", "design")
-SWIMMER_KEYS = ("radii", "arms", "eps", "delta")
+SWIMMER_KEYS = ("radii", "arms", "eps", "delta", "parents", "directions")
+#: Keys that make ``[swimmer]`` a tree swimmer in 3D (docs/tree-swimmers.md); without them it is the line.
+TREE_KEYS = ("parents", "directions")
 STROKE_KEYS = ("phases", "amplitudes", "cos", "sin", "from")
 OPTIMISE_KEYS = (
     "objective",
@@ -169,11 +172,12 @@ class Normalisation:
     radius_scale: float = 1.0
     arm_scale: float = 1.0
     reference: str = "mean_radius"
+    direction_norms: tuple[float, ...] = ()
 
     @property
     def changed(self) -> bool:
-        """True when the file's radii or arms were rescaled."""
-        return self.radius_scale != 1.0 or self.arm_scale != 1.0
+        """True when the file's radii or arms were rescaled (or a tree's directions normalised)."""
+        return self.radius_scale != 1.0 or self.arm_scale != 1.0 or any(n != 1.0 for n in self.direction_norms)
 
     def note(self) -> str:
         """One line for stderr saying what was rescaled (empty when nothing was)."""
@@ -183,6 +187,9 @@ class Normalisation:
             parts.append(f"swimmer.radii by their {what} {self.radius_scale:.6g}")
         if self.arm_scale != 1.0:
             parts.append(f"swimmer.arms by their mean {self.arm_scale:.6g}")
+        scaled = [f"{k} ({n:.6g})" for k, n in enumerate(self.direction_norms) if n != 1.0]
+        if scaled:
+            parts.append(f"swimmer.directions {', '.join(scaled)} by their lengths")
         if not parts:
             return ""
         return (
@@ -198,6 +205,7 @@ class Normalisation:
             "radius_scale": self.radius_scale,
             "arm_scale": self.arm_scale,
             "reference": self.reference,
+            **({"direction_norms_as_given": list(self.direction_norms)} if self.direction_norms else {}),
         }
 
 
@@ -228,21 +236,41 @@ def normalise_swimmer(swimmer: Swimmer, reference: str = "mean_radius") -> tuple
     return Swimmer(radii, arms, swimmer.eps, swimmer.delta), norm
 
 
-def parse_swimmer(table: dict[str, Any], reference: str = "mean_radius") -> Swimmer:
+def _parse_tree(table: dict[str, Any]) -> tuple[TreeSwimmer, Normalisation]:
+    """A tree swimmer: radii over the spheres' mean (hubs left out), arms over their mean, directions unit."""
+    given = TreeSwimmer(table["radii"], table["arms"], table.get("parents"), table.get("directions"))
+    radius_scale = _scale_of(given.sphere_radii)
+    arm_scale = _scale_of(given.arm_array)
+    norm = Normalisation(given.radii, given.arms, radius_scale, arm_scale, "mean_radius", given.direction_norms)
+    radii = tuple(float(r) / radius_scale for r in given.radii)
+    arms = tuple(float(a) / arm_scale for a in given.arms)
+    tree = TreeSwimmer(
+        radii, arms, given.parents, given.directions, table.get("eps"), table.get("delta"),
+        direction_norms=given.direction_norms,
+    )  # fmt: skip
+    return tree, norm
+
+
+def parse_swimmer(table: dict[str, Any], reference: str = "mean_radius") -> Swimmer | TreeSwimmer:
     """Build a :class:`Swimmer` from the ``[swimmer]`` table, in the README's units (:func:`parse_swimmer_units`)."""
     return parse_swimmer_units(table, reference)[0]
 
 
-def parse_swimmer_units(table: dict[str, Any], reference: str = "mean_radius") -> tuple[Swimmer, Normalisation]:
+def parse_swimmer_units(
+    table: dict[str, Any], reference: str = "mean_radius"
+) -> tuple[Swimmer | TreeSwimmer, Normalisation]:
     """The swimmer of the ``[swimmer]`` table with radii and arms normalised, and how they were.
 
     The radii and arms are checked first, then rescaled (:func:`normalise_swimmer`); eps, delta and
-    the no-contact check at rest apply to the rescaled values.
+    the no-contact check at rest apply to the rescaled values. With ``parents`` or ``directions`` the
+    swimmer is a :class:`TreeSwimmer` (docs/tree-swimmers.md).
     """
     _unknown_keys(table, SWIMMER_KEYS, "swimmer")
     for key in ("radii", "arms"):
         if key not in table:
             raise ProblemError(f"swimmer.{key}", "missing; give a list of positive numbers")
+    if any(key in table for key in TREE_KEYS):
+        return _parse_tree(table)
     geometry, normalisation = normalise_swimmer(Swimmer(table["radii"], table["arms"]), reference)
     return Swimmer(geometry.radii, geometry.arms, table.get("eps"), table.get("delta")), normalisation
 
@@ -589,8 +617,8 @@ class Problem:
 
     Attributes
     ----------
-    swimmer
-        The swimmer.
+    geometry
+        The swimmer: on a line (:class:`Swimmer`, also :attr:`swimmer`) or a tree in 3D (:class:`TreeSwimmer`).
     stroke
         The given stroke, if any (used by ``evaluate``).
     optimise, sweep
@@ -605,7 +633,7 @@ class Problem:
         How the file's radii and arms were rescaled to the README's units (:func:`normalise_swimmer`).
     """
 
-    swimmer: Swimmer
+    geometry: Swimmer | TreeSwimmer
     stroke: FourierStroke | None = None
     optimise: OptimiseSettings | None = None
     sweep: SweepSettings | None = None
@@ -614,6 +642,25 @@ class Problem:
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
     design: DesignSettings | None = None
     normalisation: Normalisation | None = None
+
+    @property
+    def is_tree(self) -> bool:
+        """True for a tree swimmer in 3D (``swimmer.parents`` or ``swimmer.directions`` given)."""
+        return isinstance(self.geometry, TreeSwimmer)
+
+    @property
+    def swimmer(self) -> Swimmer:
+        """The swimmer on a line; a tree swimmer (:attr:`geometry`) is refused with a ProblemError.
+
+        Every command written for the line reads this, so a tree problem there gets one clear line.
+        """
+        if isinstance(self.geometry, TreeSwimmer):
+            raise ProblemError(
+                "swimmer.parents",
+                "this command takes swimmers on a line only so far (a tree swimmer works with evaluate);"
+                " drop parents and directions",
+            )
+        return self.geometry
 
     def require_stroke(self) -> FourierStroke:
         """The stroke, or a ProblemError that says how to add one."""
@@ -632,6 +679,17 @@ class Problem:
         if self.sweep is None:
             raise ProblemError("sweep", "missing table; add [sweep] with resolution = 96")
         return self.sweep
+
+
+def _check_contact(swimmer: Swimmer | TreeSwimmer, stroke: FourierStroke) -> None:
+    if isinstance(swimmer, TreeSwimmer):
+        from optstroke.physics.tree.exact import check_tree_no_contact
+
+        check_tree_no_contact(swimmer, stroke)
+    else:
+        from optstroke.physics.finite_amplitude import check_no_contact
+
+        check_no_contact(swimmer, stroke)
 
 
 def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem:
@@ -658,11 +716,13 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem
     sweep_table = _table(raw, "sweep")
     sweep = None if sweep_table is None else parse_sweep(sweep_table, n_arms)
     if stroke is not None and swimmer.has_scales:
-        from optstroke.physics.finite_amplitude import check_no_contact
-
-        check_no_contact(swimmer, stroke)
+        _check_contact(swimmer, stroke)
     design = None
-    if design_table is not None:
+    if isinstance(swimmer, TreeSwimmer):
+        for name, table in (("sweep", sweep_table), ("design", design_table)):
+            if table is not None:
+                raise ProblemError(name, f"[{name}] is for swimmers on a line; drop it, or parents and directions")
+    if design_table is not None and isinstance(swimmer, Swimmer):
         if normalisation.changed:  # design bounds are in the file's units, like the radii and arms
             design_table = dict(design_table)
             for key, scale in (("radii", normalisation.radius_scale), ("arms", normalisation.arm_scale)):
@@ -688,9 +748,7 @@ def problem_from_result(path: Path) -> Problem:
     swimmer = parse_swimmer({k: block[k] for k in SWIMMER_KEYS if k in block})
     stroke = stored_stroke(path, swimmer.n_arms, "")
     if swimmer.has_scales:
-        from optstroke.physics.finite_amplitude import check_no_contact
-
-        check_no_contact(swimmer, stroke)
+        _check_contact(swimmer, stroke)
     given = data.get("problem")
     title = given.get("title", "") if isinstance(given, dict) else ""
     return Problem(swimmer, stroke, title=title if isinstance(title, str) else "", source=str(path))

@@ -9,6 +9,7 @@ from optstroke.physics.finite_amplitude import MODELS, exact, model_validity
 from optstroke.physics.leading_order import leading_order
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
+from optstroke.physics.tree.geometry import TreeSwimmer
 from optstroke.version import __version__
 
 
@@ -40,16 +41,32 @@ def evaluate_problem(problem: Problem) -> dict[str, Any]:
         "problem": problem.source,
         "title": problem.title,
         "version": __version__,
-        "swimmer": problem.swimmer.to_dict(),
+        "swimmer": problem.geometry.to_dict(),
         **({"normalisation": problem.normalisation.to_dict()} if problem.normalisation is not None else {}),
         "stroke": stroke.to_dict(),
     }
-    out.update(evaluation_block(problem.swimmer, stroke))
+    if problem.is_tree:
+        from optstroke.studies.tree_evaluation import tree_evaluation_block
+
+        assert isinstance(problem.geometry, TreeSwimmer)
+        out.update(tree_evaluation_block(problem.geometry, stroke, model=_tree_model(problem)))
+    else:
+        out.update(evaluation_block(problem.swimmer, stroke))
     return out
+
+
+def _tree_model(problem: Problem) -> str:
+    """The model of a tree's leading-order forms: ``optimise.model`` when it names one, else RPY."""
+    named = problem.optimise.model if problem.optimise is not None else "leading"
+    return "rpy" if named == "leading" else named
 
 
 def format_evaluation(result: dict[str, Any]) -> str:
     """Human-readable text of :func:`evaluate_problem`'s result."""
+    if "twist_coefficient" in result["asymptotic"]:
+        from optstroke.studies.tree_evaluation import format_tree_evaluation
+
+        return format_tree_evaluation(result)
     sw = result["swimmer"]
     a = result["asymptotic"]
     lines = [

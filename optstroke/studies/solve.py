@@ -134,7 +134,7 @@ def solve_problem(
         design = optimise_design(problem.swimmer, settings, problem.design, initial=problem.stroke)
         result = design.result
         result.extra["design_swimmer"] = design.swimmer
-        problem = replace(problem, swimmer=design.swimmer)  # the optimal geometry, for the blocks below
+        problem = replace(problem, geometry=design.swimmer)  # the optimal geometry, for the blocks below
     else:
         result = optimise(
             problem.swimmer, settings, initial=problem.stroke, workers=workers

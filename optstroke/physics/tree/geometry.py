@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -23,11 +24,11 @@ def _is_number(x: object) -> bool:
     return not isinstance(x, bool) and isinstance(x, (int, float, np.integer, np.floating))
 
 
-def _vector(key: str, values: object, *, zero_ok: bool) -> tuple[float, ...]:
+def _vector(key: str, values: Any, *, zero_ok: bool) -> tuple[float, ...]:
     if isinstance(values, (str, bytes, dict)) or not hasattr(values, "__len__"):
         raise ProblemError(key, f"must be a list of numbers, got {type(values).__name__}")
-    out = []
-    for i, x in enumerate(values):  # type: ignore[arg-type, var-annotated]
+    out: list[float] = []
+    for i, x in enumerate(values):
         if not _is_number(x):
             raise ProblemError(f"{key}[{i}]", f"must be a number, got {type(x).__name__}")
         x = float(x)
@@ -38,15 +39,15 @@ def _vector(key: str, values: object, *, zero_ok: bool) -> tuple[float, ...]:
     return tuple(out)
 
 
-def _parents(key: str, values: object, n_arms: int) -> tuple[int, ...]:
+def _parents(key: str, values: Any, n_arms: int) -> tuple[int, ...]:
     if values is None:
         return tuple(range(n_arms))
     if isinstance(values, (str, bytes, dict)) or not hasattr(values, "__len__"):
         raise ProblemError(key, "must be a list of node numbers, one per arm (arm k joins parents[k] to node k + 1)")
-    if len(values) != n_arms:  # type: ignore[arg-type]
-        raise ProblemError(key, f"needs one parent node per arm ({n_arms}), got {len(values)}")  # type: ignore[arg-type]
-    out = []
-    for k, p in enumerate(values):  # type: ignore[arg-type]
+    if len(values) != n_arms:
+        raise ProblemError(key, f"needs one parent node per arm ({n_arms}), got {len(values)}")
+    out: list[int] = []
+    for k, p in enumerate(values):
         if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or not 0 <= p <= n_arms:
             raise ProblemError(f"{key}[{k}]", f"must be a node number from 0 to {n_arms}, got {p!r}")
         if p == k + 1:
@@ -68,15 +69,16 @@ def _parents(key: str, values: object, n_arms: int) -> tuple[int, ...]:
     return tuple(out)
 
 
-def _directions(key: str, values: object, n_arms: int) -> tuple[tuple[tuple[float, float, float], ...], tuple]:
+def _directions(key: str, values: Any, n_arms: int) -> tuple[tuple[tuple[float, float, float], ...], tuple[float, ...]]:
     if values is None:
         return ((1.0, 0.0, 0.0),) * n_arms, (1.0,) * n_arms
     if isinstance(values, (str, bytes, dict)) or not hasattr(values, "__len__"):
         raise ProblemError(key, "must be a list of [x, y, z] unit vectors, one per arm")
-    if len(values) != n_arms:  # type: ignore[arg-type]
-        raise ProblemError(key, f"needs one [x, y, z] direction per arm ({n_arms}), got {len(values)}")  # type: ignore[arg-type]
-    out, norms = [], []
-    for k, d in enumerate(values):  # type: ignore[arg-type]
+    if len(values) != n_arms:
+        raise ProblemError(key, f"needs one [x, y, z] direction per arm ({n_arms}), got {len(values)}")
+    out: list[tuple[float, float, float]] = []
+    norms: list[float] = []
+    for k, d in enumerate(values):
         if isinstance(d, (str, bytes, dict)) or not hasattr(d, "__len__") or len(d) != 3:
             raise ProblemError(f"{key}[{k}]", f"must be a list of three numbers [x, y, z], got {d!r}")
         for j, x in enumerate(d):
@@ -285,11 +287,12 @@ class TreeSwimmer:
         np.fill_diagonal(gap, np.inf)
         i, j = np.unravel_index(np.argmin(gap), gap.shape)
         if gap[i, j] <= 0:
-            a, b = sorted((int(self.sphere_nodes[i]), int(self.sphere_nodes[j])))
+            first, second = sorted((int(self.sphere_nodes[i]), int(self.sphere_nodes[j])))
             what = "are at the same point" if dist[i, j] == 0 else "overlap at rest (closer than 2 delta/3 (R_i + R_k))"
             raise ProblemError(
                 f"{self._key}.delta" if dist[i, j] > 0 else f"{self._key}.directions",
-                f"the spheres at nodes {a} and {b} {what}; lower delta, lengthen the arms or change the directions",
+                f"the spheres at nodes {first} and {second} {what}; lower delta, lengthen the arms or change the"
+                " directions",
             )
 
     def _check_spin_axis(self) -> None:
