@@ -42,7 +42,7 @@ def optimise(
     if settings.model != "leading":
         return optimise_exact(swimmer, settings, initial, workers=workers)
     if settings.objective == "power":
-        return optimise_min_power(swimmer, settings, initial)
+        return optimise_min_power(swimmer, settings, initial, workers=workers)
     if settings.phase_only:
         return optimise_phases(swimmer, settings, initial)
     return optimise_fourier(swimmer, settings, ladder, initial, workers=workers)

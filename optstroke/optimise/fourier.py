@@ -164,6 +164,7 @@ def optimise_fourier(
     ladder: list[int] | None = None,
     initial: FourierStroke | None = None,
     workers: int | None = None,
+    check_posed: bool = True,
 ) -> OptimisationResult:
     """Maximise the velocity or efficiency coefficient over Fourier strokes (leading order).
 
@@ -179,8 +180,12 @@ def optimise_fourier(
     workers
         Worker processes for the starts (default: the available cores); the result does not
         depend on it.
+    check_posed
+        Refuse a velocity objective that is ill-posed as K grows (:func:`check_well_posed`); the
+        least-power reachability turns it off, since at a fixed K the optimum is finite.
     """
-    check_well_posed(settings)
+    if check_posed:
+        check_well_posed(settings)
     limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
     if ladder is None and settings.ladder is not None:
         ladder = list(settings.ladder)

@@ -12,9 +12,9 @@ from dataclasses import replace
 import numpy as np
 
 from optstroke.optimise.eigen import min_power_stroke
-from optstroke.optimise.fourier import FourierNLP
-from optstroke.optimise.limits import Limits, check_limits, feasible_scale, linear_constraints
-from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts, scaled_assess
+from optstroke.optimise.fourier import optimise_fourier
+from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
+from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, StartRecord, orient_forward
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
@@ -24,23 +24,22 @@ from optstroke.physics.stroke import FourierStroke
 
 
 def largest_reachable_velocity(
-    swimmer: Forms, settings: OptimiseSettings, limits: Limits, start: FourierStroke
-) -> tuple[float, np.ndarray]:
-    """The velocity optimum at K under the same limits (IPOPT multistart, scaled to hold on the fine grid).
+    swimmer: Forms, settings: OptimiseSettings, initial: FourierStroke | None = None, workers: int | None = None
+) -> tuple[float, np.ndarray, float]:
+    """The velocity optimum under the same limits: ``solve``'s own answer to ``objective = "velocity"``.
 
-    Returns the velocity coefficient and its coefficient vector: any target up to it is reached
-    by that stroke scaled by ``sqrt(target / v_max)``, which keeps every limit.
+    The same solver, settings, seed and starts as ``solve`` (warm from ``initial``, the problem's
+    ``[stroke] from``), so every target at or below what ``solve`` reports is reached. Returns the
+    velocity coefficient, its coefficient vector and the solver seconds: any target up to it is reached
+    by that stroke scaled by ``sqrt(target / v_max)``, which keeps every limit at every time.
     """
     velocity = replace(settings, objective="velocity", target_velocity=None, power=None)
-    nlp = FourierNLP(swimmer, velocity, limits, settings.harmonics)
-    rng = np.random.default_rng(settings.seed + 7)
-    starts = [("least-power stroke, scaled into the limits", to_vector(start))]
-    starts += [("random", nlp.random_start(rng)) for _ in range(max(1, settings.starts) - 1)]
-    run = run_starts(starts, nlp.solve, scaled_assess(swimmer, limits, nlp.points, nlp.value), settings.harmonics)
-    x = run.best_x if run.best_x is not None else run.fallback_x
-    if x is None:
-        return 0.0, np.zeros(2 * swimmer.n_arms * settings.harmonics)
-    return float(velocity_coefficient(swimmer, from_vector(x, swimmer.n_arms))), x
+    # at a fixed K the velocity is bounded under amplitude limits alone: no well-posedness check here
+    fast = optimise_fourier(swimmer, velocity, initial=initial, workers=workers, check_posed=False)
+    if not fast.stroke_found or not np.isfinite(fast.value):
+        return 0.0, np.zeros(2 * swimmer.n_arms * settings.harmonics), fast.seconds + fast.build_seconds
+    stroke = fast.stroke.with_harmonics(settings.harmonics)
+    return float(velocity_coefficient(swimmer, stroke)), to_vector(stroke), fast.seconds + fast.build_seconds
 
 
 def optimise_min_power(
@@ -48,11 +47,13 @@ def optimise_min_power(
     settings: OptimiseSettings,
     initial: FourierStroke | None = None,
     reachable: tuple[float, np.ndarray] | None = None,
+    workers: int | None = None,
 ) -> OptimisationResult:
     """Least-power stroke with velocity coefficient at least ``settings.target_velocity``.
 
     ``initial`` is an extra first start (e.g. the neighbouring point of a frontier); ``reachable``
-    is the result of :func:`largest_reachable_velocity` for these limits, if already known.
+    is the velocity optimum and its coefficient vector for these limits, if already known (a frontier's
+    top point); otherwise :func:`largest_reachable_velocity` computes it, and ``solver.seconds`` includes it.
 
     Without active limits the optimum is exact: the generalised eigenvector of ``(Q_v, Q_p)``
     scaled to the target, with ``p = v / lambda_max`` (:func:`optstroke.optimise.eigen.min_power_stroke`).
@@ -91,7 +92,7 @@ def optimise_min_power(
     qv, qp = velocity_form(swimmer, k), power_form(swimmer, k)
     a, lbg, ubg = linear_constraints(limits, k, points)
     x = ca.MX.sym("x", qv.shape[0])
-    g = ca.vertcat(ca.mtimes(ca.DM(a), x), ca.bilin(ca.sparsify(ca.DM(qv)), x, x))
+    g = ca.vertcat(ca.mtimes(ca.sparsify(ca.DM(a)), x), ca.bilin(ca.sparsify(ca.DM(qv)), x, x))
     solver = ca.nlpsol(
         "power", "ipopt", {"x": x, "f": ca.bilin(ca.sparsify(ca.DM(qp)), x, x), "g": g}, ipopt_options(settings, False)
     )
@@ -99,9 +100,11 @@ def optimise_min_power(
     level = target * (1 + 1e-7)  # above IPOPT's constraint tolerance, so that the stroke reaches the target
     bounds = {"lbg": np.append(lbg, level), "ubg": np.append(ubg, np.inf)}
     scaled_eigen = to_vector(eigen.scaled(feasible_scale(swimmer, eigen, limits, fine)))
+    reach_seconds = 0.0
     if reachable is None:
-        reachable = largest_reachable_velocity(swimmer, settings, limits, from_vector(scaled_eigen, swimmer.n_arms))
-    v_max, x_fast = reachable
+        v_max, x_fast, reach_seconds = largest_reachable_velocity(swimmer, settings, initial, workers)
+    else:
+        v_max, x_fast = reachable
     if v_max < target:  # no stroke within the limits reaches the target: report none
         result = OptimisationResult(
             "power",
@@ -112,8 +115,8 @@ def optimise_min_power(
             records,
             [{"harmonics": k, "value": None, "status": str(Status.INFEASIBLE)}],
             {**check.to_dict(), "collocation_points": points},
-            0.0,
-            time.perf_counter() - t0,
+            reach_seconds,
+            build,
             0,
             stroke_found=False,
         )
@@ -136,8 +139,6 @@ def optimise_min_power(
         s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
         scale = 0.5 * feasible_scale(swimmer, s, limits, fine)
         starts.append(("random", to_vector(orient_forward(s, swimmer).scaled(scale))))
-    if initial is not None:
-        starts.insert(0, ("initial", to_vector(initial.with_harmonics(k))))
     run = run_starts(
         starts,
         lambda x0: run_ipopt(solver, x0, bounds),
@@ -145,8 +146,9 @@ def optimise_min_power(
         k,
         sense=-1.0,
         usable=lambda st: st.success,
+        agree=settings.agree,
     )
-    records, seconds, iterations = run.records, run.seconds, run.iterations
+    records, seconds, iterations = run.records, run.seconds + reach_seconds, run.iterations
     best_x, final = run.best_x, run.status
     # the limits hold on the collocation points; tighten them by the overshoot found between
     # points and re-solve warm until they hold on the fine grid too (a few rounds at most)
@@ -165,17 +167,19 @@ def optimise_min_power(
         records.append(
             StartRecord(k, len(records), f"tightened x{shrink:.6f}", status, ret, float(xs @ qp @ xs), iters, secs)
         )
-        if not status.success:
-            final = status
+        if not status.success:  # tightened out of reach: keep the last point; scaling below settles it
             break
         best_x = xs
-    if best_x is not None:  # what remains between the points is scaled away; the target must still hold
-        best_x = best_x * feasible_scale(swimmer, from_vector(best_x, swimmer.n_arms), limits, fine)
-        if float(best_x @ qv @ best_x) < target * (1 - 1e-8):
+    if best_x is not None:  # what remains between the points is scaled away (at every time); the target must hold
+        solved = from_vector(best_x, swimmer.n_arms)
+        best_x = best_x * min(feasible_scale(swimmer, solved, limits, fine), continuous_scale(solved, limits))
+        short = float(best_x @ qv @ best_x) < target * (1 - 1e-8)
+        if short or float(best_x @ qp @ best_x) > float(reach @ qp @ reach):
             best_x = None
     if best_x is None:  # keep the feasible stroke that reaches the target, labelled by IPOPT's status
         best_x = reach
-        final = final if not final.success else Status.OPTIMAL_INACCURATE
+        if final.success or target * (1 + 1e-6) >= v_max:  # at the top the fastest stroke is all there is
+            final = Status.OPTIMAL_INACCURATE
     stroke = from_vector(best_x, swimmer.n_arms)
     value = float(best_x @ qp @ best_x)
     check = check_limits(swimmer, stroke, limits, fine)

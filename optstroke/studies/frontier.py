@@ -28,7 +28,7 @@ from optstroke.optimise.limits import Limits, feasible_scale
 from optstroke.optimise.result import FINE_FACTOR
 from optstroke.optimise.settings import OptimiseSettings, check_well_posed
 from optstroke.optimise.status import Status
-from optstroke.physics.leading_order import harmonic_coefficients, power_coefficient, velocity_coefficient
+from optstroke.physics.leading_order import harmonic_coefficients, power_coefficient, to_vector, velocity_coefficient
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
 from optstroke.version import __version__
@@ -176,6 +176,7 @@ def power_frontier(swimmer: Swimmer, settings: OptimiseSettings, points: int = 2
     t0 = time.perf_counter()
     top = optimise(swimmer, replace(settings, objective="velocity", target_velocity=None))
     v_max = top.value
+    reachable = (float(velocity_coefficient(swimmer, top.stroke)), to_vector(top.stroke))  # the same optimum
     lam, v_limit, name = limit_velocity(swimmer, settings)
     targets = np.linspace(0.0, v_max, points)
     vs, ps, statuses = [0.0], [0.0], ["optimal"]
@@ -185,7 +186,9 @@ def power_frontier(swimmer: Swimmer, settings: OptimiseSettings, points: int = 2
     previous: FourierStroke | None = None
     power_settings = replace(settings, objective="power")
     for target in targets[1:-1]:
-        res = optimise_min_power(swimmer, replace(power_settings, target_velocity=float(target)), initial=previous)
+        res = optimise_min_power(
+            swimmer, replace(power_settings, target_velocity=float(target)), initial=previous, reachable=reachable
+        )
         stroke = res.stroke
         vs.append(float(velocity_coefficient(swimmer, stroke)))
         ps.append(float(power_coefficient(swimmer, stroke)))
