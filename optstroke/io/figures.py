@@ -31,19 +31,69 @@ def pyplot() -> Any:
 TAU_LABEL = r"$\tau = \omega t$ (rad; one period is $2\pi$)"
 
 
-def caption_block(fig: Any, lines: list[str], top: bool = True, fontsize: float = 8.5) -> None:
-    """Write caption lines (wrapped) at the top or the bottom of a figure and make room for them."""
+def wrap_lines(fig: Any, lines: list[str], fontsize: float = 8.5) -> list[str]:
+    """Caption lines wrapped to the width of the figure (15 characters an inch at 8.5 pt)."""
     import textwrap
 
-    width = max(60, int(fig.get_figwidth() * 15))
-    wrapped = [w for line in lines for w in textwrap.wrap(line, width)]
+    width = max(40, int(fig.get_figwidth() * 15 * 8.5 / fontsize))
+    return [w for line in lines for w in textwrap.wrap(line, width)]
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Room around the grid of axes, in inches, besides the caption: a fixed layout, without a layout pass.
+
+    A layout engine (``tight_layout``) draws every text once more to measure it, which cost about half
+    of each figure's time; the figures of a solve know their labels and fonts, so their margins are fixed.
+    """
+
+    left: float = 0.9
+    right: float = 0.25
+    above: float = 0.4
+    below: float = 0.6
+
+
+def legend_width(labels: list[str], fontsize: float) -> float:
+    """Inches taken by a legend of ``labels`` beside the axes (handle, padding and the longest line)."""
+    chars = max((len(line) for label in labels for line in label.split("\n")), default=0)
+    return (0.62 * chars + 5.0) * fontsize / 72
+
+
+def caption_block(
+    fig: Any, lines: list[str], top: bool = True, fontsize: float = 8.5, margins: Margins | None = None
+) -> None:
+    """Write caption lines (wrapped) at the top or the bottom of a figure and make room for them.
+
+    With ``margins`` the axes are placed at once (:class:`Margins`); otherwise ``tight_layout`` measures.
+    """
+    wrapped = wrap_lines(fig, lines, fontsize)
     height = (len(wrapped) * 1.35 * fontsize + 6) / (72 * fig.get_figheight())
     if top:
         fig.text(0.01, 0.995, "\n".join(wrapped), ha="left", va="top", fontsize=fontsize)
-        fig.tight_layout(rect=(0, 0, 1, 1 - height))
     else:
         fig.text(0.01, 0.005, "\n".join(wrapped), ha="left", va="bottom", fontsize=fontsize)
-        fig.tight_layout(rect=(0, height, 1, 1))
+    if margins is None:
+        fig.tight_layout(rect=(0, 0, 1, 1 - height) if top else (0, height, 1, 1))
+        return
+    w, h = fig.get_figwidth(), fig.get_figheight()
+    fig.subplots_adjust(
+        left=margins.left / w,
+        right=1 - margins.right / w,
+        top=1 - margins.above / h - (height if top else 0.0),
+        bottom=margins.below / h + (0.0 if top else height),
+    )
+
+
+def colours(n: int) -> list[Any]:
+    """``n`` distinct line colours in order: matplotlib's ten up to 10, else evenly spaced on ``turbo``.
+
+    Cycling the ten default colours would give arm 1 and arm 11 the same blue.
+    """
+    if n <= 10:
+        return [f"C{i}" for i in range(n)]
+    from matplotlib import colormaps
+
+    return [colormaps["turbo"](x) for x in np.linspace(0.05, 0.95, n)]
 
 
 def arms_figure(
@@ -61,9 +111,9 @@ def arms_figure(
     tau = sample_times(721)
     lt, dlt = stroke.evaluate(tau)
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6.2), sharex=True)
-    for a in range(stroke.n_arms):
-        ax1.plot(tau, lt[a], label=f"arm {a + 1}")
-        ax2.plot(tau, dlt[a])
+    for a, colour in enumerate(colours(stroke.n_arms)):
+        ax1.plot(tau, lt[a], color=colour, label=f"arm {a + 1}")
+        ax2.plot(tau, dlt[a], color=colour)
     for ax, bound, name in ((ax1, amplitude, "amplitude"), (ax2, rate, "rate")):
         if bound is not None and np.allclose(bound, bound[0]):
             ax.axhline(bound[0], color="k", ls="--", lw=0.7, label="limits" if name == "amplitude" else None)
@@ -73,14 +123,16 @@ def arms_figure(
     ax2.set_xlabel(TAU_LABEL)
     ax2.set_xlim(0, 2 * np.pi)
     title = r"arm oscillations $l_\alpha = L_\alpha + \varepsilon\,\tilde l_\alpha(\tau)$"
+    right = 0.25
     if stroke.n_arms <= 12:
         ax1.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
+        right = legend_width([f"arm {stroke.n_arms}", "limits"], 8) + 0.15
     else:  # a legend of dozens of arms would not fit beside the plot
         title += f" ({stroke.n_arms} arms, colours in arm order; limits dashed)"
     ax1.set_title(title, fontsize=9)
     ax1.grid(alpha=0.3)
     ax2.grid(alpha=0.3)
-    caption_block(fig, caption or ["arm oscillations over one period"])
+    caption_block(fig, caption or ["arm oscillations over one period"], margins=Margins(right=right, above=0.4))
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -136,22 +188,30 @@ def loop_figure(
 ) -> None:
     """Loops of one or several strokes in shape space; the caption defines the axes and the arrow."""
     plt = pyplot()
+    from matplotlib.ticker import MaxNLocator
+
     fig, ax = plt.subplots(figsize=(6.4, 6.4))
-    for label, stroke in strokes:
+    labels = [label for label, _ in strokes]
+    for (label, stroke), colour in zip(strokes, colours(len(strokes)), strict=True):
         loop = loop_axes(stroke)
-        ax.plot(loop.x, loop.y, label=label)
+        ax.plot(loop.x, loop.y, color=colour, label=label)
         ax.annotate("", xy=(loop.x[12], loop.y[12]), xytext=(loop.x[0], loop.y[0]), arrowprops={"arrowstyle": "->"})
     if square:
         ax.plot([-1, 1, 1, -1, -1], [-1, -1, 1, 1, -1], "k--", lw=0.8, label="square (2/pi)")
+        labels.append("square (2/pi)")
     ax.set_xlabel(loop.xlabel)
     ax.set_ylabel(loop.ylabel)
     ax.set_aspect("equal")
+    for axis in (ax.xaxis, ax.yaxis):  # not nine labels like -0.75 touching each other
+        axis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 2, 5, 10]))
     ax.grid(alpha=0.3)
+    right = 0.3
     if len(strokes) > 1 or square:
         ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+        right = legend_width(labels, 8) + 0.2
     ax.set_title("loop in shape space", fontsize=9)
     lines = list(caption or [])
-    caption_block(fig, [*lines, loop_caption(strokes[-1][1])], top=False)
+    caption_block(fig, [*lines, loop_caption(strokes[-1][1])], top=False, margins=Margins(right=right, above=0.4))
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -213,8 +273,8 @@ def positions_figure(
     tau, x, note = trajectory(swimmer, stroke, shown, periods, 400)
     fig, ax = plt.subplots(figsize=(8.4, 5.2))
     many = swimmer.n_spheres > 12  # a legend of dozens of spheres would not fit beside the plot
-    for i in range(swimmer.n_spheres):
-        ax.plot(tau / (2 * np.pi), x[i] - x[i, 0], label=None if many else f"sphere {i + 1}")
+    for i, colour in enumerate(colours(swimmer.n_spheres)):
+        ax.plot(tau / (2 * np.pi), x[i] - x[i, 0], color=colour, label=None if many else f"sphere {i + 1}")
     centroid = (swimmer.radius_array @ x) / swimmer.rho
     ax.plot(tau / (2 * np.pi), centroid - centroid[0], "k", lw=2, label="drag-weighted\ncentre")
     ax.set_xlabel(r"$t/T = \tau / 2\pi$ (periods)")
@@ -222,7 +282,8 @@ def positions_figure(
     ax.set_title(f"sphere positions on the {note}" + (", colours in sphere order" if many else ""), fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
-    caption_block(fig, list(caption or []))
+    names = ["drag-weighted\ncentre"] + ([] if many else [f"sphere {swimmer.n_spheres}"])
+    caption_block(fig, list(caption or []), margins=Margins(right=legend_width(names, 7) + 0.15))
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return shown
@@ -238,7 +299,7 @@ def design_figure(swimmers: list[tuple[str, Swimmer]], path: Path, title: str, n
     plt = pyplot()
     from matplotlib.patches import Circle
 
-    fig, ax = plt.subplots(figsize=(8, 1.2 + 1.2 * len(swimmers)))
+    fig, ax = plt.subplots(figsize=(8, 1.6 + 1.2 * len(swimmers)))
     given = all(sw.delta is not None for _, sw in swimmers)
     # without delta: 0.3, or less so that no two neighbours overlap in the drawing
     shown = min(
@@ -275,7 +336,6 @@ def design_figure(swimmers: list[tuple[str, Swimmer]], path: Path, title: str, n
     ax.set_xlabel("position at rest (units of the mean arm L); numbers: R_i below, L_alpha above", fontsize=8)
     ax.set_title(title, fontsize=9)
     scale = "sphere radii (2 delta/3) R_i" + ("" if given else f" drawn at delta = {shown:.3g} (delta not given)")
-    fig.text(0.01, 0.01, f"{scale}. {note}", fontsize=7, ha="left", va="bottom")
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    caption_block(fig, [f"{scale}. {note}"], top=False, fontsize=7)  # wrapped: a long list of active bounds
     fig.savefig(path, dpi=120)
     plt.close(fig)

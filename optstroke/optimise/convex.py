@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from optstroke.optimise.lazy_cvxpy import cvxpy
 from optstroke.optimise.limits import Limits, arm_matrices
 from optstroke.optimise.status import Status, from_cvxpy
 from optstroke.physics.forms import Forms
@@ -29,7 +30,7 @@ class ArmSubproblem:
     """
 
     def __init__(self, harmonics: int, points: int, with_power: bool, sense: str = "velocity") -> None:
-        import cvxpy as cp
+        cp = cvxpy()
 
         _, e, d = arm_matrices(harmonics, points)
         n = 2 * harmonics
@@ -81,7 +82,7 @@ class ArmSubproblem:
 
     def solve(self) -> tuple[np.ndarray | None, Status]:
         """Solve with Clarabel; a cvxpy SolverError becomes ``solver_error``."""
-        import cvxpy as cp
+        cp = cvxpy()
 
         try:
             self.problem.solve(solver=cp.CLARABEL)
@@ -231,7 +232,7 @@ class EfficiencySubproblem:
     """
 
     def __init__(self, harmonics: int, points: int, with_power: bool) -> None:
-        import cvxpy as cp
+        cp = cvxpy()
 
         _, e, d = arm_matrices(harmonics, points)
         n = 2 * harmonics
@@ -282,7 +283,7 @@ class EfficiencySubproblem:
 
     def solve_at(self, t: float, s: float, h: np.ndarray, root_c0: float) -> tuple[np.ndarray | None, float, Status]:
         """The SOCP at level ``t``: its maximiser, its optimum ``max (v - t sqrt(p))`` and the status."""
-        import cvxpy as cp
+        cp = cvxpy()
 
         self.t_scale.value, self.t_shift.value, self.t_rest.value = t * s, t * h, t * root_c0
         try:

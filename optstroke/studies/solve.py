@@ -284,13 +284,16 @@ def write_solution(
 
 
 def design_title(data: dict[str, Any]) -> str:
-    """Figure title of a co-design result: N, model, objective, K, the gain and its meaning."""
+    """Figure title of a co-design result: N, model, objective, K, the gain and its meaning; the limits below."""
+    from optstroke.io.describe import limits_text, model_text
+
     d = data["design"]
     n = len(d["radii"])
     settings = data["settings"]
     return (
-        f"N = {n}, {data['model']} model, {data['objective']}, K = {settings['harmonics']}:"
-        f" gain x{d['gain']:.3f} over the homogeneous swimmer (size: {d['size']})"
+        f"N = {n}, {model_text(data['model'], data.get('swimmer'))}, {data['objective']},"
+        f" K = {settings['harmonics']}: gain x{d['gain']:.3f} over the homogeneous swimmer (size: {d['size']})\n"
+        f"limits {limits_text(data['limits'], data.get('constraint_check'))}"
     )
 
 
