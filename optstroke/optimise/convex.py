@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -51,7 +52,7 @@ class ArmSubproblem:
         if sense == "velocity":
             if with_power:
                 cons.append(power <= self.power_budget)
-            objective: cp.Maximize | cp.Minimize = cp.Maximize(self.c @ self.y)
+            objective: Any = cp.Maximize(self.c @ self.y)
         else:
             cons.append(self.c @ self.y == self.target)
             objective = cp.Minimize(power)
@@ -252,7 +253,7 @@ class EfficiencySubproblem:
         self.rest = cp.Parameter(nonneg=True)  # sqrt(c_0)
         self.root_budget = cp.Parameter(nonneg=True)  # sqrt(power budget)
 
-        def root_power(scale: cp.Parameter, shift: cp.Parameter, rest: cp.Parameter) -> cp.Expression:
+        def root_power(scale: Any, shift: Any, rest: Any) -> Any:  # cvxpy Parameters, an Expression
             return cp.norm(cp.hstack([scale * cp.multiply(self.dk, self.y) + shift, cp.reshape(rest, (1,), "C")]))
 
         cons = [e @ self.y >= self.low, e @ self.y <= self.high, cp.abs(d @ self.y) <= self.rate]
