@@ -751,7 +751,14 @@ def problem_from_result(path: Path) -> Problem:
         _check_contact(swimmer, stroke)
     given = data.get("problem")
     title = given.get("title", "") if isinstance(given, dict) else ""
-    return Problem(swimmer, stroke, title=title if isinstance(title, str) else "", source=str(path))
+    optimise = None  # the solve's limits, so that evaluate can report the N = 3 supremum under them
+    table = given.get("as_given", {}).get("optimise") if isinstance(given, dict) else None
+    if isinstance(table, dict):
+        try:
+            optimise = parse_optimise(table, swimmer.n_arms)
+        except ProblemError:
+            optimise = None
+    return Problem(swimmer, stroke, optimise, title=title if isinstance(title, str) else "", source=str(path))
 
 
 def load_problem(path: str | Path) -> Problem:

@@ -10,6 +10,7 @@ from optstroke.physics.leading_order import leading_order
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
 from optstroke.physics.tree.geometry import TreeSwimmer
+from optstroke.studies.supremum import evaluation_supremum_block, supremum_line
 from optstroke.version import __version__
 
 
@@ -52,6 +53,8 @@ def evaluate_problem(problem: Problem) -> dict[str, Any]:
         out.update(tree_evaluation_block(problem.geometry, stroke, model=_tree_model(problem)))
     else:
         out.update(evaluation_block(problem.swimmer, stroke))
+        if problem.optimise is not None and problem.swimmer.n_spheres == 3:  # limits known: the best over every K
+            out["supremum"] = evaluation_supremum_block(problem.swimmer, problem.optimise, stroke)
     return out
 
 
@@ -97,4 +100,7 @@ def format_evaluation(result: dict[str, Any]) -> str:
                 f"  {model:9s}            {r['velocity']:13.6g} {r['power']:12.6g} {r['efficiency']:12.6g}"
                 f"   {shown:6s}  {validity}"
             )
+    for objective in ("velocity", "efficiency"):
+        if objective in result.get("supremum", {}):
+            lines.append(supremum_line(result["supremum"][objective], f"{objective} under the [optimise] limits"))
     return "\n".join(lines)

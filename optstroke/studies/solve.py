@@ -29,6 +29,7 @@ from optstroke.physics.leading_order import (
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.swimmer import Swimmer
 from optstroke.studies.evaluation import evaluation_block
+from optstroke.studies.supremum import certificate_comparison, certificate_line, solve_supremum_block, supremum_line
 from optstroke.version import __version__
 
 
@@ -171,6 +172,9 @@ def solve_problem(
         square = square_loop_comparison(problem, settings, stroke)
         if square is not None:
             data["square_loop"] = square
+        supremum = solve_supremum_block(problem.swimmer, settings, result.limits, stroke)  # N = 3: over every K
+        if supremum is not None:
+            data["supremum"] = supremum
         data.update(evaluation_block(problem.swimmer, stroke))
     data["swimmer"] = problem.swimmer.to_dict()
     if problem.normalisation is not None:
@@ -203,6 +207,7 @@ def solve_problem(
             if stroke is not None
             else {"attempted": False, "reason": "no stroke meets the limits on the fine grid"}
         )
+        data["certificate"].update(certificate_comparison(data["certificate"], data.get("supremum")))
     data["seconds_total"] = time.perf_counter() - t0
     return data, result
 
@@ -372,6 +377,8 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
             f"  correlation <lt_1 dlt_2/dtau> = {sq['correlation']:.6f} = {sq['ratio']:.4f} x 2 A^2/pi, the value"
             " of the square loop run once at uniform speed (the 2/pi optimum, approached as K grows)"
         )
+    if "supremum" in data:
+        lines.append(supremum_line(data["supremum"]))
     solver = data["solver"]
     lines.append(
         f"  solver {solver['seconds']:.3f} s, {solver['iterations']} iterations, {len(solver['starts'])} starts"
@@ -409,6 +416,9 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
             f"  certified upper bound {cert['upper_bound']:.10g}: gap {100 * cert['gap']:.3g} % (target"
             f" {100 * cert['target_gap']:.3g} % {reached}), {cert['nodes']} node LPs, {cert['seconds']:.1f} s"
         )
+        compared = certificate_line(cert)
+        if compared:
+            lines.append(compared)
     elif cert is not None:
         lines.append(f"  certificate not attempted: {cert['reason']}")
     lines.append(f"  written to {out}")

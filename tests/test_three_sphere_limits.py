@@ -1,0 +1,291 @@
+"""The three-sphere supremum over every K (optstroke.physics.three_sphere_limits) checked independently.
+
+Each closed form is compared with a value found another way: polygons optimised by SLSQP (velocity)
+and L-BFGS-B (Cheeger ratio), the engine's eigen bound, the engine's own optima (never above), and
+Jackson-kernel approximants of the optimal loop (K = 25 strokes that reach 99 %, a lower bound).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import LinearConstraint, minimize
+
+from optstroke.optimise.dispatch import optimise
+from optstroke.optimise.eigen import velocity_per_power_bound
+from optstroke.optimise.limits import Limits, continuous_scale
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.physics.leading_order import efficiency_coefficient, velocity_coefficient
+from optstroke.physics.plane_loops import best_loops, clipped_diamond_area, signed_area
+from optstroke.physics.stroke import FourierStroke
+from optstroke.physics.swimmer import Swimmer
+from optstroke.physics.three_sphere_limits import (
+    curve_rates,
+    efficiency_supremum,
+    power_per_velocity_bound,
+    stroke_power,
+    velocity_supremum,
+)
+
+
+def random_case(rng: np.random.Generator) -> tuple[Swimmer, np.ndarray, np.ndarray]:
+    sw = Swimmer(tuple(rng.uniform(0.3, 2.0, 3)), tuple(rng.uniform(0.4, 2.0, 2)))
+    amp = rng.uniform(0.3, 1.5, 2)
+    rate = amp * rng.uniform(0.4, 2.5, 2)
+    return sw, amp, rate
+
+
+def polygon_area(h: np.ndarray, r: np.ndarray, m: int, per_loop: int = 10) -> float:
+    """Largest shoelace area of a closed n-gon with vertex times: box ``|x_a| <= h_a``, ``|dx_a| <= r_a dt``.
+
+    The durations ``dt_j >= 0`` sum to 2 pi; the piecewise-linear curve meets both limits exactly, so the
+    optimum is a lower bound on the supremum, equal to it once the polygon has enough vertices. Started
+    from a circle run ``m`` times.
+    """
+    n = per_loop * m
+    th = 2 * np.pi * m * np.arange(n) / n
+    x0 = np.concatenate([0.5 * h[0] * np.cos(th), 0.5 * h[1] * np.sin(th), np.full(n, 2 * np.pi / n)])
+
+    def neg_area(z: np.ndarray) -> tuple[float, np.ndarray]:
+        x, y = z[:n], z[n : 2 * n]
+        val = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+        gx = 0.5 * (np.roll(y, -1) - np.roll(y, 1))
+        gy = 0.5 * (np.roll(x, 1) - np.roll(x, -1))
+        return -val, -np.concatenate([gx, gy, np.zeros(n)])
+
+    eye = np.eye(n)
+    d = np.roll(eye, -1, axis=1) - eye
+    z = np.zeros((n, n))
+    rows = np.block([[d, z, r[0] * eye], [-d, z, r[0] * eye], [z, d, r[1] * eye], [z, -d, r[1] * eye]])
+    total = np.concatenate([np.zeros(2 * n), np.ones(n)])[None]
+    cons = [LinearConstraint(rows, 0, np.inf), LinearConstraint(total, 2 * np.pi, 2 * np.pi)]
+    bounds = [(-h[0], h[0])] * n + [(-h[1], h[1])] * n + [(0, 2 * np.pi)] * n
+    res = minimize(
+        neg_area,
+        x0,
+        jac=True,
+        method="SLSQP",
+        bounds=bounds,
+        constraints=cons,
+        options={"maxiter": 1000, "ftol": 1e-14},
+    )
+    return -float(res.fun)
+
+
+def polar_cheeger_ratio(h: np.ndarray, g: np.ndarray, n: int) -> float:
+    """Largest area / G-length of a star-shaped n-gon in the box ``|lt_a| <= h_a`` (vertices at fixed angles)."""
+    th = 2 * np.pi * np.arange(n) / n
+    c, s = np.cos(th), np.sin(th)
+    with np.errstate(divide="ignore"):
+        cap = np.minimum(h[0] / np.abs(c), h[1] / np.abs(s))
+
+    def f(rho: np.ndarray) -> tuple[float, np.ndarray]:
+        x, y = rho * c, rho * s
+        xn, yn = np.roll(x, -1), np.roll(y, -1)
+        area = 0.5 * np.sum(x * yn - xn * y)
+        dx, dy = xn - x, yn - y
+        ell = np.sqrt(g[0, 0] * dx * dx + 2 * g[0, 1] * dx * dy + g[1, 1] * dy * dy)
+        length = ell.sum()
+        ga_x, ga_y = 0.5 * (yn - np.roll(y, 1)), 0.5 * (np.roll(x, 1) - xn)
+        ux, uy = (g[0, 0] * dx + g[0, 1] * dy) / ell, (g[0, 1] * dx + g[1, 1] * dy) / ell
+        gx = (ga_x * length - area * (np.roll(ux, 1) - ux)) / length**2
+        gy = (ga_y * length - area * (np.roll(uy, 1) - uy)) / length**2
+        return -area / length, -(gx * c + gy * s)
+
+    res = minimize(
+        f,
+        0.5 * cap,
+        jac=True,
+        method="L-BFGS-B",
+        bounds=list(zip(np.zeros(n), cap, strict=True)),
+        options={"maxiter": 20000, "ftol": 1e-15, "gtol": 1e-12, "maxcor": 30},
+    )
+    return -float(res.fun)
+
+
+@pytest.mark.parametrize(
+    "amp, rate, starts",
+    [
+        ((1.0, 1.0), (1.0, 1.0), (1,)),  # octagon
+        ((1.0, 0.6), (0.5, 1.5), (1,)),  # unequal: hexagon
+        ((1.0, 1.0), (3.0, 3.0), (1, 2, 3)),  # above 4A/pi: the loop runs round three times
+    ],
+)
+def test_velocity_supremum_matches_polygon_optimum(amp, rate, starts):
+    sw = Swimmer((0.7, 1.3, 1.0), (1.2, 0.8))
+    amp, rate = np.array(amp), np.array(rate)
+    sup = velocity_supremum(sw, amp, rate)
+    polygon = max(polygon_area(amp, rate, m) for m in starts)
+    value = sw.coupling_matrix[0, 1] * polygon / (2 * np.pi)
+    assert sup.exact and sup.limited_by == "rate"
+    assert value == pytest.approx(sup.value, rel=1e-4)
+    assert value <= sup.value * (1 + 1e-9)
+
+
+def test_two_over_pi_at_the_critical_rate():
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        sw, amp, _ = random_case(rng)
+        sup = velocity_supremum(sw, amp, 4 * amp / np.pi)
+        assert sup.value == pytest.approx(sw.coupling_matrix[0, 1] * 2 * amp[0] * amp[1] / np.pi, rel=1e-12)
+        assert sup.loops == 1 and "whole amplitude box" in sup.loop
+
+
+def test_loop_of_the_supremum_meets_the_limits_and_has_its_value():
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        sw, amp, rate = random_case(rng)
+        sup = velocity_supremum(sw, amp, rate)
+        curve = sup.curve
+        assert np.all(np.abs(curve) <= amp[:, None] * (1 + 1e-12))
+        assert np.all(curve_rates(curve) <= rate * (1 + 1e-9))
+        assert np.allclose(curve.mean(axis=1), 0.0, atol=1e-12)
+        corr = signed_area(curve) / (2 * np.pi)
+        assert sw.coupling_matrix[0, 1] * corr == pytest.approx(sup.value, rel=2e-2)  # corners between samples
+
+
+def test_multi_loop_split_against_dynamic_programming():
+    """``best_loops`` against the best split of the period between any number of loops, on a grid."""
+    rng = np.random.default_rng(11)
+    for _ in range(6):
+        b = rng.uniform(0.1, 1.0)
+        a = b * rng.uniform(1.0, 3.0)
+        length = rng.uniform(1.0, 20.0)
+        grid = np.linspace(0.0, length, 801)
+        f = clipped_diamond_area(grid, a, b)
+        best = f.copy()
+        for _ in range(int(length / (4 * b)) + 2):
+            best = np.array([np.max(best[: j + 1] + f[j::-1]) for j in range(grid.size)])
+        plan = best_loops(length, a, b)
+        assert best[-1] <= plan.area * (1 + 1e-12)
+        assert best[-1] >= plan.area * (1 - 5e-3)  # grid resolution
+
+
+def test_power_bound_is_the_engine_eigen_bound():
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        sw, amp, _ = random_case(rng)
+        assert power_per_velocity_bound(sw) == pytest.approx(velocity_per_power_bound(sw).velocity_per_power, rel=1e-10)
+        sup = velocity_supremum(sw, amp, None, 0.05)
+        assert sup.value == pytest.approx(0.05 * power_per_velocity_bound(sw), rel=1e-12)
+        assert stroke_power(sw, sup.curve) == pytest.approx(0.05, rel=1e-4)
+
+
+def test_velocity_under_amplitude_alone_is_unbounded():
+    sup = velocity_supremum(Swimmer.equal(3), np.ones(2))
+    assert sup.value is None and sup.ratio(0.2) is None and "rate" in sup.note
+
+
+CHEEGER_CASES = [((1, 1, 1), (1, 1), (1.0, 1.0)), ((0.5, 1.5, 1.0), (1.4, 0.6), (1.0, 0.4))]
+
+
+@pytest.mark.parametrize("radii, arms, amp", CHEEGER_CASES)
+def test_efficiency_supremum_matches_polygon_cheeger_ratio(radii, arms, amp):
+    sw, amp = Swimmer(radii, arms), np.array(amp)
+    sup = efficiency_supremum(sw, amp)
+    g = sw.gram_matrix
+    coarse, fine = polar_cheeger_ratio(amp, g, 128), polar_cheeger_ratio(amp, g, 256)
+    ratio = sup.details["cheeger_radius"] / np.sqrt(np.linalg.det(g))  # the closed form of area / G-length
+    assert coarse <= fine <= ratio * (1 + 1e-9)  # polygons are lower bounds
+    assert (4 * fine - coarse) / 3 == pytest.approx(ratio, rel=1e-4)  # O(1/n^2) error, Richardson
+    assert sw.rho * sw.coupling_matrix[0, 1] ** 2 * ratio**2 == pytest.approx(sup.value, rel=1e-12)
+    curve = sup.curve  # its loop, sampled, gives e within the sampling error
+    e = sw.rho * (sw.coupling_matrix[0, 1] * signed_area(curve) / (2 * np.pi)) ** 2 / stroke_power(sw, curve)
+    assert e == pytest.approx(sup.value, rel=1e-4) and e <= sup.value
+
+
+def jackson(curve: np.ndarray, harmonics: int) -> FourierStroke:
+    """Jackson-kernel mean of degree ``harmonics`` of a sampled loop: a positive kernel, so the limits still hold."""
+    m = harmonics // 2 + 1  # kernel (F_m)^2, degree 2 (m - 1) <= harmonics
+    tri = 1.0 - np.abs(np.arange(-(m - 1), m)) / m
+    weights = np.convolve(tri, tri)
+    weights = weights[weights.size // 2 :] / weights[weights.size // 2]
+    coef = np.fft.rfft(curve, axis=1) / curve.shape[1]
+    k = np.arange(1, weights.size)
+    a = 2 * coef[:, k].real * weights[k]
+    b = -2 * coef[:, k].imag * weights[k]
+    pad = harmonics - a.shape[1]
+    return FourierStroke(np.pad(a, ((0, 0), (0, pad))), np.pad(b, ((0, 0), (0, pad))))
+
+
+def test_k25_jackson_means_approach_the_supremum():
+    """A K = 25 stroke built from the optimal loop alone (its Jackson mean) reaches 97 %: the supremum is approached."""
+    rng = np.random.default_rng(13)
+    for i in range(6):
+        sw, amp, _ = random_case(rng)
+        rate = amp * 4 / np.pi * (rng.uniform(0.35, 1.0) if i else 1.0)  # up to 4A/pi
+        sup = velocity_supremum(sw, amp, rate)
+        stroke = jackson(sup.curve, 25)
+        stroke = stroke.scaled(continuous_scale(stroke, Limits(amp, rate)))  # rounding of the sampled loop only
+        assert 0.97 * sup.value <= float(velocity_coefficient(sw, stroke)) <= sup.value
+        eff = efficiency_supremum(sw, amp)
+        stroke = jackson(eff.curve, 25)
+        stroke = stroke.scaled(continuous_scale(stroke, Limits(amp)))
+        assert 0.99 * eff.value <= float(efficiency_coefficient(sw, stroke)) <= eff.value
+
+
+@pytest.mark.parametrize("objective, ladder, rate", [("velocity", (5, 25), 0.6), ("efficiency", (2, 25), None)])
+def test_k25_optimum_reaches_99_percent(objective, ladder, rate):
+    """The engine's K = 25 optimum (cheap settings: one start, a short ladder, fewer points) reaches 99 %."""
+    sw, amp = Swimmer((0.7, 1.3, 1.0), (1.2, 0.8)), np.array([1.0, 0.6])
+    rates = None if rate is None else tuple(rate * amp)
+    settings = OptimiseSettings(
+        objective=objective,
+        harmonics=25,
+        amplitude=tuple(amp),
+        rate=rates,
+        starts=1,
+        ladder=ladder,
+        collocation=128 if rate else 104,
+    )
+    result = optimise(sw, settings, workers=1)
+    sup = velocity_supremum(sw, amp, np.array(rates)) if rates else efficiency_supremum(sw, amp)
+    assert result.status.success
+    assert 0.99 * sup.value <= result.value <= sup.value
+
+
+@pytest.mark.parametrize("objective, k", [("velocity", 3), ("efficiency", 2)])
+def test_no_engine_optimum_exceeds_the_supremum(objective, k):
+    rng = np.random.default_rng(17 + k)
+    for _ in range(2):
+        sw, amp, rate = random_case(rng)
+        rates = tuple(rate) if objective == "velocity" else None
+        settings = OptimiseSettings(objective=objective, harmonics=k, amplitude=tuple(amp), rate=rates, starts=2)
+        result = optimise(sw, settings, workers=1)
+        sup = velocity_supremum(sw, amp, rate) if rates else efficiency_supremum(sw, amp)
+        assert result.status.success
+        assert result.value <= sup.value * (1 + 1e-9)
+        assert result.value >= 0.5 * sup.value  # and it is a meaningful bound, not a loose one
+
+
+def test_solve_evaluate_and_certificate_report_the_supremum(tmp_path):
+    from optstroke.io.problem import problem_from_dict
+    from optstroke.studies.evaluation import evaluate_problem, format_evaluation
+    from optstroke.studies.solve import format_solution, solve_problem
+
+    raw = {
+        "swimmer": {"radii": [1.0, 1.0, 1.0], "arms": [1.0, 1.0]},
+        "optimise": {
+            "objective": "velocity",
+            "harmonics": 3,
+            "amplitude": 1.0,
+            "rate": 0.9,
+            "starts": 2,
+            "certify": True,
+            "certify_seconds": 2.0,
+        },
+    }
+    data, _ = solve_problem(problem_from_dict(raw), cross_check=False)
+    sup = velocity_supremum(Swimmer.equal(3), np.ones(2), np.full(2, 0.9))
+    block = data["supremum"]
+    assert block["value"] == pytest.approx(sup.value) and block["exact"]
+    assert block["ratio"] == pytest.approx(data["value"] / sup.value)
+    cert = data["certificate"]
+    assert cert["all_k_upper_bound"] == pytest.approx(sup.value)
+    assert cert["tighter_bound"] == ("supremum" if sup.value < cert["upper_bound"] else "k_harmonic")
+    text = format_solution(data, tmp_path)
+    assert "supremum of the velocity over every K" in text and "all-K upper bound" in text
+    stroke = {"cos": data["stroke"]["cos"], "sin": data["stroke"]["sin"]}
+    evaluated = evaluate_problem(problem_from_dict({**raw, "stroke": stroke}))
+    assert evaluated["supremum"]["velocity"]["ratio"] == pytest.approx(block["ratio"], rel=1e-9)
+    assert "of the efficiency under the [optimise] limits over every K" in format_evaluation(evaluated)
