@@ -306,3 +306,24 @@ def test_friction_is_refused_off_the_line_and_contact_is_caught():
     tree = tetrahedral(0.9, 0.3)
     with pytest.raises(ContactError, match="touch"):
         check_tree_no_contact(tree, FourierStroke(-np.ones((4, 1)), np.zeros((4, 1))))
+
+
+def test_finite_amplitude_gradient_matches_central_differences():
+    from optstroke.physics.leading_order import from_vector
+    from optstroke.physics.tree.sensitivity import tree_exact_gradient
+
+    tree = tetrahedral(0.2, 0.1)
+    stroke = random_stroke(4, 1, seed=6)
+    ours = tree_exact_gradient(tree, stroke, steps=128, samples=64)
+    value = tree_exact(tree, stroke, steps=128, samples=64)
+    assert np.allclose(ours.mean_twist, value.mean_twist, rtol=0, atol=1e-15)
+    assert ours.power == pytest.approx(value.power, rel=1e-14)
+    x, h = to_vector(stroke), 1e-5
+    for j in range(x.size):
+        e = np.zeros_like(x)
+        e[j] = h
+        up = tree_exact(tree, from_vector(x + e, 4), steps=128, samples=64)
+        down = tree_exact(tree, from_vector(x - e, 4), steps=128, samples=64)
+        fd = (up.mean_twist - down.mean_twist) / (2 * h)
+        assert np.allclose(ours.twist_gradient[:, j], fd, rtol=0, atol=1e-7 * np.abs(ours.twist_gradient).max())
+        assert ours.power_gradient[j] == pytest.approx((up.power - down.power) / (2 * h), rel=1e-7)

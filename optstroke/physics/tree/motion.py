@@ -33,11 +33,14 @@ def skew(w: np.ndarray) -> np.ndarray:
 
 
 def se3_exp(xi: np.ndarray) -> np.ndarray:
-    """``exp(xi^)`` (..., 4, 4) for twists ``xi = (u, w)`` (..., 6), closed form (Rodrigues), series near 0."""
+    """``exp(xi^)`` (..., 4, 4) for twists ``xi = (u, w)`` (..., 6), closed form (Rodrigues), series near 0.
+
+    Complex-safe (complex-step derivatives): the series branch is chosen on the real part.
+    """
     u, w = xi[..., :3], xi[..., 3:]
     t2 = np.einsum("...d,...d->...", w, w)
     t = np.sqrt(t2)
-    small = t < 1e-4
+    small = t2.real < 1e-8
     ts = np.where(small, 1.0, t)
     a = np.where(small, 1 - t2 / 6 + t2**2 / 120, np.sin(ts) / ts)
     b = np.where(small, 0.5 - t2 / 24 + t2**2 / 720, (1 - np.cos(ts)) / ts**2)
@@ -47,7 +50,7 @@ def se3_exp(xi: np.ndarray) -> np.ndarray:
     eye = np.eye(3)
     rot = eye + a[..., None, None] * k + b[..., None, None] * k2
     v = eye + b[..., None, None] * k + c[..., None, None] * k2
-    g = np.zeros(xi.shape[:-1] + (4, 4))
+    g = np.zeros(xi.shape[:-1] + (4, 4), dtype=np.result_type(xi, float))
     g[..., :3, :3] = rot
     g[..., :3, 3] = np.einsum("...ij,...j->...i", v, u)
     g[..., 3, 3] = 1.0
@@ -55,20 +58,51 @@ def se3_exp(xi: np.ndarray) -> np.ndarray:
 
 
 def rotation_vector(q: np.ndarray) -> np.ndarray:
-    """Rotation vector (axis times angle in [0, pi]) of rotation matrices (..., 3, 3)."""
-    from scipy.spatial.transform import Rotation
+    """Rotation vector (axis times angle in [0, pi]) of rotation matrices (..., 3, 3).
 
-    flat = q.reshape(-1, 3, 3)
-    return Rotation.from_matrix(flat).as_rotvec().reshape(q.shape[:-2] + (3,))
+    Real input: scipy's robust conversion. Complex input (complex step): ``theta / sin(theta) * vee(Q - Q^T) / 2``,
+    analytic for angles below 0.9 pi (a larger net rotation per period raises ValueError).
+    """
+    if not np.iscomplexobj(q):
+        from scipy.spatial.transform import Rotation
+
+        flat = q.reshape(-1, 3, 3)
+        return Rotation.from_matrix(flat).as_rotvec().reshape(q.shape[:-2] + (3,))
+    half = 0.5 * np.stack([q[..., 2, 1] - q[..., 1, 2], q[..., 0, 2] - q[..., 2, 0], q[..., 1, 0] - q[..., 0, 1]], -1)
+    cos = 0.5 * (np.trace(q, axis1=-2, axis2=-1) - 1.0)
+    if np.any(cos.real < np.cos(0.9 * np.pi)):
+        raise ValueError("net rotation near pi: its rotation vector has no complex-step derivative here")
+    s2 = np.einsum("...d,...d->...", half, half)
+    s = np.sqrt(s2)
+    small = s2.real < 1e-6
+    ss = np.where(small, 0.5, s)
+    theta = np.where(cos.real > 0, np.arcsin(ss), np.arccos(np.where(small, 0.5, cos)))
+    ratio = np.where(small, 1.0 + s2 / 6.0 + 3.0 * s2**2 / 40.0, theta / ss)  # theta / sin(theta)
+    return ratio[..., None] * half
 
 
 def product(g: np.ndarray) -> np.ndarray:
-    """Ordered product ``g[0] g[1] ... g[N-1]`` of (N, 4, 4), by pairwise (vectorised) reduction."""
-    while g.shape[0] > 1:
-        if g.shape[0] % 2:
-            g = np.concatenate([g, np.eye(4)[None]], axis=0)
-        g = g[0::2] @ g[1::2]
-    return g[0]
+    """Ordered product ``g[..., 0, :, :] g[..., 1, :, :] ...`` of (..., N, 4, 4), by pairwise (vectorised) reduction."""
+    while g.shape[-3] > 1:
+        if g.shape[-3] % 2:
+            g = np.concatenate([g, np.broadcast_to(np.eye(4), g.shape[:-3] + (1, 4, 4))], axis=-3)
+        g = g[..., 0::2, :, :] @ g[..., 1::2, :, :]
+    return g[..., 0, :, :]
+
+
+def step_exponentials(xi: np.ndarray, h: float) -> np.ndarray:
+    """Fourth-order Magnus step exponentials (..., N, 4, 4) from twists at the two Gauss points, (..., N, 2, 6).
+
+    ``Omega_n = h/2 (xi_1 + xi_2) + sqrt(3)/12 h^2 [xi_1, xi_2]``.
+    """
+    x1, x2 = xi[..., 0, :], xi[..., 1, :]
+    return se3_exp(0.5 * h * (x1 + x2) + (np.sqrt(3.0) / 12.0) * h**2 * bracket(x1, x2))
+
+
+def gauss_times(t0: float, t1: float, steps: int) -> np.ndarray:
+    """The two Gauss-Legendre times of each of ``steps`` equal steps, flattened (2 steps,)."""
+    h = (t1 - t0) / steps
+    return (t0 + h * np.arange(steps)[:, None] + h * GAUSS_NODES[None, :]).ravel()
 
 
 def magnus_steps(twist: Callable[[np.ndarray], np.ndarray], t0: float, t1: float, steps: int) -> np.ndarray:
@@ -77,13 +111,8 @@ def magnus_steps(twist: Callable[[np.ndarray], np.ndarray], t0: float, t1: float
     ``Omega_n = h/2 (xi_1 + xi_2) + sqrt(3)/12 h^2 [xi_1, xi_2]`` with ``xi_j`` at the two Gauss-Legendre
     points of step n; ``twist`` maps times (M,) to twists (M, 6) and is called once, on all 2 N points.
     """
-    h = (t1 - t0) / steps
-    starts = t0 + h * np.arange(steps)
-    times = (starts[:, None] + h * GAUSS_NODES[None, :]).ravel()
-    xi = np.asarray(twist(times)).reshape(steps, 2, 6)
-    x1, x2 = xi[:, 0], xi[:, 1]
-    omega = 0.5 * h * (x1 + x2) + (np.sqrt(3.0) / 12.0) * h**2 * bracket(x1, x2)
-    return se3_exp(omega)
+    xi = np.asarray(twist(gauss_times(t0, t1, steps))).reshape(steps, 2, 6)
+    return step_exponentials(xi, (t1 - t0) / steps)
 
 
 def integrate(twist: Callable[[np.ndarray], np.ndarray], t0: float, t1: float, steps: int) -> np.ndarray:
@@ -102,5 +131,5 @@ def path(twist: Callable[[np.ndarray], np.ndarray], t0: float, t1: float, steps:
 
 
 def mean_twist_of(g: np.ndarray, period: float = 2.0 * np.pi) -> np.ndarray:
-    """Mean twist ``(c, rotation vector of Q) / period`` (6,) of a net motion ``g = (Q, c)``."""
-    return np.concatenate([g[:3, 3], rotation_vector(g[:3, :3])]) / period
+    """Mean twist ``(c, rotation vector of Q) / period`` (..., 6) of net motions ``g = (Q, c)`` (..., 4, 4)."""
+    return np.concatenate([g[..., :3, 3], rotation_vector(g[..., :3, :3])], axis=-1) / period
