@@ -327,3 +327,20 @@ def test_finite_amplitude_gradient_matches_central_differences():
         fd = (up.mean_twist - down.mean_twist) / (2 * h)
         assert np.allclose(ours.twist_gradient[:, j], fd, rtol=0, atol=1e-7 * np.abs(ours.twist_gradient).max())
         assert ours.power_gradient[j] == pytest.approx((up.power - down.power) / (2 * h), rel=1e-7)
+
+
+@pytest.mark.parametrize("model", ["friction", "rpy"])
+def test_a_hub_in_a_chain_carries_no_force(model):
+    # spheres at 0, 1, 2 with a massless hub half-way along the first arm: the line swimmer whose first arm
+    # is the sum of the tree's first two
+    tree = TreeSwimmer((1.0, 0.0, 1.0, 1.0), (0.5, 0.5, 1.0), None, None, 0.2, 0.2)
+    line = Swimmer((1.0, 1.0, 1.0), (1.0, 1.0), 0.2, 0.2)
+    stroke = random_stroke(3, 2, seed=9, scale=0.3)
+    combined = FourierStroke(
+        np.stack([stroke.cos[0] + stroke.cos[1], stroke.cos[2]]),
+        np.stack([stroke.sin[0] + stroke.sin[1], stroke.sin[2]]),
+    )
+    ours, ref = tree_exact(tree, stroke, model), exact(line, combined, model)
+    assert ours.mean_twist[0] == pytest.approx(ref.velocity, rel=1e-10, abs=0)
+    assert ours.power == pytest.approx(ref.power, rel=1e-10, abs=0)
+    assert tree.line_swimmer() is None and tree.collinear_axis is not None
