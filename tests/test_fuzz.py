@@ -90,6 +90,23 @@ INVALID = {
             lambda t: t[0][: t[1]] + [t[2]] + t[0][t[1] + 1 :]
         ),
     ),
+    ("swimmer", "parents"): st.one_of(  # BASE has 3 arms: nodes 0..3
+        text,
+        st.just([0, 0]),
+        st.just([0, 1, 3]),  # arm 2 from node 3 to itself
+        st.just([2, 1, 0]),  # nodes 1 and 2 form a cycle
+        st.just([0, -1, 1]),
+        st.just([0, 0.5, 1]),
+        st.just([0, 1, 9]),
+    ),
+    ("swimmer", "directions"): st.one_of(
+        text,
+        st.just([[1.0, 0.0, 0.0]] * 2),
+        st.just([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]),
+        st.just([[1.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]),
+        st.lists(non_finite, min_size=3, max_size=3).map(lambda v: [v, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]),
+        st.just([1.0, 0.0, 0.0]),
+    ),
     ("swimmer", "eps"): st.one_of(not_number, non_finite, not_positive),
     ("swimmer", "delta"): st.one_of(not_number, non_finite, not_positive, st.floats(1.2, 1e9)),
     ("stroke", "phases"): st.one_of(

@@ -85,9 +85,11 @@ def _directions(key: str, values: Any, n_arms: int) -> tuple[tuple[tuple[float, 
             if not _is_number(x) or not math.isfinite(float(x)):
                 raise ProblemError(f"{key}[{k}][{j}]", f"must be a finite number, got {x!r}")
         v = np.asarray(d, dtype=float)
-        norm = float(np.sqrt(v @ v))
-        if norm == 0.0 or not math.isfinite(norm):
+        norm = float(np.linalg.norm(v))
+        if norm == 0.0:
             raise ProblemError(f"{key}[{k}]", "is the zero vector; give the arm's direction as a nonzero [x, y, z]")
+        if not math.isfinite(norm):
+            raise ProblemError(f"{key}[{k}]", "is too long to normalise; give the direction as a unit [x, y, z]")
         norms.append(1.0 if math.isclose(norm, 1.0, rel_tol=1e-12, abs_tol=0.0) else norm)
         u = v if norms[-1] == 1.0 else v / norm
         out.append((float(u[0]), float(u[1]), float(u[2])))
