@@ -344,3 +344,15 @@ def test_a_hub_in_a_chain_carries_no_force(model):
     assert ours.mean_twist[0] == pytest.approx(ref.velocity, rel=1e-10, abs=0)
     assert ours.power == pytest.approx(ref.power, rel=1e-10, abs=0)
     assert tree.line_swimmer() is None and tree.collinear_axis is not None
+
+
+def test_without_interactions_a_tree_rotates_but_does_not_translate():
+    # delta = 0: the drag-weighted centroid stays put in the world, so the net translation of o is O(eps^3);
+    # a wrong bracket sign or reference point would leave an O(eps^2) translation here
+    stroke = random_stroke(4)
+    tree = TreeSwimmer((0.0, 0.7, 1.3, 1.1, 0.9), (1.0, 1.2, 0.9, 1.0), (0, 0, 0, 0), TETRA)
+    free = tree_forms(tree, "rpy", 0.0).twist_coefficient(stroke)
+    assert np.abs(free[:3]).max() < 1e-14 * np.abs(free[3:]).max()
+    assert np.linalg.norm(free[3:]) > 0.05
+    small = [tree_forms(tree, "rpy", d).twist_coefficient(stroke)[:3] for d in (0.01, 0.02)]
+    assert np.allclose(small[1], 2 * small[0], rtol=0.05)  # translation grows like delta
