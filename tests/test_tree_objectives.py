@@ -15,7 +15,7 @@ from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.tree_objectives import optimise_twist
 from optstroke.optimise.twist import eigen_power_bound, reachable_twists, twist_coefficient, twist_forms
 from optstroke.physics.forms import StrokeForms
-from optstroke.physics.leading_order import power_coefficient, power_form, to_vector
+from optstroke.physics.leading_order import from_vector, power_coefficient, power_form, to_vector
 
 RATE = 4 / math.pi
 
@@ -157,8 +157,35 @@ def test_planar_swimmer_spans_three_twists_and_refuses_the_others():
 def test_a_target_beyond_the_limits_is_reported_infeasible_with_a_hint():
     forms = synthetic(4, 7)
     settings = OptimiseSettings(
-        objective="power", target_twist=(1e3, 0, 0, 0, 0, 0), harmonics=1, amplitude=(0.1,) * 4, starts=2
+        objective="power", target_twist=(1e3, 0, 0, 0, 0, 0), harmonics=2, amplitude=(0.1,) * 4, starts=2
     )
     r = optimise_twist(forms, settings)
     assert not r.status.success and not r.feasible
     assert "target_twist" in r.extra["hint"]
+
+
+def test_one_harmonic_of_four_arms_closed_form_and_refusal():
+    """Four arms, rank 6: the correlation reaching a target is unique; K = 1 reaches it only when it has rank 2."""
+    forms = synthetic(4, 8)
+    target = twist_coefficient(forms, from_vector(np.random.default_rng(1).normal(size=8), 4))  # a K = 1 twist
+    one = optimise_twist(forms, OptimiseSettings(objective="power", target_twist=tuple(target), amplitude=(1e3,) * 4))
+    assert one.status.success and one.extra["method"].startswith("closed form")
+    np.testing.assert_allclose(twist_coefficient(forms, one.stroke), target, atol=1e-9 * np.linalg.norm(target))
+    assert one.value >= one.extra["eigen_power_bound"] * (1 - 1e-9)
+    ab = to_vector(one.stroke).reshape(4, 2)
+    rng = np.random.default_rng(2)
+    for _ in range(50):  # every other one-harmonic stroke with this twist is (a, b) M, det M = 1: more power
+        m = np.eye(2) + 0.3 * rng.normal(size=(2, 2))
+        if np.linalg.det(m) <= 0:
+            continue
+        other = from_vector((ab @ (m / np.sqrt(np.linalg.det(m)))).ravel(), 4)
+        np.testing.assert_allclose(twist_coefficient(forms, other), target, atol=1e-9 * np.linalg.norm(target))
+        assert float(power_coefficient(forms, other)) >= one.value * (1 - 1e-12)
+    two = optimise_twist(
+        forms, OptimiseSettings(objective="power", target_twist=tuple(target), harmonics=2, amplitude=(1e3,) * 4)
+    )
+    assert two.status.success and two.value <= one.value * (1 + 1e-7)
+    with pytest.raises(ProblemError, match=r"harmonics.*rank 4"):
+        optimise_twist(
+            forms, OptimiseSettings(objective="power", target_twist=(1, 0, 0, 0, 0, 1), amplitude=(1.0,) * 4)
+        )

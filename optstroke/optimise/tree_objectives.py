@@ -24,6 +24,30 @@ from optstroke.optimise.twist import (
 from optstroke.optimise.twist_power import optimise_twist_power
 from optstroke.physics.forms import StrokeForms
 from optstroke.physics.stroke import FourierStroke
+from optstroke.physics.tree.curvature import tree_forms
+from optstroke.physics.tree.geometry import TreeSwimmer
+
+#: Mobility of the leading-order forms of a tree unless the problem names another model.
+DEFAULT_FORMS_MODEL = "rpy"
+
+
+def tree_stroke_forms(tree: TreeSwimmer, model: str = DEFAULT_FORMS_MODEL) -> StrokeForms:
+    """The forms of a tree swimmer: its curvature as twist couplings, its power matrix, drag and arm gaps.
+
+    The curvature and power are those of :func:`optstroke.physics.tree.curvature.tree_forms` at the swimmer's
+    delta (RPY unless ``model`` names another). The no-contact data are per arm: the mean length minus the radii
+    of the two nodes it joins (0 for a hub), when eps and delta are given.
+    """
+    forms = tree_forms(tree, model)
+    gaps, eps = None, None
+    if tree.has_scales:
+        assert tree.delta is not None
+        a = (2.0 * tree.delta / 3.0) * np.asarray(tree.radii, float)  # per node; hubs 0
+        parents = np.asarray(tree.parents, int)
+        gaps = tree.arm_array - a[parents] - a[np.arange(1, tree.n_nodes)]
+        eps = tree.eps
+    couplings = np.moveaxis(np.asarray(forms.curvature, float), 2, 0)  # (6, m, m)
+    return StrokeForms(np.zeros((tree.n_arms, tree.n_arms)), forms.power_matrix, tree.rho, gaps, eps, "", couplings)
 
 
 def objective_vector(settings: OptimiseSettings) -> np.ndarray:

@@ -13,7 +13,7 @@ import scipy.linalg
 
 from optstroke.errors import ProblemError
 from optstroke.physics.forms import StrokeForms
-from optstroke.physics.leading_order import correlation_matrix, power_form, velocity_form
+from optstroke.physics.leading_order import correlation_matrix, power_form, to_vector, velocity_form
 from optstroke.physics.stroke import FourierStroke
 
 #: Components of a twist, in order: velocity of the reference point, then angular velocity (body frame).
@@ -133,6 +133,88 @@ def require_reachable(forms: StrokeForms, target: np.ndarray) -> Reach:
     if not np.any(t):
         raise ProblemError("optimise.target_twist", "is zero: the least-power stroke is rest; give a nonzero twist")
     return reach
+
+
+def require_one_harmonic_reach(forms: StrokeForms, target: np.ndarray, reach: Reach) -> None:
+    """Refuse K = 1 when the only correlation matrix reaching ``target`` has rank above 2.
+
+    A one-harmonic stroke has the correlation ``(a b^T - b a^T) / 2``, of rank 2. When the curvature map is
+    one-to-one on the arm pairs (e.g. four arms, rank 6), the correlation reaching ``target`` is unique, and if its
+    rank exceeds 2 no one-harmonic stroke reaches the target, whatever the limits.
+    """
+    m = forms.n_arms
+    pairs = m * (m - 1) // 2
+    if reach.rank != pairs or m < 4:
+        return
+    a, b = np.triu_indices(m, 1)
+    c = np.zeros((m, m))
+    c[a, b] = np.linalg.lstsq(curvature_map(forms), np.asarray(target, float), rcond=None)[0]
+    s = np.linalg.svd(c - c.T, compute_uv=False)
+    if s[2] > 1e-6 * s[0]:
+        raise ProblemError(
+            "optimise.harmonics",
+            "= 1 cannot reach this target_twist: a one-harmonic stroke has a correlation matrix of rank 2, and the"
+            f" only one reaching the target has rank 4 (singular values {s[0]:.3g}, {s[2]:.3g}); set harmonics >= 2",
+        )
+
+
+def correlation_start(forms: StrokeForms, target: np.ndarray, harmonics: int) -> np.ndarray:
+    """A stroke whose twist is ``target`` exactly when ``harmonics`` suffice (a start for least power).
+
+    The least-norm correlation ``C`` with ``F(C) = target`` is split into rank-2 pieces
+    ``s_i (u_i v_i^T - v_i u_i^T)`` (its real Schur form); piece ``i`` becomes harmonic ``i`` with
+    ``a = sqrt(2 s_i / i) u_i``, ``b = sqrt(2 s_i / i) v_i``, whose correlation is that piece. Pieces beyond
+    ``harmonics`` are dropped.
+    """
+    m = forms.n_arms
+    a, b = np.triu_indices(m, 1)
+    c = np.zeros((m, m))
+    c[a, b] = np.linalg.lstsq(curvature_map(forms), np.asarray(target, float), rcond=None)[0]
+    t, z = scipy.linalg.schur(c - c.T, output="real")
+    cos, sin = np.zeros((m, harmonics)), np.zeros((m, harmonics))
+    pieces = sorted(range(0, m - 1), key=lambda i: -abs(t[i, i + 1]))
+    k = 0
+    for i in pieces:
+        small = abs(t[i, i + 1]) <= 1e-12 * max(abs(t).max(), 1e-300)
+        if k >= harmonics or small or abs(t[i + 1, i] + t[i, i + 1]) > 1e-9:
+            continue
+        sigma = t[i, i + 1]  # block [[0, s], [-s, 0]]: C = s (u v^T - v u^T) with u, v the Schur vectors
+        u, v = z[:, i], z[:, i + 1]
+        if sigma < 0:
+            u, v, sigma = v, u, -sigma
+        scale = np.sqrt(2.0 * sigma / (k + 1))
+        cos[:, k], sin[:, k] = scale * u, scale * v
+        k += 1
+    return to_vector(FourierStroke(cos, sin))
+
+
+def one_harmonic_is_degenerate(forms: StrokeForms, harmonics: int) -> bool:
+    """True when K = 1 and the curvature map is one-to-one on four or more arms' pairs (e.g. four arms, rank 6).
+
+    Then the correlation reaching a target is unique, the one-harmonic strokes reaching it are one orbit of
+    ``SL(2)`` acting on ``(a, b)``, and the twist equalities are degenerate (the rank-2 correlations form a cone of
+    lower dimension), so the least power is taken in closed form (:func:`one_harmonic_least_power`).
+    """
+    m = forms.n_arms
+    return harmonics == 1 and m >= 4 and reachable_twists(forms).rank == m * (m - 1) // 2
+
+
+def one_harmonic_least_power(forms: StrokeForms, target: np.ndarray) -> np.ndarray:
+    """The least-power one-harmonic stroke with the unique rank-2 correlation ``C = s (u v^T - v u^T)``.
+
+    With ``[a b] = [u v] N``, ``det N = 2 s`` and ``S = [u v]^T G [u v]``, the power ``tr(N^T S N) / 2`` is least,
+    ``2 s sqrt(det S)``, at ``N = sqrt(2 s) det(S)^(1/4) S^(-1/2)``. Call after :func:`require_one_harmonic_reach`.
+    """
+    x = correlation_start(forms, target, 1)
+    stroke_a, stroke_b = x.reshape(forms.n_arms, 2).T
+    s = 0.5 * float(np.linalg.norm(stroke_a) * np.linalg.norm(stroke_b))  # the start has a, b orthogonal
+    u, v = stroke_a / np.linalg.norm(stroke_a), stroke_b / np.linalg.norm(stroke_b)
+    uv = np.column_stack([u, v])
+    gram = uv.T @ forms.gram_matrix @ uv
+    w, q = np.linalg.eigh(gram)
+    n = np.sqrt(2.0 * s) * np.linalg.det(gram) ** 0.25 * (q @ np.diag(w**-0.5) @ q.T)
+    ab = uv @ n
+    return to_vector(FourierStroke(ab[:, :1], ab[:, 1:]))
 
 
 @dataclass(frozen=True)
