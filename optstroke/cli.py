@@ -93,7 +93,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     check_well_posed(settings)
     if settings.certify:
         check_certifiable(settings)
-    if settings.model != "leading" and not problem.swimmer.has_scales:
+    if settings.model != "leading" and not problem.geometry.has_scales:
         raise ProblemError(
             "swimmer.eps", f"--model {settings.model} needs swimmer.eps and swimmer.delta in the problem"
         )

@@ -173,11 +173,11 @@ def test_tree_problems_refuse_what_only_lines_have(tmp_path, extra, key):
     assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and key in err, err
 
 
-def test_solve_refuses_a_tree_until_it_handles_one(tmp_path):
+def test_solve_of_a_tree_needs_the_objective_direction(tmp_path):
     raw = copy.deepcopy(TREE)
     raw["optimise"] = {"objective": "efficiency", "harmonics": 1}
     path = tmp_path / "solve.toml"
     path.write_text(toml(raw))
     proc = run_cli("solve", str(path), "--out", str(tmp_path / "run"))
-    assert_refused(proc, "swimmer.parents")
+    assert_refused(proc, "optimise.direction")  # tree objectives: docs/tree-optimisation.md
     assert not (tmp_path / "run").exists()

@@ -359,6 +359,11 @@ def _twist_keys(table: dict[str, Any], objective: str, tree: bool) -> dict[str, 
         if not any(vector):
             raise ProblemError(f"optimise.{key}", "must not be zero")
         out[key] = vector
+    if objective == "power" and "target_velocity" in table:
+        raise ProblemError(
+            "optimise.target_velocity",
+            "a tree swimmer's target is optimise.target_twist = [Ux, Uy, Uz, Wx, Wy, Wz]; use it instead",
+        )
     for key, objectives in wanted.items():
         if objective in objectives and out[key] is None:
             raise ProblemError(f"optimise.{key}", f"objective = {objective!r} of a tree swimmer needs it; add it")
@@ -394,8 +399,6 @@ def parse_optimise(table: dict[str, Any], n_arms: int, tree: bool = False) -> Op
     power = None if "power" not in table else _number("optimise.power", table["power"], positive=True)
     target = table.get("target_velocity")
     if objective == "power" and tree:
-        if target is not None:
-            raise ProblemError("optimise.target_velocity", "a tree swimmer's target is optimise.target_twist; use it")
         if "power" in table:
             raise ProblemError("optimise.power", "a power bound and objective = 'power' conflict; drop optimise.power")
     elif objective == "power":
@@ -712,7 +715,11 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem
     folder = None if source is None else Path(source).parent
     stroke = None if stroke_table is None else parse_stroke(stroke_table, n_arms, folder)
     optimise_table = _table(raw, "optimise")
-    optimise = None if optimise_table is None else parse_optimise(optimise_table, n_arms)
+    optimise = (
+        None
+        if optimise_table is None
+        else parse_optimise(optimise_table, n_arms, tree=isinstance(swimmer, TreeSwimmer))
+    )
     sweep_table = _table(raw, "sweep")
     sweep = None if sweep_table is None else parse_sweep(sweep_table, n_arms)
     if stroke is not None and swimmer.has_scales:

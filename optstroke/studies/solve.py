@@ -28,6 +28,7 @@ from optstroke.physics.leading_order import (
 )
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.swimmer import Swimmer
+from optstroke.physics.tree.geometry import TreeSwimmer
 from optstroke.studies.evaluation import evaluation_block
 from optstroke.studies.supremum import certificate_comparison, certificate_line, solve_supremum_block, supremum_line
 from optstroke.version import __version__
@@ -116,6 +117,10 @@ def solve_problem(
     """
     from dataclasses import replace
 
+    if problem.is_tree:  # a swimmer in 3D: its twist objectives (docs/tree-optimisation.md)
+        from optstroke.studies.tree_solve import solve_tree_problem
+
+        return solve_tree_problem(problem, cross_check, model, workers)
     settings = problem.require_optimise()
     if model is not None:
         settings = replace(settings, model=model)
@@ -258,6 +263,11 @@ def write_solution(
     problem: Problem, data: dict[str, Any], result: OptimisationResult, out: Path, force: bool, figures: bool = True
 ) -> None:
     """Write result.json, stroke.csv and (unless ``figures`` is false) the figures into ``out``, atomically."""
+    if problem.is_tree:
+        from optstroke.studies.tree_solve import write_tree_solution
+
+        assert isinstance(problem.geometry, TreeSwimmer)
+        return write_tree_solution(data, result, problem.geometry, out, force, figures)
     swimmer = result.extra.get("design_swimmer", problem.swimmer)
     with staged_output_dir(out, force) as stage:
         if data["stroke"] is None:  # no feasible stroke: result.json alone says so
@@ -329,6 +339,10 @@ def collocation_lines(data: dict[str, Any]) -> list[str]:
 
 def format_solution(data: dict[str, Any], out: Path) -> str:
     """Human-readable summary of a solve."""
+    if "twist_coefficient" in data.get("asymptotic", {}) or "objective_label" in data:
+        from optstroke.studies.tree_solve import format_tree_solution
+
+        return format_tree_solution(data, out)
     if data["stroke"] is None:
         return "\n".join(
             [

@@ -1,0 +1,122 @@
+"""solve for tree swimmers: result.json, figures and cross-checks; one answer for a chain given either way; the
+RPY finite-amplitude translation; one-line refusals of tree objectives."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from test_fuzz import check_refused, run_main
+
+from optstroke import Swimmer
+from optstroke.optimise.fourier import optimise_fourier
+from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.tree_exact import optimise_tree_exact
+from optstroke.optimise.tree_objectives import optimise_twist, tree_stroke_forms
+from optstroke.physics.tree.exact import tree_exact
+from optstroke.physics.tree.geometry import TreeSwimmer
+
+S3 = 0.816496580927726
+TETRAHEDRAL = f"""
+[swimmer]
+radii = [0.0, 1.0, 1.0, 1.0, 1.0]
+arms = [1.0, 1.0, 1.0, 1.0]
+parents = [0, 0, 0, 0]
+directions = [[0.9428090415820634, 0.0, -0.3333333333333333], [-0.4714045207910317, -{S3}, -0.3333333333333333],
+              [-0.4714045207910317, {S3}, -0.3333333333333333], [0.0, 0.0, 1.0]]
+delta = 0.05
+eps = 0.05
+"""
+V_SHAPE = """
+[swimmer]
+radii = [1.0, 1.0, 1.0]
+arms = [1.0, 1.0]
+parents = [0, 0]
+directions = [[0.5, 0.8660254037844386, 0.0], [0.5, -0.8660254037844386, 0.0]]
+delta = 0.1
+eps = 0.1
+"""
+
+
+def test_solve_a_tree_writes_twists_checks_and_figures(tmp_path):
+    problem = tmp_path / "p.toml"
+    problem.write_text(
+        TETRAHEDRAL
+        + '[optimise]\nobjective = "rotation"\naxis = [0, 0, 2]\nharmonics = 1\namplitude = 1.0\nstarts = 2\n'
+    )
+    code, stdout, stderr = run_main(["solve", str(problem), "--out", str(tmp_path / "out"), "--workers", "1"])
+    assert code == 0, stderr
+    data = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert data["objective"] == "rotation" and data["status"] == "optimal" and data["version"]
+    t = data["asymptotic"]["twist_coefficient"]
+    assert data["value"] == pytest.approx(t[5], rel=1e-9)
+    assert data["asymptotic"]["mean_twist"][5] == pytest.approx(0.05**2 * t[5], rel=1e-12)
+    assert data["cross_checks"]["agrees"] and data["cross_checks"]["bound_holds"]
+    assert data["solver"]["seconds"] >= 0 and data["seconds_total"] > 0
+    # the finite-amplitude integration at eps = 0.05 is within O(eps) of the leading order
+    assert data["exact"]["rpy"]["relative_difference_to_leading_order"]["mean_twist"] < 0.1
+    for name in ("swimmer.png", "path.png", "arms.png", "stroke.csv"):
+        assert (tmp_path / "out" / name).stat().st_size > 0, name
+    assert "rotation optimum" in stdout
+
+
+def test_chain_as_a_tree_translates_at_delta_times_the_line_velocity():
+    """One question, one answer: the chain's translation optimum is delta v_line, to O(delta)."""
+    sw = Swimmer((1.0, 1.0, 1.0), (1.0, 1.0), eps=0.1, delta=0.01)
+    settings = OptimiseSettings(harmonics=1, amplitude=(1.0,) * 2, starts=2)
+    line = optimise_fourier(sw, settings, workers=1)
+    tree = optimise_twist(
+        tree_stroke_forms(TreeSwimmer.from_swimmer(sw)),
+        OptimiseSettings(**{**settings.__dict__, "objective": "translation", "direction": (1.0, 0.0, 0.0)}),
+        workers=1,
+    )
+    assert tree.value / 0.01 == pytest.approx(line.value, rel=1e-2)  # measured 0.47 delta
+    assert tree.value / 0.01 != pytest.approx(line.value, rel=1e-4)  # the finite-delta curvature, not the limit
+
+
+def test_finite_amplitude_translation_of_a_v_shape_on_rpy():
+    tree = TreeSwimmer(
+        (1.0, 1.0, 1.0), (1.0, 1.0), (0, 0), ((0.5, 0.8660254037844386, 0.0), (0.5, -0.8660254037844386, 0.0)), 0.1, 0.1
+    )
+    forms = tree_stroke_forms(tree, "rpy")
+    settings = OptimiseSettings(
+        objective="translation", direction=(0.0, 1.0, 0.0), harmonics=1, amplitude=(1.0,) * 2, starts=1, model="rpy"
+    )
+    r = optimise_tree_exact(tree, forms, settings, workers=1)
+    assert r.status.success and r.value > 0
+    lo = r.extra["leading_order"]
+    assert r.value >= lo["value_on_model"] * (1 - 1e-9)  # never below its start
+    assert abs(r.value / lo["value"] - 1) < 0.2  # eps = 0.1: within O(eps) of the leading order
+    assert float(tree_exact(tree, r.stroke, "rpy").mean_twist[1]) / 0.01 == pytest.approx(r.value, rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("optimise", "key"),
+    [
+        ('objective = "power"\ntarget_twist = [1, 0, 0.1, 0, 0, 0]', "optimise.target_twist"),  # planar: no Uz
+        ('objective = "translation"', "optimise.direction"),
+        ('objective = "velocity"', "optimise.objective"),
+        ('objective = "rotation"\naxis = [0, 0, 0]', "optimise.axis"),
+        ('objective = "efficiency"\ndirection = [1, 0, 0]\nmodel = "rpy"', "optimise.objective"),
+        ('objective = "power"\ntarget_velocity = 1.0', "optimise.target_velocity"),
+        ('objective = "rotation"\naxis = [0, 0, 1]\nmodel = "rpy"\nharmonics = 6\nrate = 2.0', "optimise.model"),
+    ],
+)
+def test_tree_objective_refusals(tmp_path, optimise, key):
+    problem = tmp_path / "p.toml"
+    problem.write_text(V_SHAPE + "[optimise]\n" + optimise + "\n")
+    check_refused(*run_main(["solve", str(problem), "--out", str(tmp_path / "out")]), key)
+    assert not (tmp_path / "out").exists()
+
+
+def test_planar_reach_is_three_components():
+    tree = TreeSwimmer(
+        (1.0, 1.0, 1.0), (1.0, 1.0), (0, 0), ((0.5, 0.8660254037844386, 0.0), (0.5, -0.8660254037844386, 0.0)), 0.1, 0.1
+    )
+    from optstroke.optimise.twist import reachable_twists
+
+    reach = reachable_twists(tree_stroke_forms(tree))
+    assert reach.rank <= 3
+    outside = np.abs(reach.basis[[2, 3, 4]])
+    assert np.all(outside < 1e-9)  # Uz, Wx, Wy unreachable in the plane
