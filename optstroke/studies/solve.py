@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import csv
-import io
 import time
 from pathlib import Path
 from typing import Any
@@ -14,6 +12,7 @@ from optstroke import interrupt
 from optstroke.errors import ProblemError
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
+from optstroke.io.stroke_table import stroke_csv
 from optstroke.optimise.convex import block_ascent, block_efficiency_ascent, block_power_descent
 from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.eigen import velocity_per_power_bound
@@ -244,19 +243,6 @@ def contact_is_active(result: OptimisationResult, points: int = 2400) -> bool:
         return False
     lt, _ = result.stroke.evaluate(sample_times(points))
     return bool(np.min(lt - np.asarray(lowest)[:, None]) <= 1e-3)
-
-
-def stroke_csv(stroke: FourierStroke, points: int = 720) -> str:
-    """CSV text: tau, lt_alpha, d lt_alpha/d tau on ``points`` times of one period."""
-    tau = sample_times(points)
-    lt, dlt = stroke.evaluate(tau)
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    na = stroke.n_arms
-    writer.writerow(["tau"] + [f"lt_{a + 1}" for a in range(na)] + [f"dlt_{a + 1}" for a in range(na)])
-    for row in np.column_stack([tau, lt.T, dlt.T]):
-        writer.writerow([f"{x:.12g}" for x in row])
-    return buf.getvalue()
 
 
 def write_solution(

@@ -12,6 +12,7 @@ import numpy as np
 from optstroke import interrupt
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
+from optstroke.io.stroke_table import stroke_csv
 from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.optimise.result import OptimisationResult
 from optstroke.optimise.status import Status
@@ -142,8 +143,6 @@ def write_tree_solution(
     data: dict[str, Any], result: OptimisationResult, tree: TreeSwimmer, out: Path, force: bool, figures: bool = True
 ) -> None:
     """Write result.json, stroke.csv and (unless ``figures`` is false) the 3D figures into ``out``, atomically."""
-    from optstroke.studies.solve import stroke_csv
-
     with staged_output_dir(out, force) as stage:
         if data["stroke"] is None:
             write_text_atomic(stage / "result.json", to_json(data))
