@@ -250,6 +250,9 @@ REPRODUCTION_NAMES = (
     "co-design",
     "frontier-N4",
     "gain-vs-N",
+    "tetrahedral-four-sphere",
+    "v-shape",
+    "planar-steering",
 )
 
 

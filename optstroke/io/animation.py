@@ -53,6 +53,10 @@ def animate(result_path: Path, out: Path, periods: float = 3.0, fps: int = 20, f
 
     if out.suffix.lower() != ".gif":
         raise ProblemError("--out", f"{out}: the animation is written as GIF; give a file name ending in .gif")
+    from optstroke.io.tree_animation import animate_tree, is_tree_result
+
+    if is_tree_result(result_path):  # a swimmer in 3D
+        return animate_tree(result_path, out, periods, fps, force)
     swimmer, stroke, data = load_result(result_path)
     check_output_file(out, force, [(result_path, "the result file")])  # before any work
     frames = int(max(10, min(600, periods * 40)))

@@ -99,52 +99,58 @@ def swimmer_figure(tree: TreeSwimmer, path: Path, caption: list[str]) -> None:
     plt.close(fig)
 
 
-def motion_periods(g_one: np.ndarray, most: int = 400) -> int:
-    """Periods that make the net motion visible: drift 3x the in-period oscillation, or 45 degrees, at most ``most``."""
+def motion_periods(g_one: np.ndarray, most: int = 1_000_000) -> int:
+    """Periods that show the net motion: one full turn when the body rotates, else a drift 5x the wiggle."""
     c = g_one[:, :3, 3]
     span = float(np.max(np.ptp(c, axis=0)))
     drift = float(np.linalg.norm(c[-1] - c[0]))
     angle = float(np.linalg.norm(_rotvec(g_one[-1, :3, :3])))
-    need = [4.0]
+    if angle > 1e-12:
+        return int(min(most, max(4, np.ceil(2 * np.pi / angle))))
     if drift > 0:
-        need.append(3.0 * span / drift)
-    if angle > 0:
-        need.append(np.radians(45.0) / angle)
-    return int(min(most, np.ceil(min(need[1:] or need)))) if len(need) > 1 else 4
+        return int(min(most, max(4, np.ceil(5.0 * span / drift))))
+    return 4
+
+
+def stroboscopic(g_period: np.ndarray, periods: np.ndarray) -> np.ndarray:
+    """``g(2 pi)^k`` (len(periods), 4, 4) for real ``k``: ``expm(k logm(g(2 pi)))``."""
+    import scipy.linalg
+
+    log = np.real(scipy.linalg.logm(g_period))
+    return np.stack([scipy.linalg.expm(k * log) for k in periods])
 
 
 def path_figure(tree: TreeSwimmer, stroke: FourierStroke, model: str, path: Path, caption: list[str]) -> None:
-    """The reference point's path over enough periods to show the net motion, and the body axes (SE(3))."""
+    """The reference point's path: during a few periods, and at period ends until the net motion shows (SE(3))."""
     from optstroke.physics.tree.exact import tree_motion
 
     plt = pyplot()
     _, one = tree_motion(tree, stroke, model, periods=1, steps_per_period=128)
-    periods = max(4, motion_periods(one))
-    _, g = tree_motion(tree, stroke, model, periods=periods, steps_per_period=64)
-    c = g[:, :3, 3]
+    periods = motion_periods(one)
+    strobe = stroboscopic(one[-1], np.linspace(0.0, periods, 241))
+    _, g = tree_motion(tree, stroke, model, periods=min(periods, 3), steps_per_period=128)
+    c, s_c = g[:, :3, 3], strobe[:, :3, 3]
     fig = plt.figure(figsize=(7.0, 6.8))
     ax = fig.add_subplot(projection="3d")
-    ax.plot(*c.T, color="tab:blue", linewidth=0.4, alpha=0.25, label="o during the strokes")
-    per = (g.shape[0] - 1) // periods
-    ax.plot(*c[::per].T, color="navy", linewidth=1.4, label="o at each period's end")
+    ax.plot(*c.T, color="tab:blue", linewidth=0.7, alpha=0.6, label=f"o during the first {min(periods, 3)} periods")
+    ax.plot(*s_c.T, color="navy", linewidth=1.4, label=f"o at period ends, {periods} periods")
     ax.legend(loc="upper left", fontsize=8)
-    ends = np.linspace(0, periods, min(periods, 8) + 1).round().astype(int) * per
-    span = max(float(np.max(np.ptp(c, axis=0))), 1e-12)
-    for n in ends:
+    pts = np.concatenate([c, s_c])
+    span = max(float(np.max(np.ptp(pts, axis=0))), 1e-12)
+    for n in np.linspace(0, strobe.shape[0] - 1, 9).round().astype(int):
         for j, colour in enumerate(("tab:red", "tab:green", "tab:purple")):
-            axis = g[n, :3, j] * 0.15 * span
-            ax.quiver(*c[n], *axis, color=colour, arrow_length_ratio=0.2, linewidth=1.0)
+            axis = strobe[n, :3, j] * 0.12 * span
+            ax.quiver(*s_c[n], *axis, color=colour, arrow_length_ratio=0.2, linewidth=1.0)
     ax.scatter(*c[0], color="black", s=15)
-    _equal_box(ax, c, pad=0.2 * span)
+    _equal_box(ax, pts, pad=0.15 * span)
     ax.set_xlabel("x (units of L)")
     ax.set_ylabel("y")
     ax.set_zlabel("z")
     drift = float(np.linalg.norm(one[-1, :3, 3]))
     rot = float(np.degrees(np.linalg.norm(_rotvec(one[-1, :3, :3]))))
     ax.set_title(
-        f"{MODEL_NAMES.get(model, model)}: path of the reference point o over {periods} periods (start: black dot);\n"
-        f"body axes x, y, z (red, green, purple) at {len(ends)} period ends; per period o moves {drift:.3g} L"
-        f" and the body turns {rot:.3g} deg",
+        f"{MODEL_NAMES.get(model, model)}: path of the reference point o (start: black dot); body axes x, y, z (red,"
+        f" green, purple)\nat 9 period ends; per period o moves {drift:.3g} L and the body turns {rot:.3g} deg",
         fontsize=8.5,
     )
     caption_block(fig, caption)

@@ -24,6 +24,7 @@ from optstroke.studies.certificates import certificates
 from optstroke.studies.design_reports import co_design_report, frontier_n4_report, gain_vs_n_report
 from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
 from optstroke.studies.solve import solve_problem
+from optstroke.studies.tree_reports import planar_steering_report, tetrahedral_report, v_shape_report
 from optstroke.version import __version__
 
 TWO_OVER_PI = 2 / math.pi
@@ -419,6 +420,9 @@ REPRODUCTIONS: dict[str, Callable[[Path, Path, bool], dict[str, Any]]] = {
     "co-design": co_design_report,
     "frontier-N4": frontier_n4_report,
     "gain-vs-N": gain_vs_n_report,
+    "tetrahedral-four-sphere": tetrahedral_report,
+    "v-shape": v_shape_report,
+    "planar-steering": planar_steering_report,
 }
 
 
