@@ -18,12 +18,13 @@ from optstroke.optimise.phase_only import optimise_phases
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.physics.leading_order import power_coefficient
 from optstroke.physics.stroke import FourierStroke
+from optstroke.physics.tree.geometry import TreeSwimmer
 from optstroke.studies.solve import solve_problem
 
 PROBLEMS = sorted(p for p in (ROOT / "problems").glob("*.toml") if "[optimise]" in p.read_text())
 
 
-def assert_holds_every_limit(data: dict, swimmer: Swimmer, settings: OptimiseSettings) -> None:
+def assert_holds_every_limit(data: dict, swimmer: Swimmer | TreeSwimmer, settings: OptimiseSettings) -> None:
     """Independent of optstroke's limit check: the written stroke on 20000 times against the settings."""
     if data["stroke"] is None:
         assert data["success"] is False and data["status"] != "optimal"
@@ -37,13 +38,19 @@ def assert_holds_every_limit(data: dict, swimmer: Swimmer, settings: OptimiseSet
     assert np.all(np.abs(lt) <= np.asarray(settings.amplitude)[:, None] * (1 + tol))
     if settings.rate is not None:
         assert np.all(np.abs(dlt) <= np.asarray(settings.rate)[:, None] * (1 + tol))
+    tree = isinstance(swimmer, TreeSwimmer)
     if settings.power is not None:
-        assert power_coefficient(swimmer, stroke) <= settings.power * (1 + tol)
+        p = data["asymptotic"]["power_coefficient"] if tree else power_coefficient(swimmer, stroke)
+        assert p <= settings.power * (1 + tol)
     if swimmer.eps is not None and swimmer.delta is not None:
-        a = 2 * swimmer.delta / 3 * np.asarray(swimmer.radii)
-        gap = np.asarray(swimmer.arms)[:, None] + swimmer.eps * lt - (a[:-1] + a[1:])[:, None]
+        a = 2 * swimmer.delta / 3 * np.asarray(swimmer.radii)  # per node (a tree's hubs: 0)
+        ends = a[list(swimmer.parents)] + a[1:] if tree else a[:-1] + a[1:]
+        gap = np.asarray(swimmer.arms)[:, None] + swimmer.eps * lt - ends[:, None]
         assert gap.min() > 0
-    if settings.objective == "power":
+    if settings.objective == "power" and settings.target_twist is not None:  # a tree's twist target
+        reached = np.asarray(data["asymptotic"]["twist_coefficient"])
+        np.testing.assert_allclose(reached, settings.target_twist, atol=1e-7 * np.linalg.norm(settings.target_twist))
+    elif settings.objective == "power":
         assert data["asymptotic"]["velocity_coefficient"] >= settings.target_velocity * (1 - 1e-8)
 
 
@@ -66,7 +73,7 @@ def test_every_shipped_problem_writes_a_feasible_stroke_or_none(path: Path):
     settings = cheap(problem.require_optimise())
     problem = dataclasses.replace(problem, optimise=settings)
     data, _ = solve_problem(problem, cross_check=False)
-    assert_holds_every_limit(data, problem.swimmer, settings)
+    assert_holds_every_limit(data, problem.geometry, settings)
 
 
 def test_every_objective_path_is_covered():
