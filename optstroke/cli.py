@@ -245,6 +245,7 @@ REPRODUCTION_NAMES = (
     "two-over-pi",
     "nonharmonic-efficiency",
     "certificates",
+    "three-sphere-limits",
     "asymptotics-validation",
     "finite-amplitude",
     "co-design",

@@ -24,6 +24,7 @@ from optstroke.studies.certificates import certificates
 from optstroke.studies.design_reports import co_design_report, frontier_n4_report, gain_vs_n_report
 from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
 from optstroke.studies.solve import solve_problem
+from optstroke.studies.three_sphere_study import three_sphere_limits
 from optstroke.studies.tree_reports import planar_steering_report, tetrahedral_report, v_shape_report
 from optstroke.version import __version__
 
@@ -415,6 +416,7 @@ REPRODUCTIONS: dict[str, Callable[[Path, Path, bool], dict[str, Any]]] = {
     "two-over-pi": two_over_pi,
     "nonharmonic-efficiency": nonharmonic_efficiency,
     "certificates": certificates,
+    "three-sphere-limits": three_sphere_limits,
     "asymptotics-validation": lambda problems, out, force: _validation("asymptotics_validation", out, force),
     "finite-amplitude": lambda problems, out, force: _validation("finite_amplitude_comparison", out, force),
     "co-design": co_design_report,
