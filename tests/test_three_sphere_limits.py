@@ -289,3 +289,53 @@ def test_solve_evaluate_and_certificate_report_the_supremum(tmp_path):
     evaluated = evaluate_problem(problem_from_dict({**raw, "stroke": stroke}))
     assert evaluated["supremum"]["velocity"]["ratio"] == pytest.approx(block["ratio"], rel=1e-9)
     assert "of the efficiency under the [optimise] limits over every K" in format_evaluation(evaluated)
+
+
+def test_reproduction_logic_on_cheap_settings(tmp_path):
+    """``reproduce three-sphere-limits`` at small K: data, README from the data, figures, no optimum above 1."""
+    import json
+
+    from optstroke.studies.three_sphere_study import EFFICIENCY_SWIMMERS, readme, three_sphere_limits
+
+    out = tmp_path / "tsl"
+    summary = three_sphere_limits(
+        tmp_path, out, False, rates=(1.0,), velocity_k=3, efficiency_k=1, swimmers=EFFICIENCY_SWIMMERS[1:2]
+    )
+    assert {p.name for p in out.iterdir()} >= {"result.json", "README.md", "velocity-vs-rate.png", "gap-vs-K.png"}
+    data = json.loads((out / "result.json").read_text())
+    velocity, efficiency = data["cases"]
+    assert velocity["supremum"]["value"] == pytest.approx(
+        velocity_supremum(Swimmer.equal(3), np.ones(2), np.ones(2)).value
+    )
+    assert [o["harmonics"] for o in velocity["optima"]] == [1, 3] and [
+        o["harmonics"] for o in efficiency["optima"]
+    ] == [1]
+    assert all(0.5 < o["ratio"] <= 1 + 1e-9 for case in data["cases"] for o in case["optima"])
+    assert (out / "README.md").read_text() == "\n".join(readme(data, [velocity], [efficiency])) + "\n"
+    assert summary["status"] == "optimal"
+
+
+def test_committed_results_readme_is_generated_from_its_data():
+    import json
+
+    from clihelp import ROOT
+
+    from optstroke.studies.three_sphere_study import readme
+
+    folder = ROOT / "results" / "three-sphere-limits"
+    if not (folder / "result.json").exists():
+        pytest.skip("results/three-sphere-limits not generated yet")
+    data = json.loads((folder / "result.json").read_text())
+    velocity = [c for c in data["cases"] if c["objective"] == "velocity"]
+    efficiency = [c for c in data["cases"] if c["objective"] == "efficiency"]
+    assert (folder / "README.md").read_text() == "\n".join(readme(data, velocity, efficiency)) + "\n"
+    for case in data["cases"]:
+        assert all(o["ratio"] <= 1 + 1e-9 for o in case["optima"])  # no optimum above the supremum
+        problem = case["problem"]
+        sw = Swimmer(tuple(problem["swimmer"]["radii"]), tuple(problem["swimmer"]["arms"]))
+        amp = np.asarray(problem["optimise"]["amplitude"], float)
+        if case["objective"] == "velocity":
+            sup = velocity_supremum(sw, amp, np.asarray(problem["optimise"]["rate"], float))
+        else:
+            sup = efficiency_supremum(sw, amp)
+        assert case["supremum"]["value"] == pytest.approx(sup.value, rel=1e-12)

@@ -79,6 +79,8 @@ def certificates(problems: Path, out: Path, force: bool) -> dict[str, Any]:
                 "seconds": cert.get("seconds"),
                 "stopped_by": cert.get("stopped_by"),
                 "solver_seconds": data["solver"]["seconds"],
+                "all_k_upper_bound": cert.get("all_k_upper_bound"),
+                "tighter_bound": cert.get("tighter_bound"),
             }
         )
         runs.append({"problem": raw, "status": data["status"], "certificate": cert, "value": data["value"]})
@@ -92,6 +94,7 @@ def certificates(problems: Path, out: Path, force: bool) -> dict[str, Any]:
             str(r["nodes"]),
             f"{r['seconds']:.1f}",
             str(r["stopped_by"]),
+            "-" if r["all_k_upper_bound"] is None else f"{r['all_k_upper_bound']:.6f} ({r['tighter_bound']})",
         ]
         for r in rows
     ]
@@ -116,10 +119,15 @@ def certificates(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         f"Gap `(U - L) / L`; target {100 * TARGET_GAP:g} %, budget {BUDGET_SECONDS:g} s of branch-and-bound",
         "per target.",
         "",
-        markdown_table(["target", "L", "U", "gap", "target reached", "node LPs", "seconds", "stopped by"], table),
+        markdown_table(
+            ["target", "L", "U", "gap", "target reached", "node LPs", "seconds", "stopped by", "all-K bound (tighter)"],
+            table,
+        ),
         "",
         "Targets **not** reached within the budget: " + (", ".join(missed) if missed else "none") + ".",
         "Their `U` is still a valid bound; only the gap is larger than asked.",
+        "For N = 3 the last column is the supremum over every K (`docs/three-sphere-limits.md`), also an upper",
+        "bound for this K, and which of the two bounds is tighter (`supremum` or `k_harmonic`).",
         "",
         "Times were measured on the project's 2-core machine while other jobs shared it; they vary by a",
         "factor of 2 or more from run to run.",

@@ -24,6 +24,10 @@ def _closed(curve: np.ndarray, scale: np.ndarray) -> np.ndarray:
     return np.hstack([c, c[:, :1]])
 
 
+def _q(fit: dict[str, Any]) -> str:
+    return "" if fit["exponent"] is None else f" (q = {fit['exponent']:.2f})"
+
+
 def _k_ticks(ax: Any, ks: list[int]) -> None:
     """Plain tick labels at the K of the ladder on a log axis."""
     from matplotlib.ticker import NullFormatter, NullLocator
@@ -52,7 +56,7 @@ def velocity_figure(path: Path, cases: list[dict[str, Any]], dense: np.ndarray, 
     ax.set_xlabel("actuator rate limit r / A (both arms)")
     ax.set_ylabel("velocity coefficient v  (V0 = eps^2 delta v)")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=8, loc="lower right")
     ax.set_title("fastest stroke against the rate limit", fontsize=10)
     one = np.ones(2)
     for c, colour in zip(cases, colours(len(cases)), strict=True):
@@ -76,7 +80,8 @@ def velocity_figure(path: Path, cases: list[dict[str, Any]], dense: np.ndarray, 
         [
             "Swimmer: N = 3 equal spheres, equal arms. Model: " + MODEL + ". Objective: velocity coefficient v.",
             "Limits: |lt_alpha| <= A = 1 and |d lt_alpha/d tau| <= r on both arms. K-optima: solve with default"
-            " settings (continuation 1, 3, 7, 15, 31), each scaled to meet the limits at every time.",
+            " settings (continuation 1, 3, 7, 15, 31), each scaled to meet the limits at every time. Right: solid the"
+            " supremum's loop, dashed the K = 31 optimum (at r = 2A the loop of r = A, run twice).",
         ],
     )
     fig.savefig(path, dpi=120)
@@ -143,7 +148,7 @@ def gap_figure(path: Path, velocity: list[dict[str, Any]], efficiency: list[dict
         ks = [o["harmonics"] for o in c["optima"]]
         gaps = [max(1 - o["ratio"], 1e-7) for o in c["optima"]]
         style = "o-" if c["objective"] == "velocity" else "s--"
-        ax.plot(ks, gaps, style, color=colour, label=f"{c['objective']}, {c['label']} (q = {c['fit']['exponent']:.2f})")
+        ax.plot(ks, gaps, style, color=colour, label=f"{c['objective']}, {c['label']}" + _q(c["fit"]))
     for level, text in ((0.01, "1 %"), (0.001, "0.1 %")):
         ax.axhline(level, color="gray", ls=":", lw=0.9)
         ax.text(1.0, level * 1.08, text, fontsize=8, color="gray")

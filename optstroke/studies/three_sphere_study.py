@@ -62,6 +62,9 @@ def ladder_values(swimmer: Swimmer, objective: str, data: dict[str, Any], result
 
 def gap_fit(ks: list[int], gaps: list[float]) -> dict[str, Any]:
     """Power law ``gap ~ C K^-q`` through the last three K, and the K it predicts for each gap in :data:`GAPS`."""
+    if len(ks) < 2:
+        none = {f"k_for_{t:g}{tail}": None for t in GAPS for tail in ("", "_extrapolated")}
+        return {"exponent": None, "prefactor": None, **none}
     k = np.log(np.asarray(ks[-3:], float))
     g = np.log(np.maximum(np.asarray(gaps[-3:], float), 1e-300))
     q, c = np.polyfit(k, g, 1)
@@ -140,10 +143,14 @@ def three_sphere_limits(
     return summary
 
 
+def _q(fit: dict[str, Any]) -> str:
+    return "-" if fit["exponent"] is None else f"{fit['exponent']:.2f}"
+
+
 def _k_text(fit: dict[str, Any], target: float) -> str:
     k = fit[f"k_for_{target:g}"]
-    if k is not None:
-        return f"{k}"
+    if k is not None or fit["exponent"] is None:
+        return "-" if k is None else f"{k}"
     guess = fit[f"k_for_{target:g}_extrapolated"]
     return "-" if guess is None else f"~{guess:.0f} (extrapolated)"
 
@@ -168,7 +175,7 @@ def readme(summary: dict[str, Any], velocity: list[dict[str, Any]], efficiency: 
     grows = [
         [
             f"{c['objective']}, {c['label']}",
-            f"{c['fit']['exponent']:.2f}",
+            _q(c["fit"]),
             _k_text(c["fit"], 0.01),
             _k_text(c["fit"], 0.001),
         ]
