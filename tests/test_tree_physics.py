@@ -356,3 +356,16 @@ def test_without_interactions_a_tree_rotates_but_does_not_translate():
     assert np.linalg.norm(free[3:]) > 0.05
     small = [tree_forms(tree, "rpy", d).twist_coefficient(stroke)[:3] for d in (0.01, 0.02)]
     assert np.allclose(small[1], 2 * small[0], rtol=0.05)  # translation grows like delta
+
+
+def test_motion_over_periods_repeats_the_net_motion_of_one():
+    from optstroke.physics.tree.exact import tree_motion
+
+    tree = tetrahedral(0.2, 0.1)
+    stroke = random_stroke(4, 1, seed=4)
+    tau, g = tree_motion(tree, stroke, "rpy", periods=2, steps_per_period=128)
+    one = tree_exact(tree, stroke, "rpy", steps=128).net_motion
+    assert tau.shape == (257,) and tau[-1] == pytest.approx(4 * np.pi)
+    assert np.allclose(g[0], np.eye(4)) and np.allclose(g[128], one, atol=1e-14)
+    assert np.allclose(g[256], one @ one, atol=1e-14)
+    assert np.allclose(g[:, :3, :3] @ np.swapaxes(g[:, :3, :3], 1, 2), np.eye(3), atol=1e-13)  # rotations
