@@ -1,7 +1,9 @@
 """Finite-amplitude mean twist and power of a tree swimmer with their gradients in the Fourier coefficients.
 
-Complex-step derivatives through the whole computation (force balance, Magnus steps, SE(3) product, rotation
-vector): one complex evaluation per coefficient, batched, so the gradient is exact to rounding.
+The connection and the power matrix are differentiated in the m arm lengths by complex step at every time
+(m evaluations, not one per coefficient); the chain rule gives each coefficient's twist and power rates, and a
+complex step through the Magnus steps, the SE(3) product and the rotation vector gives the mean twist's
+gradient. Every derivative is exact to rounding.
 """
 
 from __future__ import annotations
@@ -12,15 +14,13 @@ import numpy as np
 
 from optstroke.physics.leading_order import to_vector
 from optstroke.physics.stroke import FourierStroke, sample_times
-from optstroke.physics.tree.balance import body_twist, check_model
+from optstroke.physics.tree.balance import check_model, connection
 from optstroke.physics.tree.exact import STEPS, check_tree_no_contact
 from optstroke.physics.tree.geometry import TreeSwimmer
 from optstroke.physics.tree.motion import gauss_times, mean_twist_of, product, step_exponentials
 
 #: Complex step of the gradients.
 STEP = 1e-30
-#: Complex shapes evaluated at once (bounds memory: chunk x times x (3s)^2 complex numbers).
-CHUNK_ENTRIES = 4_000_000
 
 
 def _basis(stroke: FourierStroke, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -63,51 +63,54 @@ class TreeExactGradient:
     power_gradient: np.ndarray
 
 
+def _shape_derivatives(
+    tree: TreeSwimmer, lengths: np.ndarray, model: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``A`` (M, 6, m), ``dA/dl_a`` (m, M, 6, m), ``G`` (M, m, m) and ``dG/dl_a`` (m, M, m, m) at lengths (M, m)."""
+    m = tree.n_arms
+    shifted = lengths[None, :, :] + 1j * STEP * np.eye(m)[:, None, :]  # (m, M, m): one complex shape per arm
+    c = connection(tree, shifted, model)
+    g = c.power_matrix()
+    return c.twist[0].real, c.twist.imag / STEP, g[0].real, g.imag / STEP
+
+
 def tree_exact_gradient(
     tree: TreeSwimmer, stroke: FourierStroke, model: str = "rpy", steps: int | None = None, samples: int = 256
 ) -> TreeExactGradient:
-    """Mean twist and mean power at the swimmer's eps and delta, and their gradients (complex step).
+    """Mean twist and mean power at the swimmer's eps and delta, and their gradients in the coefficients.
 
     ``steps`` Magnus steps (default as :func:`~optstroke.physics.tree.exact.tree_exact`) and ``samples``
-    equally spaced times for the power (exact for a stroke of fewer than ``samples / 4`` harmonics, since the
-    power's integrand is a ratio that decays fast; the default 256 suits K <= 16). Contact is checked first.
+    equally spaced times for the power (the default 256 suits K <= 16). Contact is checked first.
     """
     check_model(tree, model)
     check_tree_no_contact(tree, stroke)
     assert tree.eps is not None
-    eps = tree.eps
-    n_steps = steps or max(STEPS, 32 * stroke.harmonics)
+    eps, m, k = tree.eps, stroke.n_arms, stroke.harmonics
+    n_steps = steps or max(STEPS, 32 * k)
     h = 2.0 * np.pi / n_steps
-    n = 2 * stroke.n_arms * stroke.harmonics
-    times = {"twist": gauss_times(0.0, 2.0 * np.pi, n_steps), "power": sample_times(samples)}
-    base, basis = {}, {}
-    for key, tau in times.items():
+
+    def rates_and_bases(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         lt, dlt = stroke.evaluate(tau)
-        base[key] = ((tree.arm_array[:, None] + eps * lt).T, (eps * dlt).T)  # (M, m)
-        basis[key] = _basis(stroke, tau)
-    twist = np.zeros(6)
-    power = 0.0
-    d_twist = np.zeros((6, n))
-    d_power = np.zeros(n)
-    size = (3 * tree.n_spheres) ** 2 * (times["twist"].size + samples)
-    chunk = max(1, CHUNK_ENTRIES // size)
-    for start in range(0, n, chunk):
-        js = slice(start, min(n, start + chunk))
-        shapes = {
-            key: (
-                base[key][0] + 1j * STEP * eps * basis[key][0][js],
-                base[key][1] + 1j * STEP * eps * basis[key][1][js],
-            )
-            for key in times
-        }  # (c, M, m) complex
-        xi, _ = body_twist(tree, *shapes["twist"], model)  # (c, 2N, 6)
-        g = product(step_exponentials(xi.reshape(xi.shape[0], n_steps, 2, 6), h))
-        mean = mean_twist_of(g)  # (c, 6)
-        p = body_twist(tree, *shapes["power"], model)[1].mean(axis=-1)  # (c,)
-        d_twist[:, js] = mean.imag.T / STEP
-        d_power[js] = p.imag / STEP
-        twist, power = mean[0].real, float(p[0].real)
-    return TreeExactGradient(model, twist, d_twist, power, d_power)
+        b, db = _basis(stroke, tau)  # (n, M, m), one arm nonzero per coefficient
+        return (tree.arm_array[:, None] + eps * lt).T, (eps * dlt).T, b.sum(axis=-1), db.sum(axis=-1)
+
+    arm_of = np.repeat(np.arange(m), 2 * k)  # the arm of each coefficient
+    # twist at the Gauss points and its derivative in each coefficient: d xi = eps (b dA_alpha ldot + db A_alpha)
+    lengths, rates, b, db = rates_and_bases(gauss_times(0.0, 2.0 * np.pi, n_steps))
+    a, da, _, _ = _shape_derivatives(tree, lengths, model)
+    xi = np.einsum("tja,ta->tj", a, rates)  # (M, 6)
+    da_rate = np.einsum("atjb,tb->atj", da, rates)  # (m, M, 6): dA/dl_alpha ldot
+    d_xi = eps * (b[:, :, None] * da_rate[arm_of] + db[:, :, None] * np.moveaxis(a, 2, 0)[arm_of])  # (n, M, 6)
+    g = product(step_exponentials((xi[None] + 1j * STEP * d_xi).reshape(-1, n_steps, 2, 6), h))
+    mean = mean_twist_of(g)  # (n, 6)
+    # power at equally spaced times: dP = eps (b ldot^T dG_alpha ldot + 2 db (G ldot)_alpha)
+    lengths, rates, b, db = rates_and_bases(sample_times(samples))
+    _, _, gram, d_gram = _shape_derivatives(tree, lengths, model)
+    g_rate = np.einsum("tab,tb->ta", gram, rates)
+    power = float(np.einsum("ta,ta->", rates, g_rate)) / samples
+    quad = np.einsum("tb,atbc,tc->at", rates, d_gram, rates)  # ldot^T dG/dl_alpha ldot
+    d_power = eps * (b * quad[arm_of] + 2.0 * db * g_rate.T[arm_of]).mean(axis=-1)
+    return TreeExactGradient(model, mean[0].real, mean.imag.T / STEP, power, d_power)
 
 
 def coefficient_vector(stroke: FourierStroke) -> np.ndarray:
