@@ -84,7 +84,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
     from optstroke.io.progress import solve_progress
     from optstroke.optimise.settings import check_certifiable, check_well_posed
-    from optstroke.studies.solve import format_solution, solve_problem, write_solution
+    from optstroke.studies.solve import draw_figures, format_solution, solve_problem, write_solution
 
     if args.model is not None:
         settings = replace(settings, model=args.model)
@@ -97,6 +97,12 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         raise ProblemError(
             "swimmer.eps", f"--model {settings.model} needs swimmer.eps and swimmer.delta in the problem"
         )
+    drawn: list[Any] = []  # the figures, drawn while the cross-check runs in a forked child
+
+    def draw(data: dict[str, Any], result: Any) -> None:
+        if not args.no_figures and data["stroke"] is not None:
+            drawn.append(draw_figures(problem, data, result))
+
     with solve_progress(settings, sys.stderr, enabled=sys.stderr.isatty() and not args.json):
         data, result = solve_problem(
             problem,
@@ -104,6 +110,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             model=args.model,
             workers=args.workers,
             certify=True if args.certify else None,
+            alongside=draw,
         )
     _note_units(problem)
     if str(result.status) == "interrupted":
@@ -116,7 +123,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
-    write_solution(problem, data, result, out, args.force, figures=not args.no_figures)
+    write_solution(problem, data, result, out, args.force, figures=not args.no_figures, drawn=(drawn or [None])[0])
     remove_owned(partial)  # the finished result supersedes an interrupted one
     print(to_json(data) if args.json else format_solution(data, out))
     if not result.status.success:

@@ -25,3 +25,46 @@ print("ok")
 def test_cvxpy_loads_without_scipy_stats_and_scipy_stats_still_loads_later():
     done = subprocess.run([sys.executable, "-c", LEAN], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr
+
+
+def _square(x):
+    return x * x
+
+
+def _fail(message):
+    raise ValueError(message)
+
+
+def test_forked_call_returns_its_value_and_raises_its_exception_here():
+    import os
+
+    import pytest
+
+    from optstroke.studies.forked import Forked
+
+    job = Forked(_square, 7)
+    assert job.pid is None or job.pid != os.getpid()
+    assert job.result() == 49
+    with pytest.raises(ValueError, match="from the child"):
+        Forked(_fail, "from the child").result()
+    job = Forked(_square, 3)
+    job.cancel()  # stopped and reaped: nothing left running
+    assert job.pid is None
+
+
+def test_figures_drawn_beside_the_check_are_redrawn_when_the_caption_changed(tmp_path):
+    """write_solution never writes figures whose caption (status, value) no longer matches result.json."""
+    from optstroke.io.problem import problem_from_dict
+    from optstroke.studies.solve import DrawnFigures, solve_problem, write_solution
+
+    problem = problem_from_dict(
+        {
+            "swimmer": {"radii": [1.0, 1.0, 1.0], "arms": [1.0, 1.0]},
+            "optimise": {"objective": "velocity", "harmonics": 2, "amplitude": 1.0, "rate": 2.0, "starts": 2},
+        }
+    )
+    data, result = solve_problem(problem, cross_check=False)
+    stale = DrawnFigures(["a stale caption"], {"arms.png": b"stale", "loop.png": b"stale", "positions.png": b"stale"})
+    write_solution(problem, data, result, tmp_path / "out", force=False, drawn=stale)
+    for name in ("arms.png", "loop.png", "positions.png"):
+        assert (tmp_path / "out" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

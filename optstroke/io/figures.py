@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -98,7 +98,7 @@ def colours(n: int) -> list[Any]:
 
 def arms_figure(
     stroke: FourierStroke,
-    path: Path,
+    path: Path | BinaryIO,
     caption: list[str] | None = None,
     amplitude: np.ndarray | None = None,
     rate: np.ndarray | None = None,
@@ -182,7 +182,7 @@ def loop_caption(stroke: FourierStroke) -> str:
 
 def loop_figure(
     strokes: list[tuple[str, FourierStroke]],
-    path: Path,
+    path: Path | BinaryIO,
     caption: list[str] | None = None,
     square: bool = False,
 ) -> None:
@@ -262,7 +262,7 @@ def trajectory(
 def positions_figure(
     swimmer: Swimmer,
     stroke: FourierStroke,
-    path: Path,
+    path: Path | BinaryIO,
     periods: float = 3.0,
     model: str = "leading",
     caption: list[str] | None = None,
@@ -289,7 +289,7 @@ def positions_figure(
     return shown
 
 
-def design_figure(swimmers: list[tuple[str, Swimmer]], path: Path, title: str, note: str = "") -> None:
+def design_figure(swimmers: list[tuple[str, Swimmer]], path: Path | BinaryIO, title: str, note: str = "") -> None:
     """Swimmers drawn to scale at rest, one row each: spheres of radius ``(2 delta / 3) R_i`` at the mean positions.
 
     Lengths are in units of the mean arm L. Without ``delta`` the spheres are drawn at

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import io
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -86,6 +89,22 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
     return out
 
 
+def cross_checks_beside(
+    problem: Problem, result: OptimisationResult, alongside: Callable[[], None] | None = None
+) -> dict[str, Any]:
+    """:func:`cross_checks`, in a forked child while ``alongside()`` runs here (in turn without a safe fork)."""
+    if alongside is None:
+        return cross_checks(problem, result)
+    from optstroke.studies.forked import Forked
+
+    job = Forked(cross_checks, problem, result)
+    try:
+        alongside()
+        return job.result()
+    finally:
+        job.cancel()  # nothing left to stop once the result is in
+
+
 def certificate_block(problem: Problem, settings: OptimiseSettings, result: OptimisationResult) -> dict[str, Any]:
     """The ``certificate`` block: a certified upper bound on the optimum and the gap to ``result.value``.
 
@@ -107,12 +126,15 @@ def solve_problem(
     model: str | None = None,
     workers: int | None = None,
     certify: bool | None = None,
+    alongside: Callable[[dict[str, Any], OptimisationResult], None] | None = None,
 ) -> tuple[dict[str, Any], OptimisationResult]:
     """Optimise the problem and build the ``result.json`` dictionary.
 
     ``model`` overrides ``optimise.model`` (``leading``, ``friction``, ``oseen`` or ``rpy``);
     ``workers`` is the number of processes for the starts (default: the available cores).
     ``certify`` overrides ``optimise.certify`` (add the ``certificate`` block).
+    ``alongside(data, result)`` runs while the cross-checks run in a forked child (the command line
+    draws its figures there); it is called only when there are cross-checks to run.
     """
     from dataclasses import replace
 
@@ -200,7 +222,7 @@ def solve_problem(
     if cross_check and stroke is not None:
         checks: dict[str, Any] = {"interrupted": True}
         with interrupt.stoppable():  # a signal here must not lose the optimum found above
-            checks = cross_checks(problem, result)
+            checks = cross_checks_beside(problem, result, alongside and (lambda: alongside(data, result)))
         data["cross_checks"] = checks
         if checks.get("interrupted") and result.status != Status.INTERRUPTED:
             result.status = Status.INTERRUPTED  # the optimum stands; its cross-check was stopped
@@ -245,42 +267,76 @@ def contact_is_active(result: OptimisationResult, points: int = 2400) -> bool:
     return bool(np.min(lt - np.asarray(lowest)[:, None]) <= 1e-3)
 
 
+@dataclass
+class DrawnFigures:
+    """PNG files of a solve drawn in memory (name to bytes) and the caption they carry."""
+
+    caption: list[str]
+    files: dict[str, bytes]
+
+
+def draw_figures(problem: Problem, data: dict[str, Any], result: OptimisationResult) -> DrawnFigures:
+    """arms.png, loop.png, positions.png (and design.png for a co-design), drawn in memory.
+
+    Sets ``data["positions_model"]``, the model the positions are drawn on.
+    """
+    from optstroke.io.describe import solve_caption
+    from optstroke.io.figures import arms_figure, design_figure, display_model, loop_figure, positions_figure
+
+    swimmer = result.extra.get("design_swimmer", problem.swimmer)
+    caption = solve_caption(data, contact_is_active(result))
+    data["positions_model"] = display_model(data["model"], swimmer.has_scales)
+    files = {name: io.BytesIO() for name in ("arms.png", "loop.png", "positions.png")}
+    arms_figure(result.stroke, files["arms.png"], caption, result.limits.amplitude, result.limits.rate)
+    loop_figure([("optimum", result.stroke)], files["loop.png"], caption)
+    positions_figure(swimmer, result.stroke, files["positions.png"], model=data["model"], caption=caption)
+    if "design" in data:
+        d = data["design"]
+        homogeneous = Swimmer.equal(swimmer.n_spheres, swimmer.eps, swimmer.delta)
+        files["design.png"] = io.BytesIO()
+        design_figure(
+            [
+                (f"co-designed: {data['objective']} {d['value']:.4g}", swimmer),
+                (f"homogeneous: {data['objective']} {d['homogeneous']['value']:.4g}", homogeneous),
+            ],
+            files["design.png"],
+            design_title(data),
+            "active: " + (", ".join(d["active_bounds"]) or "none"),
+        )
+    return DrawnFigures(caption, {name: buf.getvalue() for name, buf in files.items()})
+
+
 def write_solution(
-    problem: Problem, data: dict[str, Any], result: OptimisationResult, out: Path, force: bool, figures: bool = True
+    problem: Problem,
+    data: dict[str, Any],
+    result: OptimisationResult,
+    out: Path,
+    force: bool,
+    figures: bool = True,
+    drawn: DrawnFigures | None = None,
 ) -> None:
-    """Write result.json, stroke.csv and (unless ``figures`` is false) the figures into ``out``, atomically."""
+    """Write result.json, stroke.csv and (unless ``figures`` is false) the figures into ``out``, atomically.
+
+    ``drawn``: figures drawn already (:func:`draw_figures`, e.g. beside the cross-check); drawn again
+    if their caption no longer matches ``data`` (a status changed since).
+    """
+    from optstroke.io.describe import solve_caption
+
     if problem.is_tree:
         from optstroke.studies.tree_solve import write_tree_solution
 
         assert isinstance(problem.geometry, TreeSwimmer)
         return write_tree_solution(data, result, problem.geometry, out, force, figures)
-    swimmer = result.extra.get("design_swimmer", problem.swimmer)
     with staged_output_dir(out, force) as stage:
         if data["stroke"] is None:  # no feasible stroke: result.json alone says so
             write_text_atomic(stage / "result.json", to_json(data))
             return
         write_text_atomic(stage / "stroke.csv", stroke_csv(result.stroke))
         if figures:
-            from optstroke.io.describe import solve_caption
-            from optstroke.io.figures import arms_figure, design_figure, display_model, loop_figure, positions_figure
-
-            caption = solve_caption(data, contact_is_active(result))
-            data["positions_model"] = display_model(data["model"], swimmer.has_scales)
-            arms_figure(result.stroke, stage / "arms.png", caption, result.limits.amplitude, result.limits.rate)
-            loop_figure([("optimum", result.stroke)], stage / "loop.png", caption)
-            positions_figure(swimmer, result.stroke, stage / "positions.png", model=data["model"], caption=caption)
-        if figures and "design" in data:
-            d = data["design"]
-            homogeneous = Swimmer.equal(swimmer.n_spheres, swimmer.eps, swimmer.delta)
-            design_figure(
-                [
-                    (f"co-designed: {data['objective']} {d['value']:.4g}", swimmer),
-                    (f"homogeneous: {data['objective']} {d['homogeneous']['value']:.4g}", homogeneous),
-                ],
-                stage / "design.png",
-                design_title(data),
-                "active: " + (", ".join(d["active_bounds"]) or "none"),
-            )
+            if drawn is None or drawn.caption != solve_caption(data, contact_is_active(result)):
+                drawn = draw_figures(problem, data, result)
+            for name, png in drawn.files.items():
+                (stage / name).write_bytes(png)
         write_text_atomic(stage / "result.json", to_json(data))
 
 

@@ -1,0 +1,108 @@
+"""One call run in a forked child while the parent does other work (the main command's cross-check runs
+beside its figures); the result comes back pickled through a pipe, an exception is raised again in the parent.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import pickle
+import signal
+import sys
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+from optstroke.optimise.multistart import fork_is_safe
+
+PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """Linux: SIGKILL this process when its parent dies (a killed command leaves no child behind)."""
+    if sys.platform.startswith("linux"):
+        try:
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no prctl
+            pass
+
+
+class ChildError(RuntimeError):
+    """The forked call raised something that does not pickle; the message carries its traceback."""
+
+
+class Forked:
+    """``fn(*args)`` in a forked child, started at once; :meth:`result` waits for it.
+
+    Without a safe fork (no fork, or more than one thread) the call runs in :meth:`result`, in this process.
+    """
+
+    def __init__(self, fn: Callable[..., Any], *args: Any) -> None:
+        self.fn, self.args = fn, args
+        self.pid: int | None = None
+        self.fd: int | None = None
+        if not fork_is_safe():
+            return
+        sys.stdout.flush()
+        sys.stderr.flush()
+        read, write = os.pipe()
+        parent = os.getpid()
+        pid = os.fork()
+        if pid == 0:  # the child: compute, send, leave without running the parent's clean-up
+            code = 0
+            try:
+                os.close(read)
+                _die_with_parent()
+                if os.getppid() != parent:
+                    os._exit(1)
+                try:
+                    payload = pickle.dumps(("ok", fn(*args)))
+                except BaseException as exc:  # everything goes back to the parent
+                    try:
+                        payload = pickle.dumps(("raise", exc))
+                    except Exception:
+                        payload = pickle.dumps(("error", traceback.format_exc()))
+                with os.fdopen(write, "wb") as out:
+                    out.write(payload)
+            except BaseException:
+                code = 1
+            finally:
+                os._exit(code)
+        os.close(write)
+        self.pid, self.fd = pid, read
+
+    def result(self) -> Any:
+        """The call's value (waiting for the child); its exception raised here; KeyboardInterrupt passes."""
+        if self.pid is None:
+            return self.fn(*self.args)
+        assert self.fd is not None
+        try:
+            with os.fdopen(self.fd, "rb") as pipe:
+                self.fd = None
+                payload = pipe.read()
+        except BaseException:
+            self.cancel()
+            raise
+        _, status = os.waitpid(self.pid, 0)
+        self.pid = None
+        if not payload:
+            raise ChildError(f"the forked child ended with status {status} and sent nothing")
+        kind, value = pickle.loads(payload)
+        if kind == "ok":
+            return value
+        if kind == "raise":
+            raise value
+        raise ChildError(value)
+
+    def cancel(self) -> None:
+        """Stop the child (SIGKILL) and reap it; nothing is returned."""
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+        if self.pid is not None:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+                os.waitpid(self.pid, 0)
+            except (ProcessLookupError, ChildProcessError):
+                pass
+            self.pid = None
