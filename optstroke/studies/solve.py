@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import io
 import time
 from collections.abc import Callable
@@ -222,7 +223,8 @@ def solve_problem(
     if cross_check and stroke is not None:
         checks: dict[str, Any] = {"interrupted": True}
         with interrupt.stoppable():  # a signal here must not lose the optimum found above
-            checks = cross_checks_beside(problem, result, alongside and (lambda: alongside(data, result)))
+            beside = None if alongside is None else functools.partial(alongside, data, result)
+            checks = cross_checks_beside(problem, result, beside)
         data["cross_checks"] = checks
         if checks.get("interrupted") and result.status != Status.INTERRUPTED:
             result.status = Status.INTERRUPTED  # the optimum stands; its cross-check was stopped
