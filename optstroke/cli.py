@@ -169,7 +169,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         print(f"resuming from {partial}", file=sys.stderr)
     data, result = sweep_problem(problem, args.workers, args.dask, sys.stderr.isatty(), checkpoint)
     _note_units(problem)
-    write_sweep(problem, data, result, out, args.force)
+    write_sweep(
+        problem,
+        data,
+        result,
+        out,
+        args.force,
+        csv_file=True if args.csv else None,
+        float64=True if args.float64 else None,
+        progress=sys.stderr if sys.stderr.isatty() else None,
+    )
     remove_owned(partial)  # only a folder that optstroke wrote, holding nothing else
     if args.json:
         print(to_json(data))
@@ -178,6 +187,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             diffs = ", ".join(f"{x:.6f}" for x in m["phase_differences"])
             print(f"max {objective:10s} {m['value']:.8g} at ({diffs})")
         print(f"{data['grid_points']} strokes in {data['seconds']:.3f} s; report written to {out}")
+        for note in ("csv_note", "dtype_note"):
+            if note in data["output"]:
+                print(f"  {data['output'][note]}")
     return EXIT_OK
 
 
@@ -344,6 +356,12 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--force", action="store_true", help="replace an output folder that optstroke wrote (only that)")
     sw.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
     sw.add_argument("--dask", metavar="ADDRESS", help="run the chunks on an existing Dask cluster")
+    sw.add_argument(
+        "--csv", action="store_true", help="write sweep.csv at any size (default: up to 1e6 rows, two axes)"
+    )
+    sw.add_argument(
+        "--float64", action="store_true", help="store the arrays as float64 at any size (default: float32 above 4e6)"
+    )
     sw.set_defaults(func=_cmd_sweep)
 
     an = sub.add_parser(

@@ -89,7 +89,7 @@ def test_reports_and_figures_are_written(tmp_path, n, extra):
         assert (out / name).stat().st_size > 500, name
     assert (out / "sweep.csv").exists() == (n <= 4)
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 2
+    assert html.count("data:image/png;base64,") == (3 if extra else 2)  # ratios.png for a ratio axis
     assert "Grid evaluation" in html and "<table" in html
     saved = np.load(out / "sweep.npz")
     np.testing.assert_array_equal(saved["velocity"], result.velocity)

@@ -232,10 +232,12 @@ def sweep_caption(data: Mapping[str, Any], objective: str) -> list[str]:
     where = ", ".join(f"{n} = {x:.4f}" for n, x in zip(names, best["phase_differences"], strict=True))
     strokes = f"leading order, {harmonic_text(sweep['amplitudes'])}, over {data['grid_points']} grid points"
     if sweep.get("ratios") is not None:
-        strokes += (
-            f"; arm {sweep['ratio_arm']}'s amplitude scaled by {numbers(sweep['ratios'])},"
-            f" shown at the maximum's ratio {float(best['ratio']):g}"
+        shown = (
+            f"one curve each, the maximum's ratio {float(best['ratio']):g} thicker"
+            if len(best["phase_differences"]) == 1
+            else f"shown at the maximum's ratio {float(best['ratio']):g} (ratios.png: every ratio)"
         )
+        strokes += f"; arm {sweep['ratio_arm']}'s amplitude scaled by {numbers(sweep['ratios'])}, {shown}"
     symbol = "v" if objective == "velocity" else "e"
     meaning = "V0 = eps^2 delta v" if objective == "velocity" else "E = eps^2 delta^2 e"
     value = f"red star: maximum {symbol} = {float(best['value']):.6g} ({SWEEP_LABELS[objective]}, {meaning}) at {where}"

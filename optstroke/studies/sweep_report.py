@@ -9,7 +9,7 @@ import io
 import itertools
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 import numpy as np
 
@@ -21,7 +21,7 @@ from optstroke.io.describe import (
     sweep_scales_text,
     swimmer_text,
 )
-from optstroke.io.figures import caption_block, pyplot
+from optstroke.io.figures import caption_block, colours, pyplot
 from optstroke.io.output import markdown_table, staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
 from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
@@ -130,7 +130,15 @@ def figures(result: SweepResult, folder: Path, data: dict[str, Any]) -> list[str
         caption = sweep_caption(data, objective)
         if dims == 1:
             fig, ax = plt.subplots(figsize=(7, 4.6))
-            ax.plot(result.axes[0], values)
+            if result.ratios is not None:  # every ratio's curve, the maximum's drawn thicker
+                field = getattr(result, objective)
+                for k, (ratio, colour) in enumerate(zip(result.ratios, colours(len(result.ratios)), strict=True)):
+                    thick = bool(np.isclose(ratio, best["ratio"]))
+                    width = 2.2 if thick else 1.0
+                    ax.plot(result.axes[0], field[:, k], color=colour, lw=width, label=f"ratio {ratio:g}")
+                ax.legend(fontsize=7, title=f"arm {data['sweep']['ratio_arm']} amplitude", title_fontsize=7)
+            else:
+                ax.plot(result.axes[0], values)
             ax.plot(best["phase_differences"][0], best["value"], "r*", ms=12)
             ax.axhline(0, color="k", lw=0.5)
             ax.set_xlabel(labels[0])
@@ -180,7 +188,38 @@ def figures(result: SweepResult, folder: Path, data: dict[str, Any]) -> list[str
         fig.savefig(folder / name, dpi=110)
         plt.close(fig)
         written.append(name)
+    if result.ratios is not None:
+        written.append(ratio_figure(result, folder, data))
     return written
+
+
+def ratio_figure(result: SweepResult, folder: Path, data: dict[str, Any]) -> str:
+    """ratios.png: the largest v and e over the phase differences at each amplitude ratio, the maximum starred."""
+    assert result.ratios is not None
+    plt = pyplot()
+    fig, axs = plt.subplots(1, 2, figsize=(9, 4.2))
+    phases = tuple(range(len(result.axes)))
+    for ax, objective in zip(axs, ("velocity", "efficiency"), strict=True):
+        best = result.maxima[objective]
+        ax.plot(result.ratios, getattr(result, objective).max(axis=phases), "o-", ms=4)
+        ax.plot(best["ratio"], best["grid_value"], "r*", ms=12)
+        ax.set_xlabel(f"amplitude ratio of arm {data['sweep']['ratio_arm']}")
+        ax.set_ylabel(f"largest {LABELS[objective]} on the grid")
+        ax.grid(alpha=0.3)
+    caption_block(fig, [*sweep_caption(data, "velocity")[:2], ratio_caption(data).replace("`", "")])
+    fig.savefig(folder / "ratios.png", dpi=110)
+    plt.close(fig)
+    return "ratios.png"
+
+
+def ratio_caption(data: dict[str, Any]) -> str:
+    """What ratios.png shows (one line, formulas between backticks)."""
+    arm = data["sweep"]["ratio_arm"]
+    v, e = (data["maxima"][o] for o in ("velocity", "efficiency"))
+    return (
+        f"The largest `v` and `e` over the phase differences at each amplitude ratio of arm {arm} (the grid's"
+        f" values); red stars: the maxima, `v` at ratio {float(v['ratio']):g}, `e` at ratio {float(e['ratio']):g}."
+    )
 
 
 def csv_text(result: SweepResult) -> str:
@@ -236,25 +275,87 @@ def _explanations(problem: Problem, data: dict[str, Any]) -> dict[str, str]:
     return out
 
 
-def write_sweep(problem: Problem, data: dict[str, Any], result: SweepResult, out: Path, force: bool) -> None:
-    """Write sweep.npz, sweep.csv (up to 2-D), figures, report.md, report.html and result.json."""
+CSV_MAX_POINTS = 1_000_000
+"""sweep.csv is written up to this many rows (grid points) unless asked for: above, it is slower to write
+and read than sweep.npz, which holds every array (1.2 GB of text for a 4000 x 4000 sweep)."""
+
+FLOAT32_ABOVE = 4_000_000
+"""Arrays of more grid points are stored as float32 unless asked for float64: seven significant digits, more
+than any figure or table shows (the maxima are refined and reported in float64 apart)."""
+
+
+def output_plan(result: SweepResult, csv_file: bool | None = None, float64: bool | None = None) -> dict[str, Any]:
+    """What the sweep writes at its size: ``csv`` (bool), ``dtype`` and the words that say why.
+
+    ``csv_file``/``float64`` None: by size (:data:`CSV_MAX_POINTS`, :data:`FLOAT32_ABOVE`); True/False: as asked.
+    """
+    points = int(result.velocity.size)
+    two_d = len(result.axes) <= 2
+    write_csv = two_d and (points <= CSV_MAX_POINTS if csv_file is None else csv_file)
+    double = points <= FLOAT32_ABOVE if float64 is None else float64
+    plan: dict[str, Any] = {"csv": write_csv, "dtype": "float64" if double else "float32"}
+    if not two_d:
+        plan["csv_note"] = "sweep.csv is written for up to two axes; sweep.npz holds every array (numpy.load)"
+    elif not write_csv:
+        plan["csv_note"] = (
+            f"sweep.csv not written: {points} rows (more than {CSV_MAX_POINTS}); sweep.npz holds every array"
+            " (numpy.load), or re-run with --csv"
+        )
+    if not double:
+        plan["dtype_note"] = (
+            f"arrays stored as float32 ({points} points, more than {FLOAT32_ABOVE}): 7 significant digits, more"
+            " than the figures and tables show; re-run with --float64 for double precision"
+        )
+    return plan
+
+
+def write_sweep(
+    problem: Problem,
+    data: dict[str, Any],
+    result: SweepResult,
+    out: Path,
+    force: bool,
+    csv_file: bool | None = None,
+    float64: bool | None = None,
+    progress: TextIO | None = None,
+) -> None:
+    """Write sweep.npz, sweep.csv (up to 2-D and a size), figures, report.md, report.html and result.json.
+
+    ``csv_file``, ``float64``: see :func:`output_plan` (recorded in ``data["output"]``); ``progress``: a stream
+    that gets a line for each file written (a terminal).
+    """
     if "paper" in data:
         data["explanations"] = _explanations(problem, data)
+    plan = output_plan(result, csv_file, float64)
+    data["output"] = plan
+
+    def say(text: str) -> None:
+        if progress is not None:
+            progress.write(f"\r\x1b[Kwriting {text}")
+            progress.flush()
+
     with staged_output_dir(out, force) as stage:
         arrays: dict[str, Any] = {f"axis_{n}": a for n, a in zip(result.names, result.axes, strict=True)}
         if result.ratios is not None:
             arrays["axis_ratio"] = result.ratios
-        np.savez_compressed(
-            stage / "sweep.npz", velocity=result.velocity, power=result.power, efficiency=result.efficiency, **arrays
-        )
-        if len(result.axes) <= 2:
+        dtype = np.dtype(plan["dtype"])
+        fields = {name: getattr(result, name).astype(dtype, copy=False) for name in ("velocity", "power", "efficiency")}
+        say(f"sweep.npz ({sum(f.nbytes for f in fields.values()) / 1e6:.0f} MB, uncompressed)")
+        np.savez(stage / "sweep.npz", **fields, **arrays)  # uncompressed: zlib took 17 s for 382 MB
+        if plan["csv"]:
+            say(f"sweep.csv ({int(result.velocity.size)} rows)")
             write_text_atomic(stage / "sweep.csv", csv_text(result))
+        say("figures")
         images = figures(result, stage, data)
+        say("report")
         title = problem.title or "phase sweep"
         md, page = report_pages(title, data, images, {img: (stage / img).read_bytes() for img in images})
         write_text_atomic(stage / "report.md", md)
         write_text_atomic(stage / "report.html", page)
         write_text_atomic(stage / "result.json", to_json(data))
+    if progress is not None:
+        progress.write("\r\x1b[K")
+        progress.flush()
 
 
 REPORT_CSS = """
@@ -337,7 +438,12 @@ def figure_caption(data: dict[str, Any], objective: str, number: int) -> str:
     )
     if dims == 2:
         text += "; black lines: `v = 0`"
-    if data["sweep"].get("ratios") is not None:
+    if data["sweep"].get("ratios") is not None and dims == 1:
+        text += (
+            f"; one curve for each amplitude ratio of arm {data['sweep']['ratio_arm']}, the maximum's"
+            f" ({float(best['ratio']):g}) drawn thicker"
+        )
+    elif data["sweep"].get("ratios") is not None:
         text += f"; shown at the maximum's amplitude ratio {float(best['ratio']):g} of arm {data['sweep']['ratio_arm']}"
     return text + "."
 
@@ -352,6 +458,8 @@ def report_pages(title: str, data: dict[str, Any], images: list[str], pngs: dict
         f" optstroke {data['version']}."
     )
     captions = {f"{objective}.png": figure_caption(data, objective, k + 1) for k, objective in enumerate(LABELS)}
+    if data["sweep"].get("ratios") is not None:
+        captions["ratios.png"] = f"Figure {len(LABELS) + 1}. {ratio_caption(data)}"
     md = [f"# {title}", ""]
     for heading, text in sections:
         md += [f"**{heading}.** {text}", ""]
