@@ -1,18 +1,19 @@
-"""Benchmark: the issue-11 targets with default settings, measured with `optimise-stroke` commands.
+"""Benchmark: every row of issue 17's target table in one run, with the default settings a user gets.
 
-Run from the project root:  python benchmarks/bench_speed.py [--big] [--repeats 3]
+Run from the project root:  python benchmarks/bench_speed.py [--big] [--repeats 3] [--no-tests]
 
-Every problem file leaves `starts` (and every other solver setting) at its default. Solver
-time is `solver.seconds` of result.json (wall time of the solves); "command" is the wall
-time of the whole command. `--big` adds N = 64, K = 32 (about a minute). The table is
-printed in the README's form.
+The overhead rows are measured here: the main command (whole process, figures and cross-checks on), the
+2/pi K = 15 solver beside a naive single IPOPT start (one start, no continuation), `animate`, the
+N = 6, 64^4 sweep against its own grid time, and the test suite. The solver rows (N = 10/64 K = 32,
+efficiency, least power, frontier) are printed by benchmarks/bench_solver_speed.py, run from here when it
+exists. Each row carries the 1-minute load: timings on a busy machine are inflated.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
-import math
 import statistics
 import subprocess
 import sys
@@ -21,87 +22,140 @@ import time
 from pathlib import Path
 from typing import Any
 
-TWO_OVER_PI = 2 / math.pi
+ROOT = Path(__file__).resolve().parent.parent
+MAIN = "problems/two-over-pi-K15.toml"
+SWEEP = "benchmarks/problems/sweep-N6-64.toml"
+
+
+def load() -> str:
+    """The 1-minute load average."""
+    path = Path("/proc/loadavg")
+    return path.read_text().split()[0] if path.exists() else "?"
+
+
+def run(*args: str) -> tuple[subprocess.CompletedProcess[str], float]:
+    """``optimise-stroke ARGS`` in a fresh process: the completed process and its wall time."""
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "optstroke.cli", *args], cwd=ROOT, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise SystemExit(f"optimise-stroke {' '.join(args)}: exit {proc.returncode}: {proc.stderr.strip()}")
+    return proc, wall
 
 
 def solve(problem: str, *flags: str) -> tuple[dict[str, Any], float]:
-    """Run `solve` once; the result.json and the wall time of the whole command."""
+    """``solve PROBLEM --json FLAGS`` into a scratch folder: result.json and the whole command's wall time."""
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        proc = subprocess.run(
-            [sys.executable, "-m", "optstroke.cli", "solve", problem, "--out", str(Path(tmp) / "o"), "--json", *flags],
-            capture_output=True,
-            text=True,
-        )
-        wall = time.perf_counter() - t0
-    if proc.returncode != 0:
-        raise SystemExit(f"{problem}: exit {proc.returncode}: {proc.stderr.strip()}")
+        proc, wall = run("solve", problem, "--out", str(Path(tmp) / "o"), "--json", *flags)
     return json.loads(proc.stdout), wall
 
 
-def reproduce_two_over_pi() -> tuple[float, str]:
-    """Wall time of `reproduce two-over-pi` into a scratch results folder, and the K = 25 ratio."""
+def naive(problem: str) -> tuple[float, float]:
+    """Seconds and value of one IPOPT start without continuation, in this process (the issue's baseline)."""
+    from optstroke.io.problem import load_problem
+    from optstroke.optimise.dispatch import optimise
+
+    p = load_problem(ROOT / problem)
+    settings = dataclasses.replace(p.require_optimise(), method="ipopt", starts=1, continuation=False, ladder=None)
+    t0 = time.perf_counter()
+    result = optimise(p.swimmer, settings, workers=1)
+    return time.perf_counter() - t0, float(result.value)
+
+
+def verdict(ok: bool) -> str:
+    return "met" if ok else "MISSED"
+
+
+def row(work: str, target: str, measured: str, note: str) -> None:
+    print(f"| {work} | {target} | {measured} | {note} | {load()} |", flush=True)
+
+
+def main_command(repeats: int) -> None:
+    """The main command, whole process, figures and cross-checks on (and off, for reference)."""
+    on = [solve(MAIN) for _ in range(repeats)]
+    off = [solve(MAIN, "--no-figures", "--no-cross-check") for _ in range(repeats)]
+    wall = statistics.median(w for _, w in on)
+    bare = statistics.median(w for _, w in off)
+    solver = statistics.median(d["solver"]["seconds"] for d, _ in on)
+    check = on[0][0].get("cross_checks", {}).get("block_ascent", {})
+    row(
+        f"main command (`solve {MAIN}`), whole process",
+        "<= 1.5 s",
+        f"{wall:.2f} s ({verdict(wall <= 1.5)})",
+        f"solver {solver:.2f} s; without figures and cross-check {bare:.2f} s; block ascent agrees ="
+        f" {check.get('agrees')}",
+    )
+    base, value = naive(MAIN)
+    ratio = solver / base
+    row(
+        "2/pi K = 15, solver, against a naive single IPOPT start",
+        "<= 0.3x",
+        f"{ratio:.2f}x ({verdict(ratio <= 0.3)})",
+        f"solver {solver:.2f} s, v = {on[0][0]['value']:.10g}; naive IPOPT {base:.2f} s, v = {value:.10g}",
+    )
+
+
+def animate(repeats: int) -> None:
+    """``animate`` of the main command's result (120 frames, 3 periods)."""
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        subprocess.run(
-            [sys.executable, "-m", "optstroke.cli", "reproduce", "two-over-pi", "--results", tmp],
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        wall = time.perf_counter() - t0
-        rows = json.loads((Path(tmp) / "two-over-pi" / "result.json").read_text())["rows"]
-    return wall, f"K = {rows[-1]['harmonics']}: correlation {rows[-1]['ratio_to_two_over_pi']:.5f} x 2/pi"
+        run("solve", MAIN, "--out", f"{tmp}/o", "--no-figures", "--no-cross-check")
+        walls = []
+        for i in range(repeats):
+            _, wall = run("animate", f"{tmp}/o/result.json", "--out", f"{tmp}/a{i}.gif")
+            walls.append(wall)
+    wall = statistics.median(walls)
+    row("`animate`, one GIF (3 periods, 120 frames)", "<= 3 s", f"{wall:.2f} s ({verdict(wall <= 3)})", "-")
+
+
+def sweep(repeats: int) -> None:
+    """The N = 6, 64^4 sweep: the whole command against the grid time it reports."""
+    runs = []
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as tmp:
+            proc, wall = run("sweep", SWEEP, "--out", f"{tmp}/o", "--json")
+            size = sum(f.stat().st_size for f in Path(tmp, "o").iterdir())
+            runs.append((json.loads(proc.stdout), wall, size))
+    data, _, size = runs[0]
+    wall = statistics.median(w for _, w, _ in runs)
+    grid = statistics.median(d["seconds"] for d, _, _ in runs)
+    row(
+        "sweep N = 6, 64^4 strokes, whole command",
+        "<= 2x its grid time",
+        f"{wall / grid:.2f}x ({verdict(wall <= 2 * grid)})",
+        f"{wall:.2f} s, grid {grid:.2f} s; {size / 1e6:.0f} MB written ({data['output']['dtype']},"
+        f" csv {data['output']['csv']})",
+    )
+
+
+def tests() -> None:
+    """The whole test suite, as the README runs it."""
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x"], cwd=ROOT, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    last = (proc.stdout.strip().splitlines() or ["?"])[-1]
+    row("test suite (`python -m pytest`)", "<= 90 s", f"{wall:.1f} s ({verdict(wall <= 90)})", last.strip("= "))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--big", action="store_true", help="also N = 64, K = 32 (about a minute)")
-    parser.add_argument("--repeats", type=int, default=1, help="runs per problem; the median is shown")
+    parser.add_argument("--big", action="store_true", help="also N = 64, K = 32 (passed to bench_solver_speed.py)")
+    parser.add_argument("--repeats", type=int, default=3, help="runs per row; the median is shown")
+    parser.add_argument("--no-tests", action="store_true", help="leave out the test-suite row")
     args = parser.parse_args()
-
-    def correlation(d: dict[str, Any]) -> str:
-        return f"correlation {d['value'] * 18 / 7 / TWO_OVER_PI:.5f} x 2/pi (target >= 0.985)"
-
-    rows = [
-        ("N = 10, K = 8, velocity, amplitude 1, rate 4/pi", "problems/ten-sphere-velocity-K8.toml", 1.0, None),
-        ("2/pi, N = 3, K = 15", "problems/two-over-pi-K15.toml", 1.0, correlation),
-        ("N = 10, K = 8, efficiency, amplitude 1", "benchmarks/problems/ten-sphere-efficiency-K8.toml", 2.0, None),
-        ("N = 40, K = 8, velocity", "benchmarks/problems/forty-sphere-velocity-K8.toml", 10.0, None),
-        ("N = 10, K = 32, velocity", "benchmarks/problems/ten-sphere-velocity-K32.toml", 10.0, None),
-    ]
-    if args.big:
-        rows.append(("N = 64, K = 32, velocity", "benchmarks/problems/sixty-four-sphere-velocity-K32.toml", 60.0, None))
-    rows.append(("`solve --model rpy`, N = 5, K = 5", "problems/rpy-five-sphere-K5.toml", 3.0, None))
-
-    print("| problem | target solver time | solver s | command s | method | value | status |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
-    for label, problem, target, describe in rows:
-        runs = [solve(problem, "--no-figures") for _ in range(args.repeats)]
-        solver = statistics.median(d["solver"]["seconds"] for d, _ in runs)
-        wall = statistics.median(w for _, w in runs)
-        d = runs[0][0]
-        note = f"{d['value']:.8g}" + (f", {describe(d)}" if describe else "")
-        verdict = "met" if solver <= target else "MISSED"
-        print(
-            f"| {label} | <= {target:g} s | {solver:.2f} ({verdict}) | {wall:.2f} | {d['solver'].get('method', '-')}"
-            f" | {note} | {d['status']} |"
-        )
-    wall, note = reproduce_two_over_pi()
-    print(
-        f"| `reproduce two-over-pi` (K up to 25), whole command | <= 10 s | - | {wall:.2f} "
-        f"({'met' if wall <= 10 else 'MISSED'}) | - | {note} | - |"
-    )
-
-    print()
-    print("Command overhead on the 2/pi problem (whole command minus solver.seconds; target <= 0.7 s):")
-    for flags in ((), ("--no-figures",), ("--no-figures", "--no-cross-check")):
-        overhead = []
-        for _ in range(max(args.repeats, 1)):
-            d, w = solve("problems/two-over-pi-K15.toml", *flags)
-            overhead.append(w - d["solver"]["seconds"])
-        o = statistics.median(overhead)
-        print(f"  solve {' '.join(flags) or '(default flags)':32s} {o:.2f} s {'met' if o <= 0.7 else 'MISSED'}")
+    print("| work | target | measured | details | load |")
+    print("| --- | --- | --- | --- | --- |")
+    main_command(args.repeats)
+    animate(args.repeats)
+    sweep(args.repeats)
+    if not args.no_tests:
+        tests()
+    solver_rows = ROOT / "benchmarks" / "bench_solver_speed.py"
+    if solver_rows.exists():
+        print("\nSolver rows (benchmarks/bench_solver_speed.py):\n", flush=True)
+        extra = ["--big"] if args.big else []
+        subprocess.run([sys.executable, str(solver_rows), *extra], cwd=ROOT, check=True)
+    else:
+        print("\n(benchmarks/bench_solver_speed.py, the solver rows, is not in this checkout)")
 
 
 if __name__ == "__main__":

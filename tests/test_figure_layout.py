@@ -136,3 +136,24 @@ def test_design_figure_is_inside_and_says_model_k_and_limits(saved, tmp_path):
     assert len(saved) == 1  # checked when saved (the fixture): the long note used to run off the right edge
     assert "leading order" in title and "leading model" not in title
     assert "K = 3" in title and "|lt| <= 1 (active)" in title and "|dlt/dtau| <= 1.2" in title
+
+
+def test_frontier_marks_the_velocity_optimum_alike_in_both_panels(saved, tmp_path):
+    """The top point (the velocity optimum) is an open square in the power and the efficiency panel alike."""
+    from optstroke.optimise.settings import OptimiseSettings
+    from optstroke.studies.frontier import frontier_figure, power_frontier
+
+    settings = OptimiseSettings(objective="velocity", harmonics=1, amplitude=(1.0, 1.0), starts=1)
+    swimmer = Swimmer.equal(3)
+    result = power_frontier(swimmer, settings, 4)
+    frontier_figure(swimmer, settings, result, tmp_path / "frontier.png")
+    (fig,) = saved
+    power, efficiency = fig.axes
+    for ax, values in ((power, result.power), (efficiency, result.efficiency)):
+        squares = [line for line in ax.get_lines() if line.get_marker() == "s"]
+        assert len(squares) == 1 and squares[0].get_markerfacecolor() == "white"
+        assert squares[0].get_xdata()[0] == result.velocity[-1] and squares[0].get_ydata()[0] == values[-1]
+        assert "velocity optimum" in squares[0].get_label()
+        for line in ax.get_lines():  # the top point is not also drawn as an ordinary point
+            if line.get_marker() == "o":
+                assert result.velocity[-1] not in list(line.get_xdata())

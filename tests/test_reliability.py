@@ -226,7 +226,9 @@ def test_same_problem_and_seed_give_same_result(tmp_path, extra):
     results = []
     for i in range(2):
         proc = subprocess.run(
-            [sys.executable, "-m", "optstroke.cli", "solve", str(path), "--out", str(tmp_path / f"o{i}"), "--json"],
+            # figures off: result.json is what must repeat, and the figures cost a second a run
+            [sys.executable, "-m", "optstroke.cli", "solve", str(path), "--out", str(tmp_path / f"o{i}"), "--json"]
+            + ["--no-figures"],
             cwd=ROOT,
             capture_output=True,
             text=True,

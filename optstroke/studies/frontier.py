@@ -248,12 +248,18 @@ def frontier_figure(swimmer: Swimmer, settings: OptimiseSettings, result: Fronti
     hp, _ = harmonic_frontier(swimmer, settings, vv, settings.seed)
     ax1.plot(v[:-1], p[:-1], "o-", ms=4, label=f"least power, K = {k}")
     ax1.plot(v[-2:], p[-2:], "--", color="C0")
-    ax1.plot(v[-1:], p[-1:], "s", ms=6, color="C0", mfc="white", label="velocity optimum (its p bounds the least p)")
+    top = "velocity optimum (v_max)"
+    ax1.plot(v[-1:], p[-1:], "s", ms=6, color="C0", mfc="white", label=f"{top}: least p there <= its p")
     ax1.plot(vv, hp, "--", color="C1", label="harmonic, phases free (equal-amplitude scale)")
     ax1.plot(vv, vv / result.velocity_per_power, ":", color="k", label=r"$p = v/\lambda_{max}$ (no limit active)")
-    ax2.plot(v[1:], e[1:], "o-", ms=4, label=f"K = {k}")
+    ax2.plot(v[1:-1], e[1:-1], "o-", ms=4, label=f"K = {k}")
+    ax2.plot(v[-2:], e[-2:], "--", color="C0")  # drawn as in the power panel: the same point, the same meaning
+    ax2.plot(v[-1:], e[-1:], "s", ms=6, color="C0", mfc="white", label=f"{top}: best e there >= its e")
     ax2.plot(vv[1:], swimmer.rho * vv[1:] ** 2 / hp[1:], "--", color="C1", label="harmonic, phases free")
+    from matplotlib.ticker import MaxNLocator
+
     for ax in (ax1, ax2):
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 2, 5, 10]))  # labels like 0.025 apart
         ax.axvline(result.limit_velocity, color="0.5", lw=0.8)
         ax.set_xlabel("velocity coefficient v  (V0 = eps^2 delta v)")
         ax.grid(alpha=0.3)
