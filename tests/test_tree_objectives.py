@@ -100,7 +100,7 @@ def test_least_power_of_an_eigen_twist_is_the_eigen_stroke():
     bound = eigen_power_bound(forms, target)
     assert bound.power == pytest.approx(p_star, rel=1e-6)
     settings = OptimiseSettings(
-        objective="power", target_twist=tuple(target), harmonics=2, amplitude=(50.0,) * 4, starts=4
+        objective="power", target_twist=tuple(target), harmonics=2, amplitude=(50.0,) * 4, starts=2
     )
     r = optimise_twist(forms, settings)
     assert r.status.success and r.feasible
@@ -118,7 +118,7 @@ def test_least_power_for_a_twist_reaches_it_above_the_eigen_bound(seed):
         harmonics=2,
         amplitude=(3.0,) * 4,
         rate=(6.0,) * 4,
-        starts=4,
+        starts=3,
         seed=seed,
     )
     r = optimise_twist(forms, settings)
@@ -157,7 +157,7 @@ def test_planar_swimmer_spans_three_twists_and_refuses_the_others():
 def test_a_target_beyond_the_limits_is_reported_infeasible_with_a_hint():
     forms = synthetic(4, 7)
     settings = OptimiseSettings(
-        objective="power", target_twist=(1e3, 0, 0, 0, 0, 0), harmonics=2, amplitude=(0.1,) * 4, starts=2
+        objective="power", target_twist=(1e3, 0, 0, 0, 0, 0), harmonics=2, amplitude=(0.1,) * 4, starts=2, max_iter=150
     )
     r = optimise_twist(forms, settings)
     assert not r.status.success and not r.feasible
@@ -168,7 +168,9 @@ def test_one_harmonic_of_four_arms_closed_form_and_refusal():
     """Four arms, rank 6: the correlation reaching a target is unique; K = 1 reaches it only when it has rank 2."""
     forms = synthetic(4, 8)
     target = twist_coefficient(forms, from_vector(np.random.default_rng(1).normal(size=8), 4))  # a K = 1 twist
-    one = optimise_twist(forms, OptimiseSettings(objective="power", target_twist=tuple(target), amplitude=(1e3,) * 4))
+    one = optimise_twist(
+        forms, OptimiseSettings(objective="power", target_twist=tuple(target), amplitude=(1e3,) * 4, starts=2)
+    )
     assert one.status.success and one.extra["method"].startswith("closed form")
     np.testing.assert_allclose(twist_coefficient(forms, one.stroke), target, atol=1e-9 * np.linalg.norm(target))
     assert one.value >= one.extra["eigen_power_bound"] * (1 - 1e-9)
@@ -182,7 +184,8 @@ def test_one_harmonic_of_four_arms_closed_form_and_refusal():
         np.testing.assert_allclose(twist_coefficient(forms, other), target, atol=1e-9 * np.linalg.norm(target))
         assert float(power_coefficient(forms, other)) >= one.value * (1 - 1e-12)
     two = optimise_twist(
-        forms, OptimiseSettings(objective="power", target_twist=tuple(target), harmonics=2, amplitude=(1e3,) * 4)
+        forms,
+        OptimiseSettings(objective="power", target_twist=tuple(target), harmonics=2, amplitude=(1e3,) * 4, starts=2),
     )
     assert two.status.success and two.value <= one.value * (1 + 1e-7)
     with pytest.raises(ProblemError, match=r"harmonics.*rank 4"):

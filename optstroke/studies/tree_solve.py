@@ -61,7 +61,10 @@ def solve_tree_problem(
         "version": __version__,
         "problem": {"path": problem.source, "title": problem.title, "as_given": problem.raw},
         "objective": settings.objective,
-        "objective_label": result.extra.get("objective_label", "least power for the target twist"),
+        "objective_label": result.extra.get(
+            "objective_label",
+            "least power for the twist coefficient [" + ", ".join(f"{x:g}" for x in settings.target_twist or ()) + "]",
+        ),
         "model": settings.model,
         "forms_model": fm,
         "value": result.value if stroke is not None else None,
