@@ -59,6 +59,15 @@ def test_solve_a_tree_writes_twists_checks_and_figures(tmp_path):
     for name in ("swimmer.png", "path.png", "arms.png", "stroke.csv"):
         assert (tmp_path / "out" / name).stat().st_size > 0, name
     assert "rotation optimum" in stdout
+    gif = tmp_path / "swim.gif"
+    code, _, stderr = run_main(
+        ["animate", str(tmp_path / "out" / "result.json"), "--out", str(gif), "--periods", "0.3"]
+    )
+    assert code == 0, stderr
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.n_frames == round(0.3 * 24) + 1
 
 
 def test_chain_as_a_tree_translates_at_delta_times_the_line_velocity():

@@ -53,10 +53,12 @@ def animate_tree(result_path: Path, out: Path, periods: float = 3.0, fps: int = 
     assert isinstance(tree, TreeSwimmer)
     stroke = stored_stroke(result_path, tree.n_arms, "")
     check_output_file(out, force, [(result_path, "the result file")])
-    n_periods = max(1, round(periods))
+    n_periods = max(1, int(np.ceil(periods)))
     model = data.get("model", "leading")
     model = data.get("forms_model", "rpy") if model == "leading" else model
     tau, x, note = world_positions(tree, stroke, model, n_periods, 24)
+    keep = max(6, round(periods * 24)) + 1  # frames of the periods asked for
+    tau, x = tau[:keep], x[:keep]
     plt = pyplot()
     fig = plt.figure(figsize=(6.8, 6.4))
     ax = fig.add_subplot(projection="3d")
