@@ -83,16 +83,21 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
 
     from optstroke.io.progress import solve_progress
-    from optstroke.optimise.settings import check_certifiable, check_well_posed
-    from optstroke.studies.solve import draw_figures, format_solution, solve_problem, write_solution
+    from optstroke.optimise.settings import check_well_posed
+    from optstroke.studies.solve import (
+        check_certify_request,
+        draw_figures,
+        format_solution,
+        solve_problem,
+        write_solution,
+    )
 
     if args.model is not None:
         settings = replace(settings, model=args.model)
     if args.certify:
         settings = replace(settings, certify=True)
     check_well_posed(settings)
-    if settings.certify:
-        check_certifiable(settings)
+    check_certify_request(problem, settings, args.model, True if args.certify else None)
     if settings.model != "leading" and not problem.geometry.has_scales:
         raise ProblemError(
             "swimmer.eps", f"--model {settings.model} needs swimmer.eps and swimmer.delta in the problem"

@@ -272,7 +272,29 @@ def test_cli_certify_refuses_a_finite_amplitude_model(tmp_path):
         check=False,
     )
     assert run.returncode == 2
-    assert "optimise.certify" in run.stderr and "Traceback" not in run.stderr
+    # the flag was given on the command line, the model in the file: the line names each as the user wrote it
+    assert "--certify" in run.stderr and "optimise.model" in run.stderr and "Traceback" not in run.stderr
+    assert "optimise.certify" not in run.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_cli_model_flag_with_certify_flag_names_both_flags(tmp_path):
+    problem = tmp_path / "p.toml"
+    problem.write_text(
+        "[swimmer]\nradii = [1.0, 1.0, 1.0]\narms = [1.0, 1.0]\neps = 0.1\ndelta = 0.1\n"
+        '[optimise]\nobjective = "efficiency"\nharmonics = 1\namplitude = 1.0\n'
+    )
+    run = subprocess.run(
+        [sys.executable, "-m", "optstroke.cli", "solve", str(problem), "--out", str(tmp_path / "o")]
+        + ["--model", "rpy", "--certify"],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
+    )
+    assert run.returncode == 2 and len(run.stderr.strip().splitlines()) == 1
+    assert "--certify" in run.stderr and "--model" in run.stderr
+    assert "optimise.certify" not in run.stderr and "optimise.model" not in run.stderr
     assert not (tmp_path / "o").exists()
 
 

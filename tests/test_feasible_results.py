@@ -135,17 +135,25 @@ def test_phase_only_amplitude_that_makes_spheres_touch_is_refused():
     assert math.isfinite(optimise_phases(sw, OptimiseSettings(phase_only=True, amplitude=(0.3, 0.3), starts=1)).value)
 
 
-def test_solve_never_reports_a_limit_breaking_stroke(monkeypatch):
-    # defence in depth: whatever an optimiser returns, solve writes no stroke that breaks a limit
+@pytest.mark.parametrize("factor,written", [(1.0 + 1e-6, False), (1.0 + 1e-11, True)])
+def test_solve_never_reports_a_limit_breaking_stroke(monkeypatch, factor, written):
+    # defence in depth: whatever an optimiser returns, and whatever its own check says, solve re-checks the
+    # stroke it writes and writes none that breaks a limit
     import optstroke.studies.solve as solve_module
 
     real = solve_module.optimise
 
     def broken(swimmer, settings, *args, **kwargs):
         result = real(swimmer, settings, *args, **kwargs)
-        return dataclasses.replace(result, stroke=result.stroke.scaled(2.0), check={"largest_violation": 1.0})
+        clean = {**result.check, "largest_violation": 0.0, "amplitude_ratio": 1.0}  # a check that claims all is well
+        return dataclasses.replace(result, stroke=result.stroke.scaled(factor), check=clean)
 
     monkeypatch.setattr(solve_module, "optimise", broken)
     raw = {"swimmer": {"radii": [1.0, 1.0, 1.0], "arms": [1.0, 1.0]}, "optimise": {"harmonics": 1, "starts": 1}}
     data, _ = solve_problem(problem_from_dict(raw), cross_check=False)
-    assert data["stroke"] is None and data["status"] == "infeasible" and data["success"] is False
+    if written:  # 1e-11 above the limit is within the promised 1e-9: written, and the check says how much
+        assert data["stroke"] is not None and data["success"] is True
+        assert 0 < data["constraint_check"]["largest_violation"] <= 1e-9
+    else:  # 1e-6 above it is not, although the optimiser's check said 0
+        assert data["stroke"] is None and data["status"] == "infeasible" and data["success"] is False
+        assert data["constraint_check"]["largest_violation"] > 1e-9

@@ -13,7 +13,7 @@ from optstroke import IllPosedError, Swimmer
 from optstroke.optimise import optimise
 from optstroke.optimise.convex import ArmSubproblem, block_ascent
 from optstroke.optimise.eigen import min_power_stroke, velocity_per_power_bound
-from optstroke.optimise.limits import Limits, check_limits, feasible_scale
+from optstroke.optimise.limits import Limits, check_limits, feasible_scale, peak_values
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import (
@@ -153,9 +153,11 @@ def test_limits_hold_on_fine_grid_after_solve():
     assert np.abs(dlt).max() <= 1.3 * (1 + 1e-9)
     a = sw.sphere_radii_in_arm_units()
     assert np.min(sw.arm_array[:, None] + 0.3 * lt - (a[:-1] + a[1:])[:, None]) > 0
-    # an independent, 100x finer grid shows at most a tiny overshoot between points
+    # an independent, 100x finer grid and the exact peaks between its points hold the promised 1e-9 (docs/outputs.md)
     check = check_limits(sw, r.stroke, r.limits, 100 * settings.collocation_points_for(4))
-    assert check.largest_violation < 1e-4
+    assert check.largest_violation <= 1e-9
+    lt_peak, dlt_peak = peak_values(r.stroke, points=8192)
+    assert lt_peak.max() <= 1.0 + 1e-9 and dlt_peak.max() <= 1.3 * (1 + 1e-9)
 
 
 def test_velocity_under_amplitude_only_is_refused():

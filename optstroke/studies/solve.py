@@ -20,7 +20,8 @@ from optstroke.io.stroke_table import stroke_csv
 from optstroke.optimise.convex import block_ascent, block_efficiency_ascent, block_power_descent
 from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.eigen import velocity_per_power_bound
-from optstroke.optimise.result import OptimisationResult
+from optstroke.optimise.limits import Limits, check_limits
+from optstroke.optimise.result import FINE_FACTOR, OptimisationResult
 from optstroke.optimise.settings import OptimiseSettings, check_certifiable
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import (
@@ -148,12 +149,7 @@ def solve_problem(
         settings = replace(settings, model=model)
     if certify is not None:
         settings = replace(settings, certify=certify)
-    if settings.certify:
-        check_certifiable(settings)
-        if problem.design is not None:
-            raise ProblemError(
-                "optimise.certify", "bounds the stroke of a fixed swimmer, not a co-design; drop certify or [design]"
-            )
+    check_certify_request(problem, settings, model, certify)
     t0 = time.perf_counter()
     design = None
     if problem.design is not None:
@@ -167,6 +163,8 @@ def solve_problem(
         result = optimise(
             problem.swimmer, settings, initial=problem.stroke, workers=workers
         )  # [stroke] is the first start
+    if result.stroke_found:  # re-check the stroke it writes, from the settings, whatever the optimiser says
+        result.check = recheck_limits(problem.swimmer, settings, result)
     if not result.feasible and result.status.success:  # never report a stroke that breaks a limit as a solution
         result = replace(result, status=Status.INFEASIBLE)
     stroke = result.stroke if result.feasible else None  # nothing that breaks a limit on the fine grid is written
@@ -238,6 +236,46 @@ def solve_problem(
         data["certificate"].update(certificate_comparison(data["certificate"], data.get("supremum")))
     data["seconds_total"] = time.perf_counter() - t0
     return data, result
+
+
+def check_certify_request(
+    problem: Problem, settings: OptimiseSettings, model: str | None, certify: bool | None
+) -> None:
+    """Refuse a certificate the branch-and-bound cannot give, naming what the user wrote (flag or file key).
+
+    ``model`` and ``certify`` are the command-line overrides (``--model``, ``--certify``), None when not given.
+    """
+    if not settings.certify:
+        return
+    certify_key = "--certify" if certify else "optimise.certify"
+    try:
+        check_certifiable(settings)
+    except ProblemError as err:
+        model_fix = "drop --model" if model is not None else "set optimise.model = 'leading'"
+        message = err.message.replace("drop certify", f"drop {certify_key}")
+        message = message.replace("set model = 'leading' or drop --certify", f"{model_fix} or --certify")
+        message = message.replace("set model = 'leading'", model_fix)
+        message = message.replace("set phase_only", "set optimise.phase_only")
+        raise ProblemError(certify_key, message) from None
+    if problem.design is not None:
+        raise ProblemError(
+            certify_key, f"bounds the stroke of a fixed swimmer, not a co-design; drop {certify_key} or [design]"
+        )
+
+
+def recheck_limits(swimmer: Swimmer, settings: OptimiseSettings, result: OptimisationResult) -> dict[str, Any]:
+    """The fine-grid check of ``result.stroke``, made here from the settings rather than taken from the optimiser.
+
+    The limits are rebuilt from ``settings`` and the stroke is sampled on ``FINE_FACTOR`` times the
+    collocation grid of its K; the optimiser's own check is kept beside it, and the larger of the two
+    violations counts.
+    """
+    power = None if settings.objective == "power" else settings.power  # least power: p is the objective
+    limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, power)
+    points = FINE_FACTOR * settings.collocation_points_for(result.stroke.harmonics)
+    own = check_limits(swimmer, result.stroke, limits, points).to_dict()
+    reported = float(result.check.get("largest_violation", 0.0))
+    return {**result.check, **own, "largest_violation": max(float(own["largest_violation"]), reported)}
 
 
 def square_loop_comparison(
