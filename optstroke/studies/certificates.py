@@ -53,6 +53,14 @@ def target_problem(n: int, objective: str, k: int, rate: float | None) -> dict[s
     }
 
 
+def certificates_status(rows: list[dict[str, Any]]) -> str:
+    """``optimal`` when every solve is optimal and every target gap was reached; else the status that says why."""
+    solves = {r["status"] for r in rows}
+    if solves != {"optimal"}:
+        return sorted(solves - {"optimal"})[0]
+    return "optimal" if all(r["target_reached"] for r in rows) else "not_converged"
+
+
 def certificates(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     """Solve and certify every target; write result.json, README.md and gap.png."""
     from optstroke.io.figures import pyplot
@@ -101,7 +109,12 @@ def certificates(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     summary = {
         "version": __version__,
         "problem": "built in optstroke/studies/certificates.py (TARGETS)",
-        "status": "optimal" if all(r["status"] == "optimal" for r in rows) else "see rows",
+        # the solves are optimal, but the reproduction asks for certificates: it is optimal only when every
+        # target gap was reached, and not_converged (the branch-and-bound hit its budget) otherwise
+        "status": certificates_status(rows),
+        "solves_status": "optimal" if all(r["status"] == "optimal" for r in rows) else "see rows",
+        "targets": len(rows),
+        "targets_reached": sum(bool(r["target_reached"]) for r in rows),
         "target_gap": TARGET_GAP,
         "budget_seconds": BUDGET_SECONDS,
         "rows": rows,
@@ -124,6 +137,7 @@ def certificates(problems: Path, out: Path, force: bool) -> dict[str, Any]:
             table,
         ),
         "",
+        f"Status **{summary['status']}**: {summary['targets_reached']} of {len(rows)} targets reached. "
         "Targets **not** reached within the budget: " + (", ".join(missed) if missed else "none") + ".",
         "Their `U` is still a valid bound; only the gap is larger than asked.",
         "For N = 3 the last column is the supremum over every K (`docs/three-sphere-limits.md`), also an upper",

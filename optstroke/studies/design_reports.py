@@ -19,6 +19,7 @@ from optstroke.io.output import markdown_table, staged_output_dir, write_summary
 from optstroke.io.problem import load_problem, problem_from_dict
 from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.physics.swimmer import Swimmer
+from optstroke.studies.claims import fixed, method_text, rung_rows
 from optstroke.studies.frontier import frontier_csv, frontier_figure, frontier_problem
 from optstroke.studies.problems import RATE_FOR_SQUARE, co_design
 from optstroke.studies.solve import solve_problem
@@ -229,18 +230,20 @@ def co_design_reading(rows: list[dict[str, Any]]) -> list[str]:
                 )
     diffs = [r["fixed_geometry_relative_difference"] or 0.0 for r in rows]
     taken = sum(bool(r["fixed_geometry_stroke_taken"]) for r in rows)
+    agree = sum(bool(r["fixed_geometry_agrees"]) for r in rows)
     lines.append(
         f"- The standard solver re-run at each optimal geometry differs from the joint optimum by"
-        f" {min(diffs):+.1e} to {max(diffs):+.1e} (relative); in {taken} of {len(rows)} cases its stroke was"
-        " better and is reported (at leading order the sequential LP holds the limits between collocation"
-        " points by added rows, where the joint NLP scales its stroke down), the geometry staying the joint"
-        " optimum's."
-        + (
-            " No case differs by more than the collocation accuracy (1e-3)."
-            if max(abs(x) for x in diffs) <= 1e-3
-            else " Some cases differ by more than the collocation accuracy (1e-3): the joint NLP stopped short."
-        )
+        f" {min(diffs):+.1e} to {max(diffs):+.1e} (relative); it agrees with it (`fixed_geometry_check.agrees`)"
+        f" in {agree} of {len(rows)} cases. In {taken} of {len(rows)} cases its stroke was better and is reported,"
+        " the geometry staying the joint optimum's (at leading order the sequential LP holds the limits between"
+        " collocation points by added rows, where the joint NLP scales its stroke down)."
     )
+    worse = [r for r in rows if (r["fixed_geometry_relative_difference"] or 0.0) < 0]
+    if worse:
+        lines.append(
+            f"  In {len(worse)} cases the re-run is below the joint optimum (by up to"
+            f" {-min(diffs):.1e}): the joint optimum's stroke is kept there."
+        )
     return lines
 
 
@@ -336,14 +339,22 @@ def gain_vs_n_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
             )
             t1 = time.perf_counter()
             result = optimise(problem.swimmer, problem.require_optimise())
-            values = {r["harmonics"]: r["value"] for r in result.ladder}
+            rungs = {r["harmonics"]: r for r in rung_rows(problem.swimmer, problem.require_optimise(), result)}
+            values = {k: rungs[k]["value"] for k in GAIN_K}
+            accuracy = {k: rungs[k]["relative_accuracy"] for k in GAIN_K}
             base = values[1]
             rows.append(
                 {
                     "N": n,
                     "objective": objective,
                     "values": {str(k): values[k] for k in GAIN_K},
+                    "relative_accuracy": {str(k): accuracy[k] for k in GAIN_K},
+                    "collocation_values": {str(k): rungs[k]["collocation_value"] for k in GAIN_K},
                     "gain": {str(k): values[k] / base - 1 for k in GAIN_K},
+                    # the gain v_K / v_1 - 1 is uncertain by the relative accuracies of both values
+                    "gain_accuracy": {str(k): values[k] / base * (accuracy[k] + accuracy[1]) for k in GAIN_K},
+                    "peak_amplitude_ratio": max(r["peak_amplitude_ratio"] for r in rungs.values()),
+                    "method": result.method,
                     "status": str(result.status),
                     "seconds": time.perf_counter() - t1,
                 }
@@ -362,8 +373,8 @@ def gain_vs_n_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         "seconds_total": seconds,
     }
     table = [
-        [str(r["N"]), r["objective"], f"{r['values']['1']:.5f}"]
-        + [f"{100 * r['gain'][str(k)]:+.2f} %" for k in GAIN_K[1:]]
+        [str(r["N"]), r["objective"], fixed(r["values"]["1"], r["relative_accuracy"]["1"] * r["values"]["1"])]
+        + [fixed(100 * r["gain"][str(k)], 100 * r["gain_accuracy"][str(k)], 2) + " %" for k in GAIN_K[1:]]
         + [r["status"]]
         for r in rows
     ]
@@ -373,8 +384,12 @@ def gain_vs_n_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         "N equal spheres and arms. Velocity: `|lt| <= 1` and `|d lt/d tau| <= 4/pi` (the rate of the",
         "2/pi square loop; the best harmonic stroke, rate 1, is unaffected). Efficiency: `|lt| <= 1` only",
         "(well posed: running a loop k times leaves `e` unchanged). Gain = optimum at K / optimum at K = 1",
-        "- 1; IPOPT with continuation K = 1, 3, 5, 9 (each K warm-started from the lower one, 2 starts",
-        "per rung), every stroke feasible on a grid 10x finer than the collocation grid.",
+        f"- 1 (percent); solver: {method_text({r['method'] for r in rows})}, with continuation K = 1, 3, 5, 9",
+        "(each K warm-started from the lower one, 2 starts per rung); every stroke is scaled to hold its",
+        "limits at every time (exact peaks). Accuracy of a value: its relative distance to the collocation",
+        "optimum at that K (at least the solver's agreement tolerance); a gain is uncertain by the accuracies",
+        "of both its values, and is printed to the digits that supports. The verdicts below use these",
+        "accuracies as their tolerances.",
         "",
         markdown_table(["N", "objective", "K = 1 value"] + [f"gain K = {k}" for k in GAIN_K[1:]] + ["status"], table),
         "",
@@ -413,59 +428,83 @@ def gain_vs_n_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     return summary
 
 
-#: Dips of the gain from one N to the next up to this size (in percentage points) are read as the
-#: accuracy of the local optima (best of 2 starts), not as a decrease.
-DIP_TOLERANCE = 0.1
-
-
 def gain_verdict(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """Whether the gain increases with N, for each objective and K, read from the rows."""
+    """Whether the gain increases with N, for each objective and K, read from the rows.
+
+    Tolerances are the rows' own accuracies (``gain_accuracy``, in the same units as the gain): a step
+    from one N to the next is a rise when it exceeds the accuracies of both gains, a fall when it is
+    below minus them, and within the accuracy otherwise. Nothing is fitted to the data.
+    """
     lines, verdict = [], {}
     for objective in ("velocity", "efficiency"):
         sel = sorted((r for r in rows if r["objective"] == objective), key=lambda r: r["N"])
+        if not sel:
+            continue
         for k in GAIN_K[1:]:
             gains = 100 * np.array([r["gain"][str(k)] for r in sel])  # percent
+            acc = 100 * np.array([r["gain_accuracy"][str(k)] for r in sel])
             steps = np.diff(gains)
-            dip = float(max(0.0, -steps.min()))
-            grows = bool(gains[-1] > gains[0] and dip <= DIP_TOLERANCE)
-            tail = float(gains[-1] - gains[max(0, len(gains) - 5)])  # the last four steps of N
+            step_tol = acc[1:] + acc[:-1]
+            falls = int(np.sum(steps < -step_tol))
+            flat = int(np.sum(np.abs(steps) <= step_tol))
+            i0 = max(0, len(gains) - 5)  # the last four steps of N
+            tail = float(gains[-1] - gains[i0])
+            tail_tol = float(acc[-1] + acc[i0])
+            head = float(gains[min(4, len(gains) - 1)] - gains[0])
+            grows = bool(gains[-1] - gains[0] > acc[-1] + acc[0] and falls == 0)
+            still = bool(tail > tail_tol)
             verdict[f"{objective}-K{k}"] = {
                 "increases_with_N": grows,
-                "largest_dip_points": dip,
+                "falls": falls,
+                "steps_within_accuracy": flat,
+                "steps": len(steps),
+                "largest_dip_points": float(max(0.0, -steps.min())) if len(steps) else 0.0,
                 "first": gains[0] / 100,
                 "last": gains[-1] / 100,
+                "first_four_steps_points": head,
                 "last_four_steps_points": tail,
+                "last_four_steps_tolerance_points": tail_tol,
+                "still_growing": still,
             }
-            if dip == 0.0:
-                trend = "grows at every step of N"
-            elif grows:
-                trend = f"grows, with dips of at most {dip:.2f} points (the accuracy of these local optima)"
+            if falls:
+                trend = f"falls beyond the accuracy at {falls} of {len(steps)} steps of N"
+            elif flat:
+                trend = (
+                    f"rises at {len(steps) - flat} of {len(steps)} steps of N and is flat within the accuracy at {flat}"
+                )
             else:
-                trend = f"does not grow with N (it falls by up to {dip:.2f} points)"
+                trend = "rises beyond the accuracy at every step of N"
+            tail_text = (
+                f"the last four steps add {tail:+.2f} points (accuracy {tail_tol:.2f};"
+                f" the first four added {head:+.2f})"
+            )
             lines.append(
                 f"- {objective}, K = {k}: from {gains[0]:+.2f} % (N = {sel[0]['N']}) to {gains[-1]:+.2f} %"
-                f" (N = {sel[-1]['N']}); it {trend}; the last four steps of N add {tail:+.2f} points."
+                f" (N = {sel[-1]['N']}); it {trend}; {tail_text}."
             )
     holds = {
         o: all(v["increases_with_N"] for key, v in verdict.items() if key.startswith(o))
         for o in ("velocity", "efficiency")
-    }
-    levels = {
-        o: max(v["last_four_steps_points"] for key, v in verdict.items() if key.startswith(o))
-        for o in ("velocity", "efficiency")
+        if any(key.startswith(o) for key in verdict)
     }
     summary = []
-    for o in ("velocity", "efficiency"):
-        if not holds[o]:
+    for o, ok in holds.items():
+        cases = {key: v for key, v in verdict.items() if key.startswith(o)}
+        still = [key.split("-K")[1] for key, v in cases.items() if v["still_growing"]]
+        stopped = [key.split("-K")[1] for key, v in cases.items() if not v["still_growing"]]
+        if not ok:
             summary.append(f"- **{o}: the claim does not hold** over the N computed.")
-        elif levels[o] < 0.5:
+        elif not stopped:
             summary.append(
-                f"- **{o}: the claim holds, but the growth stops**: the gain rises with N and levels off (the last"
-                f" four steps of N add at most {levels[o]:.2f} percentage points at any K)."
+                f"- **{o}: the claim holds**: the gain grows with N at every K, and over the last four steps of N"
+                " it still grows by more than the accuracy."
             )
         else:
-            summary.append(
-                f"- **{o}: the claim holds**: the gain grows with N at every K, still by {levels[o]:.2f}"
-                " points over the last four steps of N."
+            text = (
+                f"- **{o}: the claim holds over the N computed**, but at K = {', '.join(stopped)} the last four steps"
+                " of N add no more than the accuracy of the gains"
             )
+            if still:
+                text += f" (at K = {', '.join(still)} the gain still grows beyond it)"
+            summary.append(text + ": whether it grows further cannot be told from these optima.")
     return {"lines": [*summary, *lines], "by_case": verdict, "holds": holds}

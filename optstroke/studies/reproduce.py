@@ -7,6 +7,7 @@ values (:mod:`optstroke.studies.paper`) appear only beside them.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Callable
@@ -17,10 +18,12 @@ import numpy as np
 
 from optstroke.io.output import markdown_table, staged_output_dir, write_summary
 from optstroke.io.problem import load_problem
+from optstroke.optimise.settings import AGREE_TOLERANCE
 from optstroke.physics.leading_order import correlation_matrix, velocity_coefficient
-from optstroke.physics.stroke import harmonic_stroke, phases_from_differences
+from optstroke.physics.stroke import FourierStroke, harmonic_stroke, phases_from_differences
 from optstroke.physics.swimmer import Swimmer
 from optstroke.studies.certificates import certificates
+from optstroke.studies.claims import fixed, method_text, rung_rows
 from optstroke.studies.design_reports import co_design_report, frontier_n4_report, gain_vs_n_report
 from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
 from optstroke.studies.solve import solve_problem
@@ -52,27 +55,37 @@ def two_over_pi(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     from optstroke.io.describe import limits_text, model_text, swimmer_text
     from optstroke.io.figures import caption_block, loop_figure, pyplot
 
-    data, result = _run(problems, "two-over-pi.toml")
-    strokes = result.extra["rung_strokes"]
-    rows, table = [], []
-    for rung in data["solver"]["ladder"]:
+    problem = load_problem(problems / "two-over-pi.toml")
+    data, result = solve_problem(problem)
+    settings = problem.require_optimise()
+    amplitude = float(settings.amplitude[0])
+    square = TWO_OVER_PI * amplitude**2
+    rows, table, strokes = [], [], {}
+    for rung in rung_rows(problem.swimmer, settings, result):
         k = rung["harmonics"]
-        corr = float(correlation_matrix(strokes[k])[0, 1])
+        stroke = FourierStroke(np.asarray(rung["stroke"]["cos"]), np.asarray(rung["stroke"]["sin"]))
+        strokes[k] = stroke
+        corr = float(correlation_matrix(stroke)[0, 1])  # of the same stroke as the value
+        acc = rung["relative_accuracy"]
         rows.append(
-            {
-                "harmonics": k,
-                "correlation": corr,
-                "ratio_to_two_over_pi": corr / TWO_OVER_PI,
-                "velocity_coefficient": rung["value"],
-                "status": rung["status"],
-            }
+            {**rung, "correlation": corr, "ratio_to_two_over_pi": corr / square, "velocity_coefficient": rung["value"]}
         )
-        table.append([str(k), f"{corr:.6f}", f"{corr / TWO_OVER_PI:.5f}", f"{rung['value']:.6f}", rung["status"]])
+        table.append(
+            [
+                str(k),
+                fixed(corr, acc * corr),
+                fixed(corr / square, acc * corr / square),
+                fixed(rung["value"], acc * rung["value"]),
+                f"{acc:.1e}",
+                rung["status"],
+            ]
+        )
+    method = data["solver"]["method"]
     summary = {
         "version": __version__,
         "problem": "problems/two-over-pi.toml",
         "status": data["status"],
-        "harmonic_correlation": 0.5,
+        "harmonic_correlation": 0.5 * amplitude**2,
         "two_over_pi": TWO_OVER_PI,
         "rows": rows,
         "solver_seconds": data["solver"]["seconds"],
@@ -83,11 +96,14 @@ def two_over_pi(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         "# The 2/pi non-harmonic optimum (paper, Discussion item 4)",
         "",
         "Three equal spheres, `|lt| <= 1`, actuator rate `|d lt/d tau| <= 4/pi`; the fastest stroke",
-        "with K harmonics (IPOPT, continuation in K). Correlation `<lt_1 d lt_2/d tau> = 18 v / 7`.",
-        "The best harmonic stroke gives 1/2; the square loop run once at uniform speed gives 2/pi = "
-        f"{TWO_OVER_PI:.6f}. Every stroke satisfies the limits on a grid 10x finer than the collocation grid.",
+        f"with K harmonics, continuation in K; solver: {method_text([method])}. Correlation",
+        "`<lt_1 d lt_2/d tau> = 18 v / 7`. The best harmonic stroke gives 1/2; the square loop run once at",
+        f"uniform speed gives 2/pi = {TWO_OVER_PI:.6f}. Each row is one stroke, scaled to hold the limits at every",
+        "time (exact peaks), and every number of the row is that stroke's. Accuracy: the relative distance",
+        "to the collocation optimum at that K, which bounds the K-harmonic optimum from above if the solver",
+        "found it (at least the solver's agreement tolerance); each number is printed to the digits it supports.",
         "",
-        markdown_table(["K", "correlation", "ratio to 2/pi", "v", "status"], table),
+        markdown_table(["K", "correlation", "ratio to 2/pi", "v", "accuracy", "status"], table),
         "",
         f"Harmonic stroke: correlation 0.5, ratio {0.5 / TWO_OVER_PI:.5f}.",
         "",
@@ -211,57 +227,68 @@ def nonharmonic_efficiency(problems: Path, out: Path, force: bool) -> dict[str, 
     """Efficiency of the best K-harmonic stroke under ``|lt| <= 1`` against the best harmonic stroke."""
     from optstroke.io.figures import caption_block, pyplot
 
-    rows, runs, curves = [], [], {}
+    rows, runs, curves, phase_only = [], [], {}, {}
     for n in (3, 4, 5):
         phase_data, _ = _run(problems, f"paper-N{n}-efficiency.toml")
-        data, _ = _run(problems, f"nonharmonic-efficiency-N{n}.toml")
+        problem = load_problem(problems / f"nonharmonic-efficiency-N{n}.toml")
+        data, result = solve_problem(problem)
         runs += [
             _run_record(f"problems/paper-N{n}-efficiency.toml", phase_data),
             _run_record(f"problems/nonharmonic-efficiency-N{n}.toml", data),
         ]
-        ladder = data["solver"]["ladder"]
-        k1 = next(r["value"] for r in ladder if r["harmonics"] == 1)
-        harmonic = max(phase_data["value"], k1)
-        curves[n] = [(r["harmonics"], r["value"] / harmonic) for r in ladder]
-        for r in ladder:
+        rungs = rung_rows(problem.swimmer, problem.require_optimise(), result)
+        k1 = next(r for r in rungs if r["harmonics"] == 1)
+        phase_only[n] = {"value": phase_data["value"], "method": phase_data["solver"]["method"]}
+        harmonic = max(phase_data["value"], k1["value"])
+        # the phase-only stroke holds its unit amplitudes exactly: its accuracy is the solver's agreement
+        harmonic_accuracy = k1["relative_accuracy"] if k1["value"] > phase_data["value"] else AGREE_TOLERANCE
+        curves[n] = [(r["harmonics"], r["value"] / harmonic) for r in rungs]
+        for r in rungs:
             rows.append(
                 {
                     "N": n,
-                    "harmonics": r["harmonics"],
+                    **r,
                     "efficiency": r["value"],
                     "best_harmonic": harmonic,
                     "gain": r["value"] / harmonic - 1,
-                    "status": r["status"],
+                    "best_harmonic_accuracy": harmonic_accuracy,
+                    "gain_accuracy": r["value"] / harmonic * (r["relative_accuracy"] + harmonic_accuracy),
+                    "method": data["solver"]["method"],
                 }
             )
-    table = [
-        [
-            str(r["N"]),
-            str(r["harmonics"]),
-            f"{r['efficiency']:.5f}",
-            f"{r['best_harmonic']:.5f}",
-            f"{100 * r['gain']:+.2f} %",
-            r["status"],
-        ]
-        for r in rows
-    ]
-    summary = {"version": __version__, "rows": rows, "runs": runs}
+    table = []
+    for r in rows:
+        acc = r["relative_accuracy"]
+        table.append(
+            [
+                str(r["N"]),
+                str(r["harmonics"]),
+                fixed(r["efficiency"], acc * r["efficiency"]),
+                fixed(r["best_harmonic"], r["best_harmonic_accuracy"] * r["best_harmonic"]),
+                fixed(100 * r["gain"], 100 * r["gain_accuracy"], 2) + " %",
+                f"{acc:.1e}",
+                r["status"],
+            ]
+        )
+    reading = nonharmonic_reading(rows, phase_only)
+    summary = {"version": __version__, "rows": rows, "runs": runs, "phase_only": phase_only, "reading": reading}
     md = [
         "# How much do non-harmonic strokes gain in efficiency?",
         "",
         "Equal spheres and arms, `|lt_alpha| <= 1` only (efficiency is well posed under amplitude bounds:",
         "running a loop k times leaves `e` unchanged). The best harmonic stroke is the better of the",
         "phase-only optimum with unit amplitudes and the general K = 1 optimum. Each K is warm-started from",
-        "the lower K, so the efficiency never decreases with K; strokes satisfy the bound on a 10x finer grid.",
+        "the lower K; solver: " + method_text({r["method"] for r in rows}) + ". Each row is one stroke,"
+        " scaled to hold",
+        "`|lt| <= 1` at every time (exact peaks). Accuracy: the relative distance to the collocation optimum",
+        "at that K (at least the solver's agreement tolerance); numbers are printed to the digits it supports,",
+        "the gain with the accuracy of both efficiencies.",
         "",
-        markdown_table(["N", "K", "efficiency e", "best harmonic e", "gain", "status"], table),
+        markdown_table(["N", "K", "efficiency e", "best harmonic e", "gain", "accuracy", "status"], table),
         "",
-        "Observed: even harmonics add nothing (the optimum at K = 2, 4, 6 equals that at K = 1, 3, 5, as",
-        "for loops with the half-period symmetry `lt(tau + pi) = -lt(tau)`); the gain comes from odd",
-        "harmonics that square the loop, and it grows with N. The K = 1 rows sit at most"
-        f" {max(-r['gain'] for r in rows if r['harmonics'] == 1):.1e} (relative) below the",
-        "phase-only optimum: the price of holding `|lt| <= 1` between the collocation points (the stroke",
-        "is scaled down until the bound holds on the fine grid).",
+        "## Reading (computed from the rows above)",
+        "",
+        *reading["lines"],
         "",
         f"Regenerated by `optimise-stroke reproduce nonharmonic-efficiency` (optstroke {__version__}).",
         "",
@@ -291,6 +318,77 @@ def nonharmonic_efficiency(problems: Path, out: Path, force: bool) -> dict[str, 
         fig.savefig(stage / "gain.png", dpi=120)
         plt.close(fig)
     return summary
+
+
+def nonharmonic_reading(rows: list[dict[str, Any]], phase_only: dict[int, dict[str, Any]]) -> dict[str, Any]:
+    """Statements about the efficiency ladder, each computed from the rows with their accuracies.
+
+    Two values count as equal when they differ by less than the sum of their relative accuracies
+    (:func:`optstroke.studies.claims.relative_accuracy`), which is derived from the data, not chosen.
+    """
+    lines, flags = [], {}
+    by_n: dict[int, dict[int, dict[str, Any]]] = {}
+    for r in rows:
+        by_n.setdefault(r["N"], {})[r["harmonics"]] = r
+
+    def same(a: dict[str, Any], b: dict[str, Any]) -> bool:
+        tol = (a["relative_accuracy"] + b["relative_accuracy"]) * max(abs(a["value"]), abs(b["value"]))
+        return abs(a["value"] - b["value"]) <= tol
+
+    pairs = [(n, k) for n, ks in by_n.items() for k in ks if k % 2 == 0 and k - 1 in ks]
+    even_adds_nothing = all(same(by_n[n][k], by_n[n][k - 1]) for n, k in pairs)
+    flags["even_harmonics_add_nothing"] = even_adds_nothing
+    if pairs:
+        worst = max(abs(by_n[n][k]["value"] / by_n[n][k - 1]["value"] - 1) for n, k in pairs)
+        if even_adds_nothing:
+            lines.append(
+                "- Even harmonics add nothing: the optimum at each even K equals that at K - 1 within their accuracy"
+                f" (largest relative difference {worst:.1e}), as for loops with the half-period symmetry"
+                " `lt(tau + pi) = -lt(tau)`; the gain comes from odd harmonics that square the loop."
+            )
+        else:
+            lines.append(
+                f"- Even harmonics do add something: the optimum at an even K differs from that at K - 1 by up to"
+                f" {worst:.1e} (relative), beyond their accuracy."
+            )
+    ks = sorted(set.intersection(*(set(v) for v in by_n.values()))) if by_n else []
+    ns = sorted(by_n)
+    grows = {
+        k: all(
+            by_n[b][k]["gain"] - by_n[a][k]["gain"] > by_n[b][k]["gain_accuracy"] + by_n[a][k]["gain_accuracy"]
+            for a, b in itertools.pairwise(ns)
+        )
+        for k in ks
+        if k > 2
+    }
+    flags["gain_grows_with_N"] = grows
+    if grows:
+        yes = [k for k, g in grows.items() if g]
+        no = [k for k, g in grows.items() if not g]
+        text = f"- The gain grows with N (beyond the accuracy of both gains) at K = {', '.join(map(str, yes))}"
+        text = text if yes else ""
+        if no:
+            text += ("; " if text else "- ") + f"it does not at K = {', '.join(map(str, no))}"
+        lines.append(text + ".")
+    for n, ladder in sorted(by_n.items()):
+        if 1 not in ladder:
+            continue
+        k1, po = ladder[1], phase_only[n]["value"]
+        diff = k1["value"] / po - 1
+        tol = k1["relative_accuracy"] + AGREE_TOLERANCE
+        if abs(diff) <= tol:
+            verdict = "the same optimum within their accuracy"
+        elif diff < 0:
+            verdict = "below it, beyond their accuracy: the general K = 1 solve stopped short"
+        else:
+            verdict = "above it, beyond their accuracy: unequal amplitudes beat the phase-only stroke"
+        flags[f"N{n}_k1_vs_phase_only"] = {"relative_difference": diff, "tolerance": tol, "verdict": verdict}
+        lines.append(
+            f"- N = {n}: the general K = 1 stroke has e = {k1['value']:.8f}, the phase-only optimum with unit"
+            f" amplitudes ({phase_only[n]['method']}) e = {po:.8f} (each exact for its stroke): relative difference"
+            f" {diff:+.1e}, {verdict}."
+        )
+    return {"lines": lines, "flags": flags}
 
 
 def paper_notes(problems: Path, out: Path, force: bool) -> dict[str, Any]:
@@ -401,7 +499,7 @@ def paper_sweep(n: int) -> Callable[[Path, Path, bool], dict[str, Any]]:
 
         problem = load_problem(problems / f"paper-sweep-N{n}.toml")
         data, result = sweep_problem(problem)
-        write_sweep(problem, data, result, out, force)
+        write_sweep(problem, data, result, out, force, readme=f"optimise-stroke reproduce paper-sweep-N{n}")
         return data
 
     return run
