@@ -158,7 +158,7 @@ def test_two_over_pi_rows_are_one_stroke_each_within_the_limits():
     text, data = _load("two-over-pi")
     swimmer = Swimmer.equal(3)
     amplitude, rate = 1.0, 4 / math.pi
-    (header, table), *_ = _tables(text)
+    (_header, table), *_ = _tables(text)
     assert len(table) == len(data["rows"])
     for cells, row in zip(table, data["rows"], strict=True):
         stroke = _stroke(row["stroke"])
@@ -183,7 +183,7 @@ def test_two_over_pi_rows_are_one_stroke_each_within_the_limits():
 def test_nonharmonic_efficiency_rows_and_reading():
     text, data = _load("nonharmonic-efficiency")
     rows = data["rows"]
-    (header, table), *_ = _tables(text)
+    (_header, table), *_ = _tables(text)
     assert len(table) == len(rows)
     phi = math.acos(math.sqrt(3) - 2)
     e_star = (7 / 12) ** 2 * math.sin(phi) ** 2 / (2 + math.cos(phi))  # N = 3 harmonic optimum, amplitude 1
@@ -228,7 +228,7 @@ def test_gain_vs_n_tolerances_are_derived_and_verdicts_recomputed():
             assert r["gain_accuracy"][k] == pytest.approx(expected, rel=1e-12)
             assert r["gain"][k] == pytest.approx(r["values"][k] / r["values"]["1"] - 1, rel=1e-12, abs=1e-15)
         assert r["peak_amplitude_ratio"] <= 1 + 1e-12
-    (header, table), *_ = _tables(text)
+    (_header, table), *_ = _tables(text)
     for cells, r in zip(table, rows, strict=True):
         for token, k in zip(cells[3:-1], ks[1:], strict=True):
             token = token.split()[0]
@@ -279,7 +279,7 @@ def test_certificates_status_says_whether_every_target_was_reached():
     assert f"{reached} of {len(rows)} targets reached" in text
     missed = [r["target"] for r in rows if not r["target_reached"]]
     assert ("none" if not missed else ", ".join(missed)) in text
-    (header, table), *_ = _tables(text)
+    (_header, table), *_ = _tables(text)
     for cells, r in zip(table, rows, strict=True):
         assert cells[0] == r["target"]
         assert _matches(cells[1], r["lower_bound"]) and _matches(cells[2], r["upper_bound"])
@@ -299,7 +299,7 @@ def test_frontier_reading_matches_the_points():
     reach = np.isfinite(h) & (v > 0)
     saving = 100 * np.max(1 - p[reach] / h[reach])
     assert f"save up to {saving:.1f} % of the power" in text
-    (header, table), *_ = _tables(text)
+    (_header, table), *_ = _tables(text)
     for cells, vi, pi in zip(table, v, p, strict=True):
         assert _matches(cells[0], vi) and _matches(cells[1], pi)
 

@@ -69,7 +69,9 @@ def test_cli_says_so_in_one_line_and_records_the_scales(tmp_path):
     code, _, stderr = run_main(["solve", str(path), "--out", str(tmp_path / "o"), "--no-cross-check"])
     assert code == 0
     lines = [line for line in stderr.splitlines() if line]
-    assert len(lines) == 1 and "swimmer.radii" in lines[0] and "swimmer.arms" in lines[0] and "mean 2" in lines[0]
+    assert len(lines) == 1 and "swimmer.radii by the mean radius, 2" in lines[0]
+    assert "swimmer.arms by the mean arm, 1.5" in lines[0] and "units of the mean radius" in lines[0]
+    assert "[design]" not in lines[0]
     data = json.loads((tmp_path / "o" / "result.json").read_text())
     assert data["normalisation"] == {
         "radii_as_given": [2.0, 2.0, 2.0],
@@ -77,6 +79,7 @@ def test_cli_says_so_in_one_line_and_records_the_scales(tmp_path):
         "radius_scale": 2.0,
         "arm_scale": 1.5,
         "reference": "mean_radius",
+        "design_bounds_rescaled": False,
     }
     assert data["swimmer"]["radii"] == [1.0, 1.0, 1.0] and data["swimmer"]["arms"] == [1.0, 1.0]
     path.write_text(_toml([1.0, 1.0, 1.0], [1.0, 1.0]))
@@ -93,3 +96,33 @@ def test_a_refusal_after_rescaling_is_still_one_line(tmp_path):
     code, stdout, stderr = run_main(["solve", str(path), "--out", str(tmp_path / "o")])
     assert code == 2 and stdout == ""
     assert len(stderr.strip().splitlines()) == 1 and "optimise.amplitude" in stderr
+
+
+def test_volume_note_names_one_reference_radius_and_the_rescaled_design_bounds():
+    """One reference radius throughout the note, and [design] bounds rescaled are said, with the factors."""
+    raw = {
+        "swimmer": {"radii": [2.0, 1.0, 1.0], "arms": [2.0, 2.0]},
+        "optimise": {"objective": "velocity", "harmonics": 1, "amplitude": 1.0, "starts": 1},
+        "design": {"radii": [[0.5, 3.0], [0.5, 3.0], [0.5, 3.0]], "arms": [[1.0, 3.0], [1.0, 3.0]], "size": "volume"},
+    }
+    problem = problem_from_dict(raw)
+    note = problem.normalisation.note()
+    scale = (10 / 3) ** (1 / 3)  # cube root of the mean of R_i^3 = (8 + 1 + 1) / 3
+    assert problem.normalisation.radius_scale == pytest.approx(scale, rel=1e-12)
+    assert note.count("the radius whose cube is the mean of R_i^3") == 2 and "mean radius" not in note
+    assert "[design] bounds were divided by the same scales" in note and f"radii by {scale:.6g}" in note
+    assert "arms by 2" in note
+    assert problem.normalisation.to_dict()["design_bounds_rescaled"] is True
+    assert problem.design.radii[0][0] == pytest.approx(0.5 / scale, rel=1e-12)  # reported in these units
+
+
+def test_evaluate_prints_the_normalised_swimmer_without_rounding_noise(tmp_path):
+    # 0.6 / 0.8 is 0.7499999999999999 in binary: the console shows 0.75, result.json keeps the double
+    path = tmp_path / "p.toml"
+    path.write_text(
+        "[swimmer]\nradii = [1.0, 0.6, 0.6, 1.0]\narms = [1.2, 0.8, 1.2]\n[stroke]\nphases = [0.0, 1.0, 2.0]\n"
+    )
+    code, stdout, _ = run_main(["evaluate", str(path)])
+    assert code == 0
+    line = next(x for x in stdout.splitlines() if x.startswith("swimmer"))
+    assert "radii = [1.25, 0.75, 0.75, 1.25], arms = [1.125, 0.75, 1.125]" in line and "99999" not in stdout

@@ -9,7 +9,7 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -173,6 +173,7 @@ class Normalisation:
     arm_scale: float = 1.0
     reference: str = "mean_radius"
     direction_norms: tuple[float, ...] = ()
+    design_bounds_rescaled: bool = False  # the [design] bounds were divided by the same scales
 
     @property
     def changed(self) -> bool:
@@ -182,19 +183,25 @@ class Normalisation:
     def note(self) -> str:
         """One line for stderr saying what was rescaled (empty when nothing was)."""
         parts = []
-        what = "mean" if self.reference == "mean_radius" else "volume-mean radius"
+        unit = "the mean radius" if self.reference == "mean_radius" else "the radius whose cube is the mean of R_i^3"
         if self.radius_scale != 1.0:
-            parts.append(f"swimmer.radii by their {what} {self.radius_scale:.6g}")
+            parts.append(f"swimmer.radii by {unit}, {self.radius_scale:.6g}")
         if self.arm_scale != 1.0:
-            parts.append(f"swimmer.arms by their mean {self.arm_scale:.6g}")
+            parts.append(f"swimmer.arms by the mean arm, {self.arm_scale:.6g}")
         scaled = [f"{k} ({n:.6g})" for k, n in enumerate(self.direction_norms) if n != 1.0]
         if scaled:
             parts.append(f"swimmer.directions {', '.join(scaled)} by their lengths")
         if not parts:
             return ""
+        bounds = ""
+        if self.design_bounds_rescaled:
+            bounds = (
+                f"; the [design] bounds were divided by the same scales (radii by {self.radius_scale:.6g},"
+                f" arms by {self.arm_scale:.6g}), so result.json reports them in these units"
+            )
         return (
-            f"note: divided {' and '.join(parts)}: radii and arms are in units of the mean radius and the mean arm;"
-            " eps and delta keep their meaning (relative to those)"
+            f"note: divided {' and '.join(parts)}: radii are in units of {unit} and arms in units of the mean arm;"
+            f" eps and delta keep their meaning (relative to those){bounds}"
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -206,6 +213,7 @@ class Normalisation:
             "arm_scale": self.arm_scale,
             "reference": self.reference,
             **({"direction_norms_as_given": list(self.direction_norms)} if self.direction_norms else {}),
+            "design_bounds_rescaled": self.design_bounds_rescaled,
         }
 
 
@@ -735,6 +743,8 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem
             for key, scale in (("radii", normalisation.radius_scale), ("arms", normalisation.arm_scale)):
                 if key in design_table:
                     design_table[key] = _divide_numbers(design_table[key], scale)
+            rescaled = any(key in design_table for key in ("radii", "arms"))
+            normalisation = replace(normalisation, design_bounds_rescaled=rescaled)
         if optimise is None:
             raise ProblemError("design", "co-design needs an [optimise] table with the objective and limits; add one")
         design = parse_design(design_table, swimmer)

@@ -64,6 +64,11 @@ def _tree_model(problem: Problem) -> str:
     return "rpy" if named == "leading" else named
 
 
+def _plain(values: list[float]) -> str:
+    """``[1.25, 0.75]``: 12 significant digits, so that rounding noise (0.7499999999999999) is not shown."""
+    return "[" + ", ".join(f"{float(x):.12g}" for x in values) + "]"
+
+
 def format_evaluation(result: dict[str, Any]) -> str:
     """Human-readable text of :func:`evaluate_problem`'s result."""
     if "twist_coefficient" in result["asymptotic"]:
@@ -74,8 +79,8 @@ def format_evaluation(result: dict[str, Any]) -> str:
     a = result["asymptotic"]
     lines = [
         f"problem  {result.get('problem') or '-'}  {result.get('title') or ''}".rstrip(),
-        f"swimmer  N = {len(sw['radii'])}, radii = {sw['radii']}, arms = {sw['arms']}"
-        + (f", eps = {sw['eps']}, delta = {sw['delta']}" if "eps" in sw and "delta" in sw else ""),
+        f"swimmer  N = {len(sw['radii'])}, radii = {_plain(sw['radii'])}, arms = {_plain(sw['arms'])}"
+        + (f", eps = {sw['eps']:.12g}, delta = {sw['delta']:.12g}" if "eps" in sw and "delta" in sw else ""),
         f"stroke   K = {len(result['stroke']['cos'][0])} harmonics",
         "leading order",
         f"  velocity coefficient    v = {a['velocity_coefficient']:.10g}",
