@@ -266,6 +266,11 @@ def test_co_design_reading_matches_the_rows():
     for objective in ("velocity", "efficiency"):
         gains = [r["gain"] for r in rows if r["objective"] == objective]
         assert f"gains x{min(gains):.2f} to x{max(gains):.2f}" in text
+    (_header, table), *_ = _tables(text)
+    for cells, r in zip(table, rows, strict=True):
+        acc = max(AGREE_TOLERANCE, abs(r["fixed_geometry_relative_difference"] or 0.0))  # two routes, one optimum
+        assert _matches(cells[4], r["value"]) and _supported(cells[4], acc * r["value"]), cells
+        assert _matches(cells[6][1:], r["gain"]) and _supported(cells[6][1:], (acc + AGREE_TOLERANCE) * r["gain"])
 
 
 # ---------------------------------------------------------------- certificates

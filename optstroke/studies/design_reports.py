@@ -18,6 +18,7 @@ import numpy as np
 from optstroke.io.output import markdown_table, staged_output_dir, write_summary, write_text_atomic
 from optstroke.io.problem import load_problem, problem_from_dict
 from optstroke.optimise.eigen import velocity_per_power_bound
+from optstroke.optimise.settings import AGREE_TOLERANCE
 from optstroke.physics.swimmer import Swimmer
 from optstroke.studies.claims import fixed, method_text, rung_rows
 from optstroke.studies.frontier import frontier_csv, frontier_figure, frontier_problem
@@ -91,6 +92,10 @@ def co_design_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
                     "fixed_geometry_agrees": d["fixed_geometry_check"]["agrees"],
                     "fixed_geometry_relative_difference": d["fixed_geometry_check"]["relative_difference"],
                     "fixed_geometry_stroke_taken": d["fixed_geometry_check"]["stroke_replaced"],
+                    # the two routes to the same optimum differ by this much: no digit finer is claimed
+                    "relative_accuracy": max(
+                        AGREE_TOLERANCE, abs(d["fixed_geometry_check"]["relative_difference"] or 0.0)
+                    ),
                     "seconds": data["seconds_total"],
                     **_geometry_notes(swimmer),
                 }
@@ -103,9 +108,9 @@ def co_design_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
             r["objective"],
             str(r["harmonics"]),
             r["model"],
-            f"{r['value']:.5g}",
-            f"{r['homogeneous_value']:.5g}",
-            f"x{r['gain']:.3f}",
+            fixed(r["value"], r["relative_accuracy"] * r["value"]),
+            fixed(r["homogeneous_value"], AGREE_TOLERANCE * r["homogeneous_value"]),
+            "x" + fixed(r["gain"], (r["relative_accuracy"] + AGREE_TOLERANCE) * r["gain"], 3),
             _fmt(r["radii"]),
             _fmt(r["arms"]),
             "yes" if r["mirror_symmetric"] else f"no ({r['mirror_gap']:.2f})",
@@ -238,12 +243,16 @@ def co_design_reading(rows: list[dict[str, Any]]) -> list[str]:
         " the geometry staying the joint optimum's (at leading order the sequential LP holds the limits between"
         " collocation points by added rows, where the joint NLP scales its stroke down)."
     )
-    worse = [r for r in rows if (r["fixed_geometry_relative_difference"] or 0.0) < 0]
+    worse = [r for r in rows if (r["fixed_geometry_relative_difference"] or 0.0) < -AGREE_TOLERANCE]
     if worse:
         lines.append(
-            f"  In {len(worse)} cases the re-run is below the joint optimum (by up to"
-            f" {-min(diffs):.1e}): the joint optimum's stroke is kept there."
+            f"  In {len(worse)} of {len(rows)} cases the re-run is below the joint optimum by more than the solver's"
+            f" agreement tolerance (by up to {-min(diffs):.1e}): the joint optimum's stroke is kept there."
         )
+    lines.append(
+        "- Accuracy: each value is printed to the digits that the larger of this difference and the solver's"
+        " agreement tolerance supports (the gain with that of both values)."
+    )
     return lines
 
 
