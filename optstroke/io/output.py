@@ -2,7 +2,7 @@
 
 Every folder optstroke writes carries a marker (``.optstroke-output.json``) listing its
 files; ``--force`` replaces only such a folder, and only while it holds nothing else
-(README "Reliability"). Output paths are checked, and probed for writing, before any work.
+(docs/outputs.md, "Reliability"). Output paths are checked, and probed for writing, before any work.
 """
 
 from __future__ import annotations

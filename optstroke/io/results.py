@@ -1,4 +1,4 @@
-"""Reading a result.json back: the swimmer and stroke that ``solve`` stored (README "Results feed back in").
+"""Reading a result.json back: the swimmer and stroke that ``solve`` stored (docs/commands.md, "evaluate").
 
 Used by ``evaluate RESULT.json``, ``[stroke] from = "..."`` and ``animate``; every defect of the
 file becomes one :class:`~optstroke.errors.ProblemError` naming the file and the fix.

@@ -1,4 +1,4 @@
-"""Keep finite-amplitude optimisation inside each model's range of validity (README, "Finite-amplitude models").
+"""Keep finite-amplitude optimisation inside each model's range of validity (docs/models.md).
 
 A model is valid where the smallest eigenvalue of its normalised matrix (resistance for
 ``friction``, mobility for ``oseen`` and ``rpy``; physics notes, "Finite-amplitude (exact) model")

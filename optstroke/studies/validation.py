@@ -290,7 +290,7 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
         "",
         "Every optimum stays inside its model's range of validity: the smallest eigenvalue of the model's",
         "normalised matrix (resistance for friction, mobility for Oseen and RPY) over the period must stay",
-        f"above {thresholds} (README, 'Finite-amplitude models'). A leading-order stroke that leaves the region",
+        f"above {thresholds} (docs/models.md, 'Where a model is valid'). A leading-order stroke that leaves the region",
         "is marked (invalid); its value on the model means nothing, so nothing is 'given away' by it.",
         "",
         markdown_table(header, table),
