@@ -499,7 +499,7 @@ def gain_verdict(rows: list[dict[str, Any]]) -> dict[str, Any]:
     summary = []
     for o, ok in holds.items():
         cases = {key: v for key, v in verdict.items() if key.startswith(o)}
-        still = [key.split("-K")[1] for key, v in cases.items() if v["still_growing"]]
+        growing = [key.split("-K")[1] for key, v in cases.items() if v["still_growing"]]
         stopped = [key.split("-K")[1] for key, v in cases.items() if not v["still_growing"]]
         if not ok:
             summary.append(f"- **{o}: the claim does not hold** over the N computed.")
@@ -513,7 +513,7 @@ def gain_verdict(rows: list[dict[str, Any]]) -> dict[str, Any]:
                 f"- **{o}: the claim holds over the N computed**, but at K = {', '.join(stopped)} the last four steps"
                 " of N add no more than the accuracy of the gains"
             )
-            if still:
-                text += f" (at K = {', '.join(still)} the gain still grows beyond it)"
+            if growing:
+                text += f" (at K = {', '.join(growing)} the gain still grows beyond it)"
             summary.append(text + ": whether it grows further cannot be told from these optima.")
     return {"lines": [*summary, *lines], "by_case": verdict, "holds": holds}

@@ -326,7 +326,8 @@ def nonharmonic_reading(rows: list[dict[str, Any]], phase_only: dict[int, dict[s
     Two values count as equal when they differ by less than the sum of their relative accuracies
     (:func:`optstroke.studies.claims.relative_accuracy`), which is derived from the data, not chosen.
     """
-    lines, flags = [], {}
+    lines: list[str] = []
+    flags: dict[str, Any] = {}
     by_n: dict[int, dict[int, dict[str, Any]]] = {}
     for r in rows:
         by_n.setdefault(r["N"], {})[r["harmonics"]] = r

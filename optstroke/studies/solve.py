@@ -273,7 +273,7 @@ def recheck_limits(swimmer: Swimmer, settings: OptimiseSettings, result: Optimis
     power = None if settings.objective == "power" else settings.power  # least power: p is the objective
     limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, power)
     points = FINE_FACTOR * settings.collocation_points_for(result.stroke.harmonics)
-    own = check_limits(swimmer, result.stroke, limits, points).to_dict()
+    own: dict[str, Any] = check_limits(swimmer, result.stroke, limits, points).to_dict()
     reported = float(result.check.get("largest_violation", 0.0))
     return {**result.check, **own, "largest_violation": max(float(own["largest_violation"]), reported)}
 
