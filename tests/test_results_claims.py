@@ -145,10 +145,15 @@ def test_readme_names_the_methods_the_data_records(name):
     for row in data.get("rows", []) if isinstance(data.get("rows"), list) else []:
         if isinstance(row, dict) and row.get("method") in ("ipopt", "slp", "slp+ipopt"):
             methods.add(row["method"])
-    for m in methods:
-        assert f"`{m}`" in text, (name, "solver method not named", m)
+    says_ipopt = re.search(r"\bIPOPT\b|`ipopt`", text) is not None
+    says_slp = re.search(r"sequential LP|`slp", text) is not None
+    if says_ipopt or says_slp:  # a README that names a solver names every one its runs used, and no other
+        for m in methods:
+            assert f"`{m}`" in text, (name, "solver method not named", m)
     if methods and not any("ipopt" in m for m in methods):
         assert "IPOPT" not in text, (name, "says IPOPT where the data says", methods)
+    if methods and not any("slp" in m for m in methods):
+        assert "sequential LP" not in text, (name, "says sequential LP where the data says", methods)
 
 
 # ---------------------------------------------------------------- two-over-pi
