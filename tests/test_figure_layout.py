@@ -157,3 +157,16 @@ def test_frontier_marks_the_velocity_optimum_alike_in_both_panels(saved, tmp_pat
         for line in ax.get_lines():  # the top point is not also drawn as an ordinary point
             if line.get_marker() == "o":
                 assert result.velocity[-1] not in list(line.get_xdata())
+
+
+@pytest.mark.parametrize("n", [5, 6])
+def test_sweep_panels_stay_inside(saved, tmp_path, n):
+    """The slices and projections of a sweep over three or more phase differences (placed without a layout pass)."""
+    from optstroke.io.problem import problem_from_dict
+    from optstroke.studies.sweep_report import figures as sweep_figures
+    from optstroke.studies.sweep_report import sweep_problem
+
+    problem = problem_from_dict({"swimmer": {"radii": [1.0] * n, "arms": [1.0] * (n - 1)}, "sweep": {"resolution": 6}})
+    data, result = sweep_problem(problem)
+    assert sweep_figures(result, tmp_path, data) == ["velocity.png", "efficiency.png"]
+    assert len(saved) == 2  # each checked when saved (the fixture)

@@ -21,7 +21,7 @@ from optstroke.io.describe import (
     sweep_scales_text,
     swimmer_text,
 )
-from optstroke.io.figures import caption_block, colours, pyplot
+from optstroke.io.figures import Margins, caption_block, colours, pyplot
 from optstroke.io.output import markdown_table, staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
 from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
@@ -183,7 +183,11 @@ def figures(result: SweepResult, folder: Path, data: dict[str, Any]) -> list[str
                 f"Colour: {LABELS[objective]}; top row: slices through the maximum's grid point,"
                 " bottom row: the largest value over the other phase differences.",
             ]
-        caption_block(fig, caption)
+            # fixed margins: a layout pass over a dozen panels and colour bars took half of the sweep's writing
+            caption_block(fig, caption, margins=Margins(left=0.55, right=0.6, above=0.35, below=0.5))
+            fig.subplots_adjust(wspace=0.5, hspace=0.35)
+        if dims <= 2:
+            caption_block(fig, caption)
         name = f"{objective}.png"
         fig.savefig(folder / name, dpi=110)
         plt.close(fig)
