@@ -129,3 +129,19 @@ def test_planar_reach_is_three_components():
     assert reach.rank <= 3
     outside = np.abs(reach.basis[[2, 3, 4]])
     assert np.all(outside < 1e-9)  # Uz, Wx, Wy unreachable in the plane
+
+
+def test_contact_between_arms_is_an_infeasible_status_not_a_stroke(tmp_path):
+    """The limits keep each arm's end spheres apart; a narrow V whose outer spheres meet is reported infeasible."""
+    problem = tmp_path / "p.toml"
+    problem.write_text(
+        "[swimmer]\nradii = [1.0, 1.0, 1.0]\narms = [1.0, 1.0]\nparents = [0, 0]\n"
+        "directions = [[0.9659258262890683, 0.25881904510252074, 0.0], [0.9659258262890683, -0.25881904510252074, 0.0]]"
+        '\ndelta = 0.35\neps = 0.3\n[optimise]\nobjective = "translation"\ndirection = [0, 1, 0]\nharmonics = 1\n'
+        "amplitude = 1.0\nstarts = 1\n"
+    )
+    code, _, stderr = run_main(["solve", str(problem), "--out", str(tmp_path / "out")])
+    assert code == 3 and "nodes 1 and 2 touch" in stderr
+    data = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert data["stroke"] is None and data["status"] == "infeasible"
+    check_refused(*run_main(["solve", str(problem), "--out", str(tmp_path / "o2"), "--certify"]), "certify")

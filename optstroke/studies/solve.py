@@ -143,6 +143,8 @@ def solve_problem(
     if problem.is_tree:  # a swimmer in 3D: its twist objectives (docs/tree-optimisation.md)
         from optstroke.studies.tree_solve import solve_tree_problem
 
+        if certify:
+            raise ProblemError("--certify", "covers the line swimmer's velocity and efficiency; drop it for a tree")
         return solve_tree_problem(problem, cross_check, model, workers)
     settings = problem.require_optimise()
     if model is not None:

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from optstroke import interrupt
+from optstroke.errors import ContactError
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
 from optstroke.io.stroke_table import stroke_csv
@@ -20,6 +21,7 @@ from optstroke.optimise.tree_exact import optimise_tree_exact
 from optstroke.optimise.tree_objectives import objective_forms, optimise_twist, tree_stroke_forms
 from optstroke.optimise.twist import objective_weights
 from optstroke.physics.leading_order import power_coefficient
+from optstroke.physics.tree.exact import check_tree_no_contact
 from optstroke.physics.tree.geometry import TreeSwimmer
 from optstroke.studies.tree_evaluation import tree_evaluation_block
 from optstroke.version import __version__
@@ -54,6 +56,17 @@ def solve_tree_problem(
         result = optimise_twist(forms, settings, initial=problem.stroke, workers=workers)
     else:
         result = optimise_tree_exact(tree, forms, settings, initial=problem.stroke, workers=workers)
+    contact = None
+    if result.feasible and tree.has_scales:  # the limits keep each arm's end spheres apart; check every pair
+        try:
+            result.check["smallest_sphere_gap"] = check_tree_no_contact(tree, result.stroke)
+        except ContactError as exc:
+            contact = str(exc).split(": ", 1)[-1]
+            result.check["largest_violation"] = max(float(result.check["largest_violation"]), 1.0)
+            result.extra["hint"] = (
+                f"the optimal stroke brings spheres of different arms into contact ({contact}); the limits keep"
+                " only each arm's end spheres apart: lower optimise.amplitude or swimmer.eps"
+            )
     if not result.feasible and result.status.success:
         result = replace(result, status=Status.INFEASIBLE)
     stroke = result.stroke if result.feasible else None
