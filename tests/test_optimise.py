@@ -13,7 +13,7 @@ from optstroke import IllPosedError, Swimmer
 from optstroke.optimise import optimise
 from optstroke.optimise.convex import ArmSubproblem, block_ascent
 from optstroke.optimise.eigen import min_power_stroke, velocity_per_power_bound
-from optstroke.optimise.limits import Limits, check_limits, feasible_scale, peak_values
+from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, peak_values
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import (
@@ -85,15 +85,20 @@ def test_ipopt_and_block_ascent_agree(seed):
     r = optimise(sw, settings)
     points = settings.collocation_points_for(3)
     start = r.extra["collocation_optimum"]
-    ipopt_value = float(velocity_coefficient(sw, start))
+
+    def within(stroke):  # a stroke scaled to hold the limits at every time, and its velocity
+        return float(velocity_coefficient(sw, stroke.scaled(continuous_scale(stroke, r.limits))))
+
     polished = block_ascent(sw, r.limits, start, points)
     assert polished.status == Status.OPTIMAL
-    assert polished.value == pytest.approx(ipopt_value, rel=1e-6)
-    # block ascent from random feasible starts never beats IPOPT's multistart optimum
+    # the solver holds the limits at every time, cvxpy on the collocation grid: within the limits it finds no more
+    assert polished.value >= float(velocity_coefficient(sw, start)) * (1 - 1e-9)
+    assert within(polished.stroke) <= r.value * (1 + 1e-6)
+    # block ascent from random feasible starts never beats the multistart optimum within the limits
     for _ in range(3):
         s = FourierStroke(rng.normal(size=(3, 3)), rng.normal(size=(3, 3)))
         s = s.scaled(0.5 * feasible_scale(sw, s, r.limits, 10 * points))
-        assert block_ascent(sw, r.limits, s, points).value <= ipopt_value * (1 + 1e-6)
+        assert within(block_ascent(sw, r.limits, s, points).stroke) <= r.value * (1 + 1e-6)
 
 
 def test_power_budget_alone_reaches_the_eigenvalue_bound():

@@ -92,7 +92,7 @@ def test_square_loop_ratio_and_console_words(two_over_pi_k3, tmp_path):
     assert "collocation optimum" in text and "upper bound" in text
     if data["collocation_value"] != data["value"]:
         assert "until they hold on the" in text and "scaled" in text
-    assert "both are values of the collocation problem" in text
+    assert "scaled into the limits at every time" in text  # the block ascent compared within the limits
 
 
 def test_no_square_loop_for_other_limits():

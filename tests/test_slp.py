@@ -13,7 +13,7 @@ from optstroke.errors import ProblemError
 from optstroke.io.problem import problem_from_dict
 from optstroke.optimise import optimise
 from optstroke.optimise.fourier import random_start
-from optstroke.optimise.limits import Limits, check_limits, feasible_scale, peak_values
+from optstroke.optimise.limits import Limits, check_limits, continuous_scale, peak_values
 from optstroke.optimise.multistart import StartsOutcome
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.slp import SequentialLP
@@ -46,12 +46,13 @@ def test_ascent_ends_at_a_kkt_point_checked_in_numpy(four_sphere_ascent):
     assert r.value > velocity_coefficient(sw, from_vector(x0, 3)) > 0
     assert r.value == pytest.approx(float(velocity_coefficient(sw, from_vector(r.x, 3))), rel=1e-12)
     lam, residual = slp.multipliers(r.x)
-    ax = slp.a @ r.x
-    scale = np.maximum(np.abs(slp.lower), np.abs(slp.upper))
-    assert np.all(ax <= slp.upper + 1e-9 * scale) and np.all(ax >= slp.lower - 1e-9 * scale)  # feasible
+    a, lower, upper = slp.rows()
+    ax = a @ r.x
+    scale = np.maximum(np.abs(lower), np.abs(upper))
+    assert np.all(ax <= upper + 1e-9 * scale) and np.all(ax >= lower - 1e-9 * scale)  # feasible
     # stationarity A^T lam = 2 Q_v x, signs and complementarity: the first-order conditions of the maximisation
     assert residual <= 1e-9
-    at_upper, at_lower = ax >= slp.upper - 1e-9 * scale, ax <= slp.lower + 1e-9 * scale
+    at_upper, at_lower = ax >= upper - 1e-9 * scale, ax <= lower + 1e-9 * scale
     tol = 1e-9 * np.max(np.abs(lam))
     assert np.all(lam[at_upper & ~at_lower] >= -tol) and np.all(lam[at_lower & ~at_upper] <= tol)
     assert np.all(np.abs(lam[~at_upper & ~at_lower]) <= tol)
@@ -65,24 +66,27 @@ def test_ascent_beats_every_feasible_point_nearby(four_sphere_ascent):
     rng = np.random.default_rng(0)
     for _ in range(200):
         y = r.x + 1e-3 * rng.normal(size=r.x.size)
-        ay = slp.a @ y
+        a, lower, upper = slp.rows()
+        ay = a @ y
         s = min(
             1.0,
-            float(np.min(np.where(ay > 0, slp.upper / np.maximum(ay, 1e-300), slp.lower / np.minimum(ay, -1e-300)))),
+            float(np.min(np.where(ay > 0, upper / np.maximum(ay, 1e-300), lower / np.minimum(ay, -1e-300)))),
         )
         assert slp.value(s * y) <= r.value * (1 + 1e-12)
 
 
-def test_refinement_holds_the_fine_grid_and_beats_scaling(four_sphere_ascent):
+def test_refinement_holds_the_limits_at_every_time_and_beats_scaling(four_sphere_ascent):
     sw, limits, slp, _, r = four_sphere_ascent
 
     def scale(x):
-        return feasible_scale(sw, from_vector(x, 3), limits, 960)
+        return continuous_scale(from_vector(x, 3), limits)
 
     scaled = slp.value(r.x * scale(r.x))
-    refined = slp.refine(r.x, 960, scale)
-    assert slp.added_rows > 0
-    assert check_limits(sw, from_vector(refined.x, 3), limits, 960).largest_violation <= 1e-12
+    refined = slp.refine(r.x, scale)
+    assert 0 < slp.added_rows <= 3 * 2 * 2 * 3  # one row per violated lobe: at most 2K lobes per arm and limit
+    lt_peak, dlt_peak = peak_values(from_vector(refined.x, 3), points=20000)
+    assert np.max(lt_peak) <= 1 + 1e-12 and np.max(dlt_peak) <= RATE * (1 + 1e-12)
+    assert check_limits(sw, from_vector(refined.x, 3), limits, 9600).largest_violation <= 1e-12
     assert scaled < refined.value <= r.value
 
 
@@ -94,7 +98,9 @@ def test_slp_and_ipopt_agree_and_the_result_records_both(n, k):
     assert r.method in ("slp", "slp+ipopt")
     check = r.method_check
     assert check is not None and check["agrees"] and check["kkt_residual"] <= 1e-9
-    assert check["collocation_value"] == pytest.approx(check["sequential_lp_collocation_value"], rel=1e-6)
+    # both scaled to hold the limits at every time: IPOPT on the collocation grid finds no better stroke
+    assert check["value"] <= check["sequential_lp_value"] * (1 + 1e-6)
+    assert check["relative_difference"] <= 1e-6
     ipopt = optimise(sw, OptimiseSettings(**{**s.__dict__, "method": "ipopt"}), workers=1)
     assert ipopt.method == "ipopt" and ipopt.method_check is None
     assert r.value >= ipopt.value * (1 - 1e-8)  # equal to the solvers' tolerance, or higher after the refinement

@@ -23,7 +23,6 @@ from optstroke.errors import ProblemError
 from optstroke.optimise.force_balance import model_sample_function
 from optstroke.optimise.fourier import (
     POLISH_GAIN,
-    REFINE_GUARD,
     WARM_OPTIONS,
     optimise_fourier,
     random_start,
@@ -291,8 +290,7 @@ def optimise_exact(
                 if ref_status.success and ref_value > best_value:
                     best_x, best_value, method, start = x_ref, ref_value, "ipopt", ref_raw
             if not interrupt.requested():
-                dense = REFINE_GUARD * FINE_FACTOR * nlp.points
-                refined = slp.refine(start, dense, scale_into(swimmer, limits, nlp.points))
+                refined = slp.refine(start, scale_into(swimmer, limits, nlp.points))
                 seconds += refined.seconds
                 iterations += refined.lps
                 refined_x = refined.x * valid_scale(swimmer, from_vector(refined.x, swimmer.n_arms), settings.model)

@@ -10,9 +10,11 @@ under amplitude and rate limits alone is solved by the sequential LP of
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 
 from optstroke import interrupt
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
@@ -52,10 +54,19 @@ class FourierNLP:
         K for this NLP.
     warm
         Tune IPOPT for a start next to the optimum, with its multipliers (a polish).
+    rows
+        The linear rows ``(A, lower, upper)`` to impose instead of the collocation grid's (the
+        sequential LP's rows, peak rows included, for its polish).
     """
 
     def __init__(
-        self, swimmer: Forms, settings: OptimiseSettings, limits: Limits, harmonics: int, warm: bool = False
+        self,
+        swimmer: Forms,
+        settings: OptimiseSettings,
+        limits: Limits,
+        harmonics: int,
+        warm: bool = False,
+        rows: tuple[Any, np.ndarray, np.ndarray] | None = None,
     ) -> None:
         import casadi as ca
 
@@ -65,11 +76,11 @@ class FourierNLP:
         n = 2 * swimmer.n_arms * harmonics
         self.qv = velocity_form(swimmer, harmonics)
         self.qp = power_form(swimmer, harmonics)
-        a, self.lbg, self.ubg = linear_constraints(limits, harmonics, self.points)
+        a, self.lbg, self.ubg = rows if rows is not None else linear_constraints(limits, harmonics, self.points)
         x = ca.MX.sym("x", n)
         v = ca.bilin(ca.sparsify(ca.DM(self.qv)), x, x)
         p = ca.bilin(ca.sparsify(ca.DM(self.qp)), x, x)
-        g = [ca.mtimes(ca.DM(a), x)]
+        g = [ca.mtimes(ca.sparsify(ca.DM(a)), x)]
         if limits.power is not None:
             g.append(p)
             self.lbg = np.append(self.lbg, -np.inf)
@@ -217,7 +228,13 @@ def optimise_fourier(
                 )
                 lps = MAX_LPS[settings.objective]
                 solver = SequentialLP(
-                    swimmer, limits, harmonics, points, min(settings.max_iter, lps), finish, settings.objective
+                    swimmer,
+                    limits,
+                    harmonics,
+                    slp_points(settings, harmonics) if settings.objective == "velocity" else points,
+                    min(settings.max_iter, lps),
+                    finish,
+                    settings.objective,
                 )
             else:
                 solver = FourierNLP(swimmer, settings, limits, harmonics)
@@ -251,6 +268,21 @@ def optimise_fourier(
             rungs.append(rung)
             if isinstance(solver, SequentialLP) and run.best_raw is not None and run.best_x is not None:
                 method = "slp" if settings.objective == "velocity" else "slp+ipopt"
+                refined = None
+                if settings.objective == "velocity" and not interrupt.requested():  # the rung's best point only
+                    refined = solver.refine(run.best_raw, scale_into(swimmer, limits, points))
+                    solve_seconds += refined.seconds
+                    iterations += refined.lps
+                rung["peak_rows_added"] = solver.added_rows  # the refinement's rows for good, one per violated lobe
+                rung["step_lp_peak_rows"] = solver.peak_rows  # the last step LP's own peak rows
+                rung["refine_seconds"] = None if refined is None else refined.seconds
+                rung["refine_lps"] = None if refined is None else refined.lps
+                rung["collocation_value"] = value(run.best_raw)
+                if refined is not None and refined.value > run.best_value:
+                    run.best_x, run.best_value = refined.x, refined.value
+                    if refined.raw is not None:
+                        run.best_raw = refined.raw
+                    rung["value"] = refined.value
                 top = harmonics == ladder[-1] and settings.objective == "velocity"
                 usable = run.status.success or run.status == Status.NOT_CONVERGED
                 if top and usable and not interrupt.requested():
@@ -263,22 +295,17 @@ def optimise_fourier(
                     if polished_status.success and not final_status.success:
                         final_status = polished_status  # IPOPT finished a point that zigzagged on a face
                         rung["status"] = str(polished_status)
-                    if method_check["improves"]:
+                    if method_check["improves"] and method_check["value"] > run.best_value:
                         method = "slp+ipopt"
                         run.best_x, run.best_value, run.best_raw = x_polished, method_check["value"], raw_polished
-                refined = None
-                if not interrupt.requested():
-                    dense = REFINE_GUARD * FINE_FACTOR * points  # rows where the guard grid is violated
-                    refined = solver.refine(run.best_raw, dense, scale_into(swimmer, limits, points))
-                    solve_seconds += refined.seconds
-                    iterations += refined.lps
-                rung["fine_grid_rows_added"] = solver.added_rows
-                rung["collocation_value"] = value(run.best_raw)
-                if refined is not None and refined.value > run.best_value:
-                    run.best_x, run.best_value = refined.x, refined.value
-                    rung["value"] = refined.value
-                    if method == "slp+ipopt":
-                        method = "slp"  # the refined sequential-LP point beats the polish
+                        rung["value"] = run.best_value
+            if run.best_x is not None:  # every rung's stroke holds its limits at every time, not only on a grid
+                at_rung = from_vector(run.best_x, swimmer.n_arms)
+                s_all = continuous_scale(at_rung, limits)
+                if s_all < 1.0:
+                    run.best_x = run.best_x * s_all
+                    run.best_value = value(run.best_x)
+                    rung["value"] = run.best_value
             if isinstance(solver, SequentialLP) and run.best_x is not None:
                 announce_best(harmonics, len(starts), run.best_value)  # after the polish and the refinement
             if run.best_x is not None:
@@ -354,6 +381,14 @@ def objective_function(swimmer: Forms, objective: str) -> Any:
 REFINE_GUARD = 1
 
 
+def slp_points(settings: OptimiseSettings, harmonics: int) -> int:
+    """Grid of the base rows of the semi-infinite step LP: ``optimise.collocation`` if set, else ``max(4 K, 16)``.
+
+    The peak rows hold the limits between the points, so a coarse grid suffices (issue 17, item 3).
+    """
+    return settings.collocation or max(4 * harmonics, 16)
+
+
 def scale_into(swimmer: Forms, limits: Limits, points: int) -> Any:
     """``x -> s``: the factor that keeps ``x`` within the limits on a grid ``REFINE_GUARD`` x the check grid."""
 
@@ -362,6 +397,9 @@ def scale_into(swimmer: Forms, limits: Limits, points: int) -> Any:
 
     return scale
 
+
+#: IPOPT iterations of the polish: warm from a vertex and its multipliers it needs 1-4; a cold one is capped.
+POLISH_ITERATIONS = 100
 
 #: Relative gain above which the IPOPT polish replaces the sequential-LP point.
 POLISH_GAIN = 1e-12
@@ -373,24 +411,44 @@ def polish_slp_optimum(
     """Polish the sequential-LP optimum with IPOPT (warm, with the LP's multipliers): the cross-check.
 
     Returns the IPOPT outcome: its point scaled into the limits (``x``) and as solved
-    (``x_raw``), its value, status and iterations, the relative difference to the LP value,
-    whether they agree (within 1e-6) and whether IPOPT improves on the LP (then its point is
-    reported), and the KKT residual of the LP's multipliers at the LP point.
+    (``x_raw``), its value, status and iterations, the relative difference to the LP value (both
+    scaled to hold the limits at every time), whether they agree (IPOPT finds no stroke better by
+    more than 1e-6: the LP solves the limits at every time, IPOPT on the collocation grid, so IPOPT's
+    point scaled into the limits may be lower) and whether IPOPT improves on the LP (then its point is
+    reported), and the KKT residual of the LP's multipliers.
     """
     t0 = time.perf_counter()
-    confirm = slp.ascend(x_slp)  # one LP at a converged point: it returns the point, and its duals
+    confirm = slp.ascend(x_slp)  # at a converged point the LP returns the point (its peak rows again), and its duals
+    if confirm.status == Status.OPTIMAL and confirm.value >= slp.value(x_slp):
+        x_slp = confirm.x  # the vertex the last LP returned: its duals are the multipliers there
     lam, residual = slp.multipliers(x_slp)
     # the LP duals are multipliers only at a converged vertex; a point that zigzagged on a face gets a cold start
-    converged = confirm.status == Status.OPTIMAL and confirm.lps == 1
-    nlp = FourierNLP(swimmer, settings, limits, slp.harmonics, warm=converged)
+    converged = confirm.status == Status.OPTIMAL and residual <= 1e-6
+    capped = replace(settings, max_iter=min(settings.max_iter, POLISH_ITERATIONS))  # a cross-check, not the solve
+    # IPOPT solves the collocation problem (its grid and every row of the last LP, where the LP point is feasible);
+    # both points are scaled to hold the limits at every time: IPOPT must find no better stroke
+    grid = linear_constraints(limits, slp.harmonics, settings.collocation_points_for(slp.harmonics))
+    a_lp, lower_lp, upper_lp = slp.rows()
+    rows = (
+        sp.vstack([grid[0], a_lp], format="csc"),
+        np.concatenate([grid[1], lower_lp]),
+        np.concatenate([grid[2], upper_lp]),
+    )
+    lam = np.concatenate([np.zeros(grid[0].shape[0]), lam])
+    nlp = FourierNLP(swimmer, capped, limits, slp.harmonics, warm=converged, rows=rows)
     value = objective_function(swimmer, "velocity")
-    fine = FINE_FACTOR * slp.points
-    slp_value = value(x_slp * feasible_scale(swimmer, from_vector(x_slp, swimmer.n_arms), limits, fine))
+    fine = FINE_FACTOR * settings.collocation_points_for(slp.harmonics)
+
+    def into(x: np.ndarray) -> float:  # the factor that holds the limits on the check grid and at every time
+        stroke = from_vector(x, swimmer.n_arms)
+        return min(feasible_scale(swimmer, stroke, limits, fine), continuous_scale(stroke, limits))
+
+    slp_value = value(x_slp * into(x_slp))
     # CasADi minimises f = -v with the Lagrangian f + lam^T g: stationarity is A^T lam = 2 Q_v x
     x_raw, status, ret, iters, secs = nlp.polish(x_slp, lam) if converged else nlp.solve(x_slp)
-    x = x_raw * feasible_scale(swimmer, from_vector(x_raw, swimmer.n_arms), limits, fine)
+    x = x_raw * into(x_raw)
     polished = value(x)
-    difference = (value(x_raw) - value(x_slp)) / max(abs(value(x_slp)), 1e-300)
+    difference = (polished - slp_value) / max(abs(slp_value), 1e-300)  # both hold the limits at every time
     return {
         "method": "ipopt (casadi), from the sequential-LP optimum" + (" and its multipliers" if converged else ""),
         "value": polished,
@@ -401,8 +459,8 @@ def polish_slp_optimum(
         "return_status": ret,
         "iterations": iters,
         "seconds": secs,
-        "relative_difference": difference,  # of the collocation values
-        "agrees": bool(abs(difference) <= 1e-6),
+        "relative_difference": difference,  # of the values within the limits at every time
+        "agrees": bool(difference <= 1e-6),  # IPOPT finds no better stroke within the limits
         "improves": bool(status.success and polished > slp_value * (1 + POLISH_GAIN)),
         "kkt_residual": residual,
         "confirming_lps": confirm.lps,

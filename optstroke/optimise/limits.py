@@ -228,3 +228,53 @@ def continuous_scale(stroke: FourierStroke, limits: Limits) -> float:
     if limits.rate is not None:
         scale = min(scale, float(np.min(limits.rate / np.maximum(dlt_peak, 1e-300))))
     return min(1.0, scale)
+
+
+def lobe_extrema(
+    coefficients: np.ndarray, order: int, low: np.ndarray, high: np.ndarray, points: int | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact local maxima and minima of ``lt_alpha`` (``order`` 0) or ``d lt_alpha/d tau`` (1) near a bound.
+
+    ``coefficients`` is (arms, 2K), each row ``[a_1..a_K, b_1..b_K]``. Every discrete local maximum on a
+    grid of ``points`` times (default 16 K) that comes within the Bernstein margin ``(h K)^2 / 8 max|f|``
+    of ``high``, and every discrete local minimum within it of ``low``, is refined by Newton steps on
+    ``f' = 0``: one point per lobe, found to rounding. Returns the arm, time and value of each.
+    """
+    c = np.atleast_2d(np.asarray(coefficients, float))
+    harmonics = c.shape[1] // 2
+    k = np.arange(1, harmonics + 1, dtype=float)
+    a, b = c[:, :harmonics], c[:, harmonics:]
+    if order == 1:  # the derivative's coefficients: (k b, -k a)
+        a, b = b * k, -a * k
+    points = points or max(16 * harmonics, 32)
+    tau = sample_times(points)
+    phase = np.outer(tau, k)
+    f = np.cos(phase) @ a.T + np.sin(phase) @ b.T  # (points, arms)
+    size = np.max(np.abs(f), axis=0)
+    margin = (2 * np.pi / points * harmonics) ** 2 / 8 * size
+    before, after = np.roll(f, 1, axis=0), np.roll(f, -1, axis=0)
+    peak = (f >= before) & (f >= after) & (f >= high[None, :] - margin[None, :])
+    dip = (f <= before) & (f <= after) & (f <= low[None, :] + margin[None, :])
+    j, arm = np.nonzero(peak | dip)
+    if arm.size == 0:
+        return arm, np.zeros(0), np.zeros(0)
+    t = tau[j]
+    ca, cb = a[arm], b[arm]
+    h = np.pi / points
+    for _ in range(8):  # Newton on f'(t) = 0, each step within half a grid spacing
+        ph = np.outer(t, k)
+        cs, sn = np.cos(ph), np.sin(ph)
+        d1 = np.sum((-sn * ca + cs * cb) * k, axis=1)
+        d2 = np.sum((-cs * ca - sn * cb) * k**2, axis=1)
+        step = np.where(np.abs(d2) > 1e-300, d1 / np.where(np.abs(d2) > 1e-300, d2, 1.0), 0.0)
+        t = t - np.clip(step, -h, h)
+    ph = np.outer(t, k)
+    value = np.sum(np.cos(ph) * ca + np.sin(ph) * cb, axis=1)
+    grid = f[j, arm]
+    worse = np.abs(value) < np.abs(grid)  # Newton went astray: keep the grid point
+    t, value = np.where(worse, tau[j], t) % (2 * np.pi), np.where(worse, grid, value)
+    order_ = np.lexsort((t, arm))  # one point per lobe: grid neighbours that reached the same peak count once
+    arm, t, value = arm[order_], t[order_], value[order_]
+    keep = np.ones(arm.size, bool)
+    keep[1:] = (arm[1:] != arm[:-1]) | (np.diff(t) > 1e-9)
+    return arm[keep], t[keep], value[keep]

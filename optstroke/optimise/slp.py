@@ -15,22 +15,19 @@ violates and ascends again.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 import scipy.sparse as sp
 
-from optstroke.optimise.limits import Limits, linear_constraints, time_matrices
+from optstroke.optimise.arm_lp import ArmLPs
+from optstroke.optimise.limits import Limits
 from optstroke.optimise.status import Status
 from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import power_form, velocity_form
-from optstroke.physics.stroke import sample_times
 
 #: Relative Frank-Wolfe gap ``g^T (y - x) / |v|`` below which the ascent has converged.
 GAP_TOLERANCE = 1e-12
@@ -46,31 +43,6 @@ class Objective(Protocol):
     def gradient(self, x: np.ndarray) -> np.ndarray:
         """Its gradient at ``x``."""
         ...
-
-
-@contextlib.contextmanager
-def silent_stdout() -> Iterator[None]:
-    """Send file descriptor 1 to /dev/null: HiGHS prints its banner there when the first instance is made."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-
-
-def new_highs() -> Any:
-    """A silent, single-threaded HiGHS instance."""
-    import highspy
-
-    with silent_stdout():
-        h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
-    h.setOptionValue("threads", 1)
-    return h
 
 
 @dataclass
@@ -100,6 +72,7 @@ class Ascent:
     gap: float
     status: Status
     seconds: float
+    raw: np.ndarray | None = None  # the refinement's ascent point behind ``x`` (before scaling into the limits)
 
 
 class SequentialLP:
@@ -121,6 +94,9 @@ class SequentialLP:
         (``e = rho v^2 / p``, exact line search of the rational function; the ``fallback``
         always finishes the ascent, since its optima lie on faces), or an :class:`Objective`
         (a bounded scalar line search).
+    cuts
+        Make every step LP semi-infinite: the limits hold at every time, by exact peak rows
+        (:class:`optstroke.optimise.arm_lp.ArmLPs`); ``points`` is then the grid of the base rows.
     """
 
     def __init__(
@@ -132,9 +108,9 @@ class SequentialLP:
         max_lps: int = 60,
         fallback: Callable[[np.ndarray], tuple[np.ndarray, Status, str, int, float]] | None = None,
         objective: str | Objective = "velocity",
+        cuts: bool = False,
+        cut_tolerance: float | None = None,
     ) -> None:
-        import highspy
-
         if limits.power is not None:
             raise ValueError("the sequential LP handles linear limits only; a power budget needs IPOPT")
         t0 = time.perf_counter()
@@ -146,37 +122,24 @@ class SequentialLP:
         self.q = sp.csr_matrix(velocity_form(swimmer, harmonics))
         self.qp = sp.csr_matrix(power_form(swimmer, harmonics))
         self.rho = swimmer.rho
-        a, self.lower, self.upper = linear_constraints(limits, harmonics, points)
-        self.a = sp.csc_matrix(a)
-        n = self.a.shape[1]
-        self.n = n
-        self.highs = new_highs()
-        self.highs.setOptionValue("presolve", "off")  # presolve would discard the basis carried between steps
-        self.load()
-        self._optimal = highspy.HighsModelStatus.kOptimal
-        self._infeasible = highspy.HighsModelStatus.kInfeasible
+        self.n = 2 * swimmer.n_arms * harmonics
+        self.lp = ArmLPs(limits, harmonics, points, cuts, cut_tolerance)
         self.lp_status = Status.OPTIMAL
-        self._columns = np.arange(n, dtype=np.int32)
-        self.row_duals: np.ndarray | None = None
+        self.peak_rows = 0  # peak rows the step LPs of the last ascent added (semi-infinite, with ``cuts``)
         self.build_seconds = time.perf_counter() - t0
 
     def load(self) -> None:
-        """Pass the LP (rows ``lower <= A y <= upper``, free columns) to HiGHS afresh, discarding any basis."""
-        import highspy
+        """Every arm's LP afresh (its grid rows and the refinement's peak rows), discarding any basis."""
+        self.lp.load()
 
-        lp = highspy.HighsLp()
-        lp.num_col_, lp.num_row_ = self.n, self.a.shape[0]
-        lp.col_cost_ = np.zeros(self.n)
-        lp.col_lower_ = np.full(self.n, -highspy.kHighsInf)
-        lp.col_upper_ = np.full(self.n, highspy.kHighsInf)
-        lp.row_lower_ = np.asarray(self.lower, float)
-        lp.row_upper_ = np.asarray(self.upper, float)
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_ = self.a.indptr
-        lp.a_matrix_.index_ = self.a.indices
-        lp.a_matrix_.value_ = self.a.data
-        lp.sense_ = highspy.ObjSense.kMaximize
-        self.highs.passModel(lp)
+    @property
+    def row_duals(self) -> np.ndarray | None:
+        """Row duals of the last step LP, in the order of :meth:`rows` (None before the first)."""
+        return self.lp.row_duals() if all(d.size for d in self.lp.duals) else None
+
+    def rows(self) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
+        """The rows ``lower <= A y <= upper`` of the step LP as it stands (grid, refinement and peak rows)."""
+        return self.lp.rows()
 
     def value(self, x: np.ndarray) -> float:
         """``v = x^T Q_v x``, ``e = rho v^2 / p`` for the efficiency, or the given objective."""
@@ -226,16 +189,12 @@ class SequentialLP:
         return ts[int(np.argmax(values))]
 
     def linear_maximiser(self, c: np.ndarray) -> np.ndarray | None:
-        """The vertex maximising ``c^T y`` over the collocation polytope (None if HiGHS fails)."""
-        self.highs.changeColsCost(self.n, self._columns, np.asarray(c, float))
-        self.highs.run()
-        status = self.highs.getModelStatus()
-        if status != self._optimal:
-            self.lp_status = Status.INFEASIBLE if status == self._infeasible else Status.SOLVER_ERROR
-            return None
-        sol = self.highs.getSolution()
-        self.row_duals = np.array(sol.row_dual)
-        return np.array(sol.col_value)
+        """The vertex maximising ``c^T y`` over the polytope, arm by arm (None if HiGHS fails)."""
+        y = self.lp.maximise(c)
+        self.peak_rows = self.lp.cut_rows
+        if y is None:
+            self.lp_status = Status.INFEASIBLE if self.lp.status == "infeasible" else Status.SOLVER_ERROR
+        return y
 
     def ascend(self, x0: np.ndarray) -> Ascent:
         """Frank-Wolfe ascent from ``x0`` with the exact line search of the quadratic."""
@@ -284,71 +243,55 @@ class SequentialLP:
             raise ValueError("no LP solved yet")
         g = self.gradient(x)
         scale = max(float(np.max(np.abs(g))), 1e-300)
+        a = self.rows()[0]
         candidates = [self.row_duals, -self.row_duals]  # whatever HiGHS's sign convention for a maximisation
-        residuals = [float(np.max(np.abs(self.a.T @ lam - g))) / scale for lam in candidates]
+        residuals = [float(np.max(np.abs(a.T @ lam - g))) / scale for lam in candidates]
         pick = int(np.argmin(residuals))
         return candidates[pick], residuals[pick]
 
-    def add_fine_rows(self, x: np.ndarray, fine_points: int) -> int:
-        """Add to the LP the fine-grid rows that ``x`` violates (constraint generation); returns how many."""
-        tau = sample_times(fine_points)
-        e, d = time_matrices(self.harmonics, tau)
-        na, w = self.swimmer.n_arms, 2 * self.harmonics
-        xs = x.reshape(na, w)
-        low, high = self.limits.amplitude_interval()
-        rows, lower, upper = [], [], []
-        tol = 1e-12
-        for alpha in range(na):
-            lt = e @ xs[alpha]
-            bad = (lt > high[alpha] * (1 + tol)) | (lt < low[alpha] - tol * abs(low[alpha]))
-            kinds = [(e[bad], low[alpha], high[alpha])]
-            if self.limits.rate is not None:
-                r = self.limits.rate[alpha]
-                dlt = d @ xs[alpha]
-                kinds.append((d[np.abs(dlt) > r * (1 + tol)], -r, r))
-            for block, lo, hi in kinds:
-                if block.shape[0]:
-                    full = np.zeros((block.shape[0], na * w))
-                    full[:, alpha * w : (alpha + 1) * w] = block
-                    rows.append(full)
-                    lower.append(np.full(block.shape[0], lo))
-                    upper.append(np.full(block.shape[0], hi))
-        if not rows:
-            return 0
-        new = sp.csr_matrix(np.vstack(rows))
-        lo_all, hi_all = np.concatenate(lower), np.concatenate(upper)
-        self.a = sp.vstack([self.a, new], format="csc")
-        self.lower, self.upper = np.concatenate([self.lower, lo_all]), np.concatenate([self.upper, hi_all])
-        self.added_rows += new.shape[0]
-        return int(new.shape[0])
+    def add_peak_rows(self, x: np.ndarray) -> int:
+        """Add to the LP one row at the exact peak of every lobe that ``x`` breaks (kept for later ascents)."""
+        bad = self.lp.violated_peak_rows(np.asarray(x, float).reshape(self.swimmer.n_arms, -1))
+        added = 0
+        for alpha, (rows, lower, upper) in bad.items():
+            self.lp.add_rows(alpha, rows, lower, upper, persistent=True)
+            added += rows.shape[0]
+        self.added_rows += added
+        return added
 
-    def refine(
-        self, x: np.ndarray, fine_points: int, scale: Callable[[np.ndarray], float], rounds: int = 8, max_lps: int = 60
-    ) -> Ascent:
-        """Constraint generation on the fine grid: add the violated fine-grid rows and ascend again, warm.
+    def refine(self, x: np.ndarray, scale: Callable[[np.ndarray], float], rounds: int = 4, max_lps: int = 60) -> Ascent:
+        """Semi-infinite from ``x``: the step LPs hold the limits at every time, then peak rows at 1e-12.
 
-        ``scale(x)`` is the factor that brings ``x`` within the limits on the fine grid. Each
-        round starts from the scaled point, so the value never falls below that of the
-        scaled point; it ends when the fine grid holds or after ``rounds`` rounds (of at most
-        ``max_lps`` LPs each). A round may gain nothing and the next one gain again.
+        From here on every step LP adds a row at the peak of each lobe that breaks a limit
+        (:class:`optstroke.optimise.arm_lp.ArmLPs`, to its cut tolerance) and the ascent continues
+        from ``x``; then each round adds, for good, a row at every peak the point still breaks by
+        more than 1e-12 and ascends again from the point scaled into the limits. ``scale(x)`` is
+        the factor that brings ``x`` within the limits; the value never falls below that of the
+        scaled ``x``. Stops when no peak breaks a limit, when a round gains nothing, or after ``rounds``.
         """
         t0 = time.perf_counter()
-        lps = 0
+        self.lp.cuts = True
+        limit, self.max_lps = self.max_lps, max(self.max_lps, max_lps)
         best = Ascent(x * scale(x), self.value(x * scale(x)), 0, 0.0, Status.OPTIMAL, 0.0)
-        for _ in range(rounds):
-            if self.add_fine_rows(x, fine_points) == 0:
-                break
-            limit, self.max_lps = self.max_lps, max(self.max_lps, max_lps)
-            try:
-                r = self.ascend(x * scale(x))
-            finally:
-                self.max_lps = limit
-            lps += r.lps
-            if r.status in (Status.SOLVER_ERROR, Status.INFEASIBLE):
-                break
-            x = r.x
-            candidate = x * scale(x)
-            if self.value(candidate) > best.value:
-                best = Ascent(candidate, self.value(candidate), 0, r.gap, r.status, 0.0)
+        lps = 0
+        start = x
+        try:
+            for round_ in range(rounds + 1):
+                if round_ and self.add_peak_rows(x) == 0:
+                    break
+                r = self.ascend(start)
+                lps += r.lps
+                if r.status in (Status.SOLVER_ERROR, Status.INFEASIBLE):
+                    break
+                x = r.x
+                candidate = x * scale(x)
+                value = self.value(candidate)
+                if value <= best.value and round_:
+                    break
+                if value > best.value:
+                    best = Ascent(candidate, value, 0, r.gap, r.status, 0.0, x)
+                start = candidate
+        finally:
+            self.max_lps = limit
         best.lps, best.seconds = lps, time.perf_counter() - t0
         return best

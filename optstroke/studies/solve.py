@@ -20,7 +20,7 @@ from optstroke.io.stroke_table import stroke_csv
 from optstroke.optimise.convex import block_ascent, block_efficiency_ascent, block_power_descent
 from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.eigen import velocity_per_power_bound
-from optstroke.optimise.limits import Limits, check_limits
+from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult
 from optstroke.optimise.settings import OptimiseSettings, check_certifiable
 from optstroke.optimise.status import Status
@@ -82,11 +82,22 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
             name, polish = "block_efficiency_ascent", block_efficiency_ascent(swimmer, result.limits, start, points)
             start_value = float(efficiency_coefficient(swimmer, start))
         gain = (polish.value - start_value) / max(abs(start_value), 1e-300)
+        # the block ascent's stroke scaled to hold the limits at every time, against the reported value
+        into = continuous_scale(polish.stroke, result.limits) * feasible_scale(
+            swimmer, polish.stroke, result.limits, FINE_FACTOR * points
+        )
+        within = polish.stroke.scaled(into)
+        scaled = float(
+            (velocity_coefficient if settings.objective == "velocity" else efficiency_coefficient)(swimmer, within)
+        )
+        beats = (scaled - result.value) / max(abs(result.value), 1e-300)
         out[name] = {
             **polish.to_dict(),
             "start_value": start_value,
             "relative_gain": gain,
-            "agrees": bool(gain <= 1e-6),
+            "value_within_limits": scaled,
+            "gain_over_reported": beats,
+            "agrees": bool(beats <= 1e-6),  # finds no better stroke within the limits at every time
         }
     return out
 
@@ -403,7 +414,11 @@ def collocation_lines(data: dict[str, Any]) -> list[str]:
     check = data["constraint_check"]
     cv, value = float(data["collocation_value"]), float(data["value"])
     k = data["settings"]["harmonics"]
+    slp = str(data.get("solver", {}).get("method", "")).startswith("slp")
+    semi_infinite = slp and data["settings"].get("objective") == "velocity"
     where = f"at {check['collocation_points']} points only" if check.get("collocation_points") else "at its points only"
+    if semi_infinite:
+        where = "on the step LP's grid and at the peaks it found (to 1e-6)"
     first = (
         f"  collocation optimum {cv:.10g}: the optimum with the limits imposed {where}, an upper bound"
         f" for K = {k} (if the solver found the global optimum)"
@@ -411,8 +426,9 @@ def collocation_lines(data: dict[str, Any]) -> list[str]:
     if abs(cv - value) <= 1e-12 * max(abs(cv), 1e-300):
         return [first + f"; its stroke already holds every limit on the {check['points']}-point fine grid"]
     change = 100 * (cv - value) / max(abs(cv), 1e-300)
-    slp = str(data.get("solver", {}).get("method", "")).startswith("slp")
     how = "refined (fine-grid rows added to the LP) and scaled" if slp else "scaled down"
+    if semi_infinite:
+        how = "refined (a row at the peak of every lobe that breaks a limit) and scaled"
     return [
         first + ";",
         f"    between those points its stroke overshoots the limits, so the stroke reported is {how} until they"
@@ -484,18 +500,18 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
     check_method = solver.get("method_check")
     if check_method:
         lines.append(
-            f"  method {solver['method']}; ipopt cross-check {check_method['collocation_value']:.10g} on the"
-            f" collocation grid against {check_method['sequential_lp_collocation_value']:.10g}:"
-            f" agrees = {check_method['agrees']}"
+            f"  method {solver['method']}; ipopt cross-check (collocation grid, then scaled into the limits)"
+            f" {check_method['value']:.10g} against {check_method['sequential_lp_value']:.10g}:"
+            f" finds nothing better = {check_method['agrees']}"
         )
     cc = data.get("cross_checks", {})
     if "block_ascent" in cc:
         b = cc["block_ascent"]
-        verdict = "confirms it as a local optimum" if b["agrees"] else "finds more: the solver stopped short"
+        verdict = "finds no better stroke" if b["agrees"] else "finds a better stroke: the solver stopped short"
         lines.append(
-            f"  block ascent (cvxpy) from the collocation optimum {b['start_value']:.10g} reaches {b['value']:.10g}"
-            f" (relative gain {b['relative_gain']:.1e}, at most 1e-6 allowed): it {verdict}; both are values of"
-            " the collocation problem, not of the fine-grid stroke"
+            f"  block ascent (cvxpy) on the collocation grid from {b['start_value']:.10g} reaches {b['value']:.10g};"
+            f" scaled into the limits at every time {b['value_within_limits']:.10g} against the reported value"
+            f" (gain {b['gain_over_reported']:.1e}, at most 1e-6 allowed): it {verdict}"
         )
     if "block_efficiency_ascent" in cc:
         b = cc["block_efficiency_ascent"]
