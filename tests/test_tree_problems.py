@@ -181,3 +181,13 @@ def test_solve_of_a_tree_needs_the_objective_direction(tmp_path):
     proc = run_cli("solve", str(path), "--out", str(tmp_path / "run"))
     assert_refused(proc, "optimise.direction")  # tree objectives: docs/tree-optimisation.md
     assert not (tmp_path / "run").exists()
+
+
+def test_frontier_refuses_a_tree_in_one_line(tmp_path):
+    raw = copy.deepcopy(TREE)
+    raw["optimise"] = {"objective": "translation", "harmonics": 1, "rate": 1.3, "direction": [1.0, 0.0, 0.0]}
+    path = tmp_path / "frontier.toml"
+    path.write_text(toml(raw))
+    code, out, err = run_main(["frontier", str(path), "--out", str(tmp_path / "run")])
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and "swimmer.parents" in err, err
+    assert not (tmp_path / "run").exists()

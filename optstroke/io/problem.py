@@ -668,7 +668,7 @@ class Problem:
         if isinstance(self.geometry, TreeSwimmer):
             raise ProblemError(
                 "swimmer.parents",
-                "this command takes swimmers on a line only so far (a tree swimmer works with evaluate);"
+                "this command takes swimmers on a line only (a tree swimmer works with evaluate, solve and animate);"
                 " drop parents and directions",
             )
         return self.geometry
