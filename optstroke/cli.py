@@ -74,7 +74,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 def _cmd_solve(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from optstroke.io.output import check_run_output, remove_owned, to_json
+    from optstroke.io.output import check_run_output
     from optstroke.io.problem import load_problem
 
     problem = load_problem(args.problem)
@@ -82,15 +82,9 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     out = Path(args.out)
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
 
-    from optstroke.io.progress import solve_progress
     from optstroke.optimise.settings import check_well_posed
-    from optstroke.studies.solve import (
-        check_certify_request,
-        draw_figures,
-        format_solution,
-        solve_problem,
-        write_solution,
-    )
+    from optstroke.studies.forked import Prepared
+    from optstroke.studies.solve import check_certify_request, prepare_figures
 
     if args.model is not None:
         settings = replace(settings, model=args.model)
@@ -102,11 +96,28 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         raise ProblemError(
             "swimmer.eps", f"--model {settings.model} needs swimmer.eps and swimmer.delta in the problem"
         )
-    drawn: list[Any] = []  # the figures, drawn while the cross-check runs in a forked child
+    # the figures are drawn by a child forked now, which imports matplotlib while the solve runs; they are
+    # drawn once the optimum is known, while a second child runs the cross-check
+    artist = None if args.no_figures or problem.is_tree else Prepared(prepare_figures)
+    try:
+        return _solve_and_write(args, problem, settings, out, partial, artist)
+    finally:
+        if artist is not None:
+            artist.cancel()
+
+
+def _solve_and_write(
+    args: argparse.Namespace, problem: Any, settings: Any, out: Path, partial: Path, artist: Any
+) -> int:
+    from optstroke.io.output import remove_owned, to_json
+    from optstroke.io.progress import solve_progress
+    from optstroke.studies.solve import draw_figures, format_solution, solve_problem, write_solution
+
+    drawn: list[Any] = []
 
     def draw(data: dict[str, Any], result: Any) -> None:
-        if not args.no_figures and data["stroke"] is not None:
-            drawn.append(draw_figures(problem, data, result))
+        if artist is not None and data["stroke"] is not None:
+            drawn.append(artist.submit(draw_figures, problem, data, result).result())
 
     with solve_progress(settings, sys.stderr, enabled=sys.stderr.isatty() and not args.json):
         data, result = solve_problem(
@@ -115,7 +126,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             model=args.model,
             workers=args.workers,
             certify=True if args.certify else None,
-            alongside=draw,
+            alongside=draw if artist is not None else None,
         )
     _note_units(problem)
     if str(result.status) == "interrupted":
@@ -128,6 +139,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
+    if artist is not None and not drawn and data["stroke"] is not None:  # no cross-check ran beside them
+        drawn.append(artist.submit(draw_figures, problem, data, result).result())
     write_solution(problem, data, result, out, args.force, figures=not args.no_figures, drawn=(drawn or [None])[0])
     remove_owned(partial)  # the finished result supersedes an interrupted one
     print(to_json(data) if args.json else format_solution(data, out))

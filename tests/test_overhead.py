@@ -68,3 +68,20 @@ def test_figures_drawn_beside_the_check_are_redrawn_when_the_caption_changed(tmp
     write_solution(problem, data, result, tmp_path / "out", force=False, drawn=stale)
     for name in ("arms.png", "loop.png", "positions.png"):
         assert (tmp_path / "out" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _ready() -> None:
+    import json  # noqa: F401 - a stand-in for the imports a child prepares
+
+
+def test_prepared_child_runs_the_call_sent_later_and_raises_its_exception():
+    import pytest
+
+    from optstroke.studies.forked import Prepared
+
+    assert Prepared(_ready).submit(_square, 9).result() == 81
+    with pytest.raises(ValueError, match="later"):
+        Prepared(_ready).submit(_fail, "later").result()
+    unused = Prepared(_ready)
+    unused.cancel()  # never sent anything: stopped and reaped
+    assert unused.pid is None

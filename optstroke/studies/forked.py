@@ -106,3 +106,108 @@ class Forked:
             except (ProcessLookupError, ChildProcessError):
                 pass
             self.pid = None
+
+
+class Prepared:
+    """A forked child that runs ``prepare()`` at once (imports, say) and then one call sent to it later.
+
+    The main command forks one before its solve: the child imports matplotlib while the parent solves,
+    and draws the figures once the optimum is known. SIGINT is ignored in the child (the parent decides and
+    stops it with :meth:`cancel`). Without a safe fork, :meth:`submit` and :meth:`result` run the call here.
+    """
+
+    def __init__(self, prepare: Callable[[], None]) -> None:
+        self.pid: int | None = None
+        self.requests: int | None = None
+        self.replies: int | None = None
+        self.call: tuple[Callable[..., Any], tuple[Any, ...]] | None = None
+        if not fork_is_safe():
+            return
+        sys.stdout.flush()
+        sys.stderr.flush()
+        req_read, req_write = os.pipe()
+        rep_read, rep_write = os.pipe()
+        parent = os.getpid()
+        pid = os.fork()
+        if pid == 0:
+            code = 0
+            try:
+                os.close(req_write)
+                os.close(rep_read)
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+                _die_with_parent()
+                if os.getppid() != parent:
+                    os._exit(1)
+                try:
+                    prepare()
+                except Exception:  # the call itself will fail and say why
+                    pass
+                with os.fdopen(req_read, "rb") as requests:
+                    size = int.from_bytes(requests.read(8), "little")
+                    fn, args = pickle.loads(requests.read(size))
+                try:
+                    payload = pickle.dumps(("ok", fn(*args)))
+                except BaseException as exc:
+                    try:
+                        payload = pickle.dumps(("raise", exc))
+                    except Exception:
+                        payload = pickle.dumps(("error", traceback.format_exc()))
+                with os.fdopen(rep_write, "wb") as out:
+                    out.write(payload)
+            except BaseException:
+                code = 1
+            finally:
+                os._exit(code)
+        os.close(req_read)
+        os.close(rep_write)
+        self.pid, self.requests, self.replies = pid, req_write, rep_read
+
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Prepared:
+        """Send ``fn(*args)`` to the child (a module-level ``fn``; the arguments are pickled)."""
+        if self.pid is None or self.requests is None:
+            self.call = (fn, args)
+            return self
+        payload = pickle.dumps((fn, args))
+        with os.fdopen(self.requests, "wb") as requests:
+            self.requests = None
+            requests.write(len(payload).to_bytes(8, "little") + payload)
+        return self
+
+    def result(self) -> Any:
+        """The value of the submitted call (waiting for it); its exception raised here."""
+        if self.pid is None:
+            assert self.call is not None, "nothing was submitted"
+            fn, args = self.call
+            return fn(*args)
+        assert self.replies is not None
+        try:
+            with os.fdopen(self.replies, "rb") as pipe:
+                self.replies = None
+                payload = pipe.read()
+        except BaseException:
+            self.cancel()
+            raise
+        _, status = os.waitpid(self.pid, 0)
+        self.pid = None
+        if not payload:
+            raise ChildError(f"the forked child ended with status {status} and sent nothing")
+        kind, value = pickle.loads(payload)
+        if kind == "ok":
+            return value
+        if kind == "raise":
+            raise value
+        raise ChildError(value)
+
+    def cancel(self) -> None:
+        """Stop the child (SIGKILL) and reap it."""
+        for fd in (self.requests, self.replies):
+            if fd is not None:
+                os.close(fd)
+        self.requests = self.replies = None
+        if self.pid is not None:
+            try:
+                os.kill(self.pid, signal.SIGKILL)
+                os.waitpid(self.pid, 0)
+            except (ProcessLookupError, ChildProcessError):
+                pass
+            self.pid = None

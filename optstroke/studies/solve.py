@@ -322,10 +322,18 @@ def contact_is_active(result: OptimisationResult, points: int = 2400) -> bool:
 
 @dataclass
 class DrawnFigures:
-    """PNG files of a solve drawn in memory (name to bytes) and the caption they carry."""
+    """PNG files of a solve drawn in memory (name to bytes), the caption they carry and the positions' model."""
 
     caption: list[str]
     files: dict[str, bytes]
+    positions_model: str = "leading"
+
+
+def prepare_figures() -> None:
+    """Import what the figures need (matplotlib on Agg), e.g. in a child forked before the solve."""
+    from optstroke.io.figures import pyplot
+
+    pyplot()
 
 
 def draw_figures(problem: Problem, data: dict[str, Any], result: OptimisationResult) -> DrawnFigures:
@@ -356,7 +364,7 @@ def draw_figures(problem: Problem, data: dict[str, Any], result: OptimisationRes
             design_title(data),
             "active: " + (", ".join(d["active_bounds"]) or "none"),
         )
-    return DrawnFigures(caption, {name: buf.getvalue() for name, buf in files.items()})
+    return DrawnFigures(caption, {name: buf.getvalue() for name, buf in files.items()}, data["positions_model"])
 
 
 def write_solution(
@@ -388,6 +396,7 @@ def write_solution(
         if figures:
             if drawn is None or drawn.caption != solve_caption(data, contact_is_active(result)):
                 drawn = draw_figures(problem, data, result)
+            data["positions_model"] = drawn.positions_model  # drawn perhaps in another process
             for name, png in drawn.files.items():
                 (stage / name).write_bytes(png)
         write_text_atomic(stage / "result.json", to_json(data))
