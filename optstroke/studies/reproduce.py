@@ -47,6 +47,7 @@ def _run_record(name: str, data: dict[str, Any]) -> dict[str, Any]:
         "value": data["value"],
         "solver_seconds": data["solver"]["seconds"],
         "seconds_total": data["seconds_total"],
+        "method": data["solver"]["method"],
     }
 
 
@@ -204,9 +205,9 @@ def paper_examples(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         "# The paper's examples: harmonic strokes of unit amplitude, phases free",
         "",
         "Equal spheres and arms. Maximum velocity coefficient `v` (`V0 = eps^2 delta v`) and efficiency",
-        "coefficient `e` (`E = eps^2 delta^2 e`) over the phase differences `(phi, psi, chi)`; IPOPT",
-        "multistart over the phases, recomputed here, beside the values printed in the paper",
-        "(eqs. 3-maxima, 4-maxima, 5-maxima).",
+        "coefficient `e` (`E = eps^2 delta^2 e`) over the phase differences `(phi, psi, chi)`; multistart over",
+        "the phases (solver: " + method_text({r["method"] for r in runs}) + "), recomputed here, beside the",
+        "values printed in the paper (eqs. 3-maxima, 4-maxima, 5-maxima).",
         "",
         markdown_table(
             ["N", "objective", "optstroke", "phase differences", "paper", "paper phases", "comparison"], table
@@ -278,7 +279,8 @@ def nonharmonic_efficiency(problems: Path, out: Path, force: bool) -> dict[str, 
         "Equal spheres and arms, `|lt_alpha| <= 1` only (efficiency is well posed under amplitude bounds:",
         "running a loop k times leaves `e` unchanged). The best harmonic stroke is the better of the",
         "phase-only optimum with unit amplitudes and the general K = 1 optimum. Each K is warm-started from",
-        "the lower K; solver: " + method_text({r["method"] for r in rows}) + ". Each row is one stroke, scaled to hold",
+        "the lower K; solver: " + method_text({r["method"] for r in runs}) + ". Each row is one stroke,"
+        " scaled to hold",
         "`|lt| <= 1` at every time (exact peaks). Accuracy: the relative distance to the collocation optimum",
         "at that K (at least the solver's agreement tolerance); numbers are printed to the digits it supports,",
         "the gain with the accuracy of both efficiencies.",

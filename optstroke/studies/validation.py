@@ -21,6 +21,7 @@ from optstroke.physics.finite_amplitude import MODELS, mean_velocity_and_power
 from optstroke.physics.leading_order import leading_order
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
+from optstroke.studies.claims import method_text
 from optstroke.version import __version__
 
 GRID = np.geomspace(1e-3, 0.3, 9)
@@ -236,6 +237,7 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
                         "given_away": 1 - c["value_on_model"] / r.value,
                         "stroke_moved": c["stroke_distance"],
                         "solver_seconds": r.seconds,
+                        "method": r.method,
                     }
                 )
     summary = {
@@ -283,8 +285,9 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
         "# Optimising beyond leading order",
         "",
         "Four equal spheres, K = 3, `|lt| <= 1` (and `|d lt/d tau| <= 4/pi` for the velocity). For each",
-        "model and eps = delta, the optimum on the model (IPOPT on the 64-point quadrature, started from",
-        "the leading-order optimum) against the leading-order optimum evaluated on the same model. Values",
+        "model and eps = delta, the optimum on the model (on the 64-point quadrature, started from the",
+        "leading-order optimum; solver: " + method_text({w["method"] for w in rows if "method" in w}) + ")",
+        "against the leading-order optimum evaluated on the same model. Values",
         "are the model's coefficients `V / (eps^2 delta)` and `E / (eps^2 delta^2)`. 'Stroke moved' is the",
         "RMS change of `lt(tau)` relative to the leading-order stroke, minimised over time shifts.",
         "",
