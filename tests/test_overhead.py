@@ -85,3 +85,20 @@ def test_prepared_child_runs_the_call_sent_later_and_raises_its_exception():
     unused = Prepared(_ready)
     unused.cancel()  # never sent anything: stopped and reaped
     assert unused.pid is None
+
+
+NEEDS_MORE = """
+import sys
+from optstroke.optimise.lazy_cvxpy import cvxpy
+sys.modules["cvxpy.atoms.quantum_rel_entr"] = None  # the first import fails inside cvxpy, as a newer one could
+cp = cvxpy()
+assert "scipy.stats" not in sys.modules or hasattr(sys.modules["scipy.stats"], "norm")
+x = cp.Variable()
+assert abs(cp.Problem(cp.Maximize(x), [x <= 1]).solve(solver=cp.CLARABEL) - 1) < 1e-7
+print("ok")
+"""
+
+
+def test_a_cvxpy_that_fails_beside_the_stand_in_is_imported_plainly():
+    done = subprocess.run([sys.executable, "-c", NEEDS_MORE], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr

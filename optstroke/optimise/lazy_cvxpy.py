@@ -20,7 +20,8 @@ def cvxpy() -> Any:
     """The ``cvxpy`` module; the first import skips ``scipy.stats`` unless it is loaded already.
 
     While cvxpy loads, ``sys.modules["scipy.stats"]`` is a stand-in holding only ``entropy``; it is
-    removed afterwards, so a later ``import scipy.stats`` loads the real module.
+    removed afterwards, so a later ``import scipy.stats`` loads the real module. A cvxpy that needs more
+    of ``scipy.stats`` than the stand-in holds is imported again the ordinary way.
     """
     if "cvxpy" in sys.modules or "scipy.stats" in sys.modules:
         import cvxpy
@@ -33,9 +34,19 @@ def cvxpy() -> Any:
     sys.modules["scipy.stats"] = stand_in
     try:
         import cvxpy
+    except ImportError:  # a cvxpy that needs more of scipy.stats: forget the partial import, load it plainly
+        for name in [name for name in sys.modules if name == "cvxpy" or name.startswith("cvxpy.")]:
+            del sys.modules[name]
+        _forget(scipy, stand_in)
+        import cvxpy
     finally:
-        if sys.modules.get("scipy.stats") is stand_in:
-            del sys.modules["scipy.stats"]
-        if scipy.__dict__.get("stats") is stand_in:
-            del scipy.stats
+        _forget(scipy, stand_in)
     return cvxpy
+
+
+def _forget(scipy: Any, stand_in: types.ModuleType) -> None:
+    """Remove the stand-in from ``sys.modules`` and from the ``scipy`` package."""
+    if sys.modules.get("scipy.stats") is stand_in:
+        del sys.modules["scipy.stats"]
+    if scipy.__dict__.get("stats") is stand_in:
+        del scipy.stats
