@@ -2,7 +2,8 @@
 
 The leading-order theory follows V. A. Vladimirov, "On self-propulsion of N-sphere
 micro-robot"; conventions are those of the project's physics notes (see README).
-Public names are re-exported here and resolved lazily, so ``import optstroke`` is cheap.
+Public names are re-exported here and resolved lazily, so ``import optstroke`` is cheap;
+``optstroke.optimise`` is the optimiser package, callable as its ``optimise`` function (docs/units.md).
 """
 
 from __future__ import annotations
@@ -60,12 +61,15 @@ __all__ = [
     "Swimmer",
     "__version__",
     "harmonic_stroke",
+    "optimise",
     *sorted(_LAZY),
 ]
 
 
 def __getattr__(name: str) -> Any:
     """Import a public name from its module on first use (PEP 562)."""
+    if name == "optimise":
+        return importlib.import_module("optstroke.optimise")
     if name in _LAZY:
         value = getattr(importlib.import_module(_LAZY[name]), name)
         globals()[name] = value

@@ -55,7 +55,7 @@ def test_symbolic_leading_order_matches_numpy() -> None:
     from optstroke.physics.leading_order import to_vector
 
     v_s, p_s = f(to_vector(stroke), r, arms)
-    sw = Swimmer(tuple(r), tuple(arms))
+    sw = Swimmer(tuple(r), tuple(arms), units="as_given")  # the symbolic form takes these numbers as they are
     assert float(v_s) == pytest.approx(float(velocity_coefficient(sw, stroke)), rel=1e-12)
     assert float(p_s) == pytest.approx(float(power_coefficient(sw, stroke)), rel=1e-12)
 
@@ -65,7 +65,7 @@ def test_symbolic_model_matches_numpy(model: str) -> None:
     rng = np.random.default_rng(4)
     n, eps, delta = 4, 0.2, 0.15
     r, arms = rng.uniform(0.6, 1.6, n), rng.uniform(0.8, 1.3, n - 1)
-    sw = Swimmer(tuple(r), tuple(arms), eps, delta)
+    sw = Swimmer(tuple(r), tuple(arms), eps, delta, "as_given")
     stroke = FourierStroke(0.4 * rng.normal(size=(n - 1, 2)), 0.4 * rng.normal(size=(n - 1, 2)))
     tau = np.linspace(0, 2 * np.pi, 16, endpoint=False)
     lt, dlt = stroke.evaluate(tau)

@@ -19,21 +19,23 @@ from optstroke.errors import ProblemError
 from optstroke.io.results import read_result
 from optstroke.optimise.design_settings import SIZES, TOTAL_LENGTHS, DesignSettings, check_design
 from optstroke.optimise.settings import (
-    METHODS,
-    MODELS,
+    MAX_STARTS,
     OBJECTIVES,
     TWIST_OBJECTIVES,
     OptimiseSettings,
-    check_certifiable,
+    check_boolean,
+    check_choice,
+    check_integer,
+    check_number,
+    check_per_arm,
 )
 from optstroke.physics.stroke import MAX_HARMONICS, FourierStroke, harmonic_stroke
-from optstroke.physics.swimmer import Swimmer
+from optstroke.physics.swimmer import Swimmer, unit_scale
 from optstroke.physics.tree.geometry import TreeSwimmer
 
 #: Largest number of points per sweep axis, and of grid points in one sweep (documented limits).
 MAX_RESOLUTION = 4096
 MAX_GRID_POINTS = 50_000_000
-MAX_STARTS = 1000
 
 TOP_KEYS = ("title", "description", "swimmer", "stroke", "optimise", "sweep", "design")
 SWIMMER_KEYS = ("radii", "arms", "eps", "delta", "parents", "directions")
@@ -91,31 +93,7 @@ def _table(raw: dict[str, Any], key: str, required: bool = False) -> dict[str, A
     return value
 
 
-def _number(key: str, value: Any, *, positive: bool = False, nonnegative: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ProblemError(key, f"must be a number, got {type(value).__name__}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise ProblemError(key, f"must be finite, got {x!r}")
-    if positive and x <= 0:
-        raise ProblemError(key, f"must be positive, got {x!r}")
-    if nonnegative and x < 0:
-        raise ProblemError(key, f"must be non-negative, got {x!r}")
-    return x
-
-
-def _integer(key: str, value: Any, low: int, high: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ProblemError(key, f"must be an integer from {low} to {high}, got {value!r}")
-    if not low <= value <= high:
-        raise ProblemError(key, f"must be an integer from {low} to {high}, got {value}")
-    return int(value)
-
-
-def _boolean(key: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise ProblemError(key, f"must be true or false, got {value!r}")
-    return value
+_number, _integer, _boolean = check_number, check_integer, check_boolean
 
 
 def _per_arm(key: str, value: Any, n_arms: int, *, positive: bool = True) -> tuple[float, ...]:
@@ -217,10 +195,7 @@ class Normalisation:
         }
 
 
-def _scale_of(values: np.ndarray, power: int = 1) -> float:
-    """Mean (power 1) or root-mean-cube (power 3) of positive values; exactly 1.0 when it is 1 to rounding."""
-    scale = float(np.mean(values**power) ** (1.0 / power))
-    return 1.0 if math.isclose(scale, 1.0, rel_tol=1e-12, abs_tol=0.0) else scale
+_scale_of = unit_scale
 
 
 def _divide_numbers(value: Any, scale: float) -> Any:
@@ -233,15 +208,10 @@ def _divide_numbers(value: Any, scale: float) -> Any:
 
 
 def normalise_swimmer(swimmer: Swimmer, reference: str = "mean_radius") -> tuple[Swimmer, Normalisation]:
-    """The swimmer with radii divided by the reference radius and arms by their mean (README, "Conventions")."""
-    radius_scale = _scale_of(swimmer.radius_array, 3 if reference == "volume" else 1)
-    arm_scale = _scale_of(swimmer.arm_array)
-    norm = Normalisation(swimmer.radii, swimmer.arms, radius_scale, arm_scale, reference)
-    if not norm.changed:
-        return swimmer, norm
-    radii = tuple(float(r) for r in swimmer.radius_array / radius_scale)
-    arms = tuple(float(a) for a in swimmer.arm_array / arm_scale)
-    return Swimmer(radii, arms, swimmer.eps, swimmer.delta), norm
+    """The swimmer in the README's units and how it was rescaled (the division itself is :class:`Swimmer`'s)."""
+    units = "volume" if reference == "volume" else "mean"
+    sw = Swimmer(swimmer.radii_as_given, swimmer.arms_as_given, swimmer.eps, swimmer.delta, units)
+    return sw, Normalisation(sw.radii_as_given, sw.arms_as_given, sw.radius_scale, sw.arm_scale, reference)
 
 
 def _parse_tree(table: dict[str, Any]) -> tuple[TreeSwimmer, Normalisation]:
@@ -269,8 +239,8 @@ def parse_swimmer_units(
 ) -> tuple[Swimmer | TreeSwimmer, Normalisation]:
     """The swimmer of the ``[swimmer]`` table with radii and arms normalised, and how they were.
 
-    The radii and arms are checked first, then rescaled (:func:`normalise_swimmer`); eps, delta and
-    the no-contact check at rest apply to the rescaled values. With ``parents`` or ``directions`` the
+    The radii and arms are checked first, then rescaled (by :class:`Swimmer`, as in the Python API); eps, delta
+    and the no-contact check at rest apply to the rescaled values. With ``parents`` or ``directions`` the
     swimmer is a :class:`TreeSwimmer` (docs/tree-swimmers.md).
     """
     _unknown_keys(table, SWIMMER_KEYS, "swimmer")
@@ -279,8 +249,9 @@ def parse_swimmer_units(
             raise ProblemError(f"swimmer.{key}", "missing; give a list of positive numbers")
     if any(key in table for key in TREE_KEYS):
         return _parse_tree(table)
-    geometry, normalisation = normalise_swimmer(Swimmer(table["radii"], table["arms"]), reference)
-    return Swimmer(geometry.radii, geometry.arms, table.get("eps"), table.get("delta")), normalisation
+    units = "volume" if reference == "volume" else "mean"
+    sw = Swimmer(table["radii"], table["arms"], table.get("eps"), table.get("delta"), units)
+    return sw, Normalisation(sw.radii_as_given, sw.arms_as_given, sw.radius_scale, sw.arm_scale, reference)
 
 
 def stored_stroke(path: Path, n_arms: int, key: str = "stroke.from") -> FourierStroke:
@@ -389,87 +360,24 @@ def _twist_keys(table: dict[str, Any], objective: str, tree: bool) -> dict[str, 
 
 
 def parse_optimise(table: dict[str, Any], n_arms: int, tree: bool = False) -> OptimiseSettings:
-    """Validate the ``[optimise]`` table (``tree``: the swimmer is a tree, with the twist objectives)."""
+    """Validate the ``[optimise]`` table (``tree``: the swimmer is a tree, with the twist objectives).
+
+    The checks of every setting are :class:`OptimiseSettings`', as in the Python API; here only what needs
+    the swimmer: one value per arm, and the tree keys.
+    """
     _unknown_keys(table, OPTIMISE_KEYS, "optimise")
-    objective = table.get("objective", "velocity")
-    if objective not in OBJECTIVES:
-        raise ProblemError("optimise.objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
-    twist_keys = _twist_keys(table, objective, tree)
-    model = table.get("model", "leading")
-    if model not in MODELS:
-        raise ProblemError("optimise.model", f"must be one of {', '.join(MODELS)}, got {model!r}")
-    harmonics = _integer("optimise.harmonics", table.get("harmonics", 1), 1, MAX_HARMONICS)
-    phase_only = _boolean("optimise.phase_only", table.get("phase_only", False))
-    if phase_only and harmonics != 1:
-        raise ProblemError("optimise.harmonics", "phase_only strokes are harmonic; set harmonics = 1 or drop it")
-    amplitude = _per_arm("optimise.amplitude", table.get("amplitude", 1.0), n_arms)
-    rate = None if "rate" not in table else _per_arm("optimise.rate", table["rate"], n_arms)
-    power = None if "power" not in table else _number("optimise.power", table["power"], positive=True)
-    target = table.get("target_velocity")
+    given = {key: table[key] for key in OPTIMISE_KEYS if key in table}
+    # the objective first, so that a mistyped objective is named before anything that depends on it
+    objective = check_choice("optimise.objective", given.get("objective", "velocity"), OBJECTIVES)
+    given.update(_twist_keys(table, objective, tree))
     if objective == "power" and tree:
         if "power" in table:
             raise ProblemError("optimise.power", "a power bound and objective = 'power' conflict; drop optimise.power")
-    elif objective == "power":
-        if target is None:
-            raise ProblemError("optimise.target_velocity", "objective = 'power' needs the velocity to reach; add it")
-        target = _number("optimise.target_velocity", target, positive=True)
-        if phase_only:
-            raise ProblemError("optimise.phase_only", "objective = 'power' optimises Fourier strokes; set it to false")
-        if "power" in table:
-            raise ProblemError("optimise.power", "a power bound and objective = 'power' conflict; drop optimise.power")
-    elif target is not None:
-        raise ProblemError(
-            "optimise.target_velocity", "only applies to objective = 'power'; drop it or change objective"
-        )
-    ladder = table.get("ladder")
-    if ladder is not None:
-        if not isinstance(ladder, list) or not ladder:
-            raise ProblemError("optimise.ladder", "must be a list of increasing harmonics ending at optimise.harmonics")
-        ladder = tuple(_integer(f"optimise.ladder[{i}]", k, 1, MAX_HARMONICS) for i, k in enumerate(ladder))
-        if list(ladder) != sorted(set(ladder)) or ladder[-1] != harmonics:
-            raise ProblemError(
-                "optimise.ladder", f"must increase strictly and end at harmonics = {harmonics}, got {list(ladder)}"
-            )
-    collocation = table.get("collocation")
-    if collocation is not None:
-        collocation = _integer("optimise.collocation", collocation, 2 * harmonics + 1, 4096)
-    method = table.get("method", "auto")
-    if method not in METHODS:
-        raise ProblemError("optimise.method", f"must be one of {', '.join(METHODS)}, got {method!r}")
-    if method == "slp" and (objective == "power" or power is not None or phase_only or model != "leading"):
-        raise ProblemError(
-            "optimise.method",
-            "'slp' solves the leading-order velocity or efficiency under amplitude and rate limits only (no"
-            " power budget, not phase_only); use 'auto' or 'ipopt'",
-        )
-    settings = OptimiseSettings(
-        objective=objective,
-        harmonics=harmonics,
-        amplitude=amplitude,
-        rate=rate,
-        power=power,
-        phase_only=phase_only,
-        starts=_integer("optimise.starts", table.get("starts", 8), 1, MAX_STARTS),
-        seed=_integer("optimise.seed", table.get("seed", 0), 0, 2**32 - 1),
-        collocation=collocation,
-        model=model,
-        max_iter=_integer("optimise.max_iter", table.get("max_iter", 3000), 1, 100_000),
-        tolerance=_number("optimise.tolerance", table.get("tolerance", 1e-9), positive=True),
-        continuation=_boolean("optimise.continuation", table.get("continuation", True)),
-        samples=_integer("optimise.samples", table.get("samples", 64), 8, 4096),
-        ladder=ladder,
-        target_velocity=target,
-        method=method,
-        agree=_integer("optimise.agree", table.get("agree", 3), 0, MAX_STARTS),
-        certify=_boolean("optimise.certify", table.get("certify", False)),
-        certify_gap=_number("optimise.certify_gap", table.get("certify_gap", 0.01), positive=True),
-        certify_seconds=_number("optimise.certify_seconds", table.get("certify_seconds", 60.0), positive=True),
-        certify_nodes=_integer("optimise.certify_nodes", table.get("certify_nodes", 200_000), 1, 10_000_000),
-        **twist_keys,
-    )
-    if settings.certify:
-        check_certifiable(settings)
-    return settings
+    for key in ("amplitude", "rate"):
+        if key in given:
+            given[key] = check_per_arm(f"optimise.{key}", given[key], n_arms)
+    settings = OptimiseSettings(**given)
+    return settings.for_arms(n_arms)
 
 
 @dataclass(frozen=True)
@@ -762,7 +670,16 @@ def problem_from_result(path: Path) -> Problem:
     """
     data = read_result(path)
     block = data["swimmer"]
-    swimmer = parse_swimmer({k: block[k] for k in SWIMMER_KEYS if k in block})
+    table = {k: block[k] for k in SWIMMER_KEYS if k in block}
+    for key in ("radii", "arms"):
+        if key not in table:
+            raise ProblemError(f"swimmer.{key}", f"{path} holds no swimmer.{key}; give a result.json written by solve")
+    # stored in the engine's units already (a co-design's arms sum to N - 1 only to solver accuracy): as given
+    swimmer: Swimmer | TreeSwimmer
+    if any(key in table for key in TREE_KEYS):
+        swimmer = parse_swimmer(table)
+    else:
+        swimmer = Swimmer(table["radii"], table["arms"], table.get("eps"), table.get("delta"), "as_given")
     stroke = stored_stroke(path, swimmer.n_arms, "")
     if swimmer.has_scales:
         _check_contact(swimmer, stroke)

@@ -1,12 +1,14 @@
 """The optimisers: limits, IPOPT multistart, one module per formulation, convex cross-checks.
 
-``optimise`` (in :mod:`optstroke.optimise.dispatch`) chooses the formulation. Names are
-resolved lazily so that importing a submodule does not build the whole layer.
+``optimise`` (in :mod:`optstroke.optimise.dispatch`) chooses the formulation; this package is callable as that
+function, so ``from optstroke import optimise; optimise(swimmer, settings)`` works. Names resolve lazily.
 """
 
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 from typing import Any
 
 _LAZY = {
@@ -31,3 +33,13 @@ def __getattr__(name: str) -> Any:
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'optstroke.optimise' has no attribute {name!r}")
+
+
+class _CallablePackage(types.ModuleType):
+    """The package, callable as :func:`optstroke.optimise.dispatch.optimise` (``from optstroke import optimise``)."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return importlib.import_module("optstroke.optimise.dispatch").optimise(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallablePackage

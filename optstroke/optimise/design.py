@@ -361,6 +361,7 @@ def optimise_design(
     """
     from optstroke.optimise.dispatch import optimise
 
+    settings = settings.for_arms(swimmer.n_arms)
     check_design(swimmer, settings, design)
     t_start = time.perf_counter()
     n, na, k = swimmer.n_spheres, swimmer.n_arms, settings.harmonics
@@ -379,7 +380,7 @@ def optimise_design(
 
     def at(geometry: np.ndarray) -> Swimmer | None:
         try:
-            return Swimmer(tuple(geometry[:n]), tuple(geometry[n:]), swimmer.eps, swimmer.delta)
+            return Swimmer(tuple(geometry[:n]), tuple(geometry[n:]), swimmer.eps, swimmer.delta, "as_given")
         except ProblemError:  # spheres overlap at rest: not a usable geometry
             return None
 

@@ -6,6 +6,7 @@ finite-amplitude model. Nothing below this module imports it.
 
 from __future__ import annotations
 
+from optstroke.errors import ProblemError
 from optstroke.optimise.finite_amplitude import optimise_exact
 from optstroke.optimise.fourier import optimise_fourier
 from optstroke.optimise.least_power import optimise_min_power
@@ -38,7 +39,22 @@ def optimise(
     workers
         Worker processes for the multistart (default: the available cores). The result is
         the same for any number of workers.
+
+    Raises
+    ------
+    ProblemError
+        For settings that do not fit the swimmer (e.g. one amplitude per arm of another swimmer), with the
+        messages of the problem-file checks.
     """
+    if not isinstance(swimmer, Swimmer):
+        raise ProblemError("swimmer", f"must be an optstroke.Swimmer, got {type(swimmer).__name__}")
+    if not isinstance(settings, OptimiseSettings):
+        raise ProblemError("optimise", f"must be an optstroke.OptimiseSettings, got {type(settings).__name__}")
+    settings = settings.for_arms(swimmer.n_arms)
+    if initial is not None and initial.n_arms != swimmer.n_arms:
+        raise ProblemError(
+            "stroke", f"has {initial.n_arms} arms, but the swimmer has {swimmer.n_arms}; give a stroke of this swimmer"
+        )
     if settings.model != "leading":
         return optimise_exact(swimmer, settings, initial, workers=workers)
     if settings.objective == "power":

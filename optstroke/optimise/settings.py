@@ -1,4 +1,4 @@
-"""Settings of an optimisation, validated once, and the well-posedness rule.
+"""Settings of an optimisation, validated once (the same checks and messages for the API and problem files).
 
 ``check_well_posed`` applies the physics notes' pitfall: amplitude bounds alone do not
 bound the velocity of strokes with more than one harmonic.
@@ -6,10 +6,15 @@ bound the velocity of strokes with more than one harmonic.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import difflib
+import math
+from dataclasses import dataclass, replace
 from typing import Any
 
+import numpy as np
+
 from optstroke.errors import IllPosedError, ProblemError
+from optstroke.physics.stroke import MAX_HARMONICS
 
 OBJECTIVES = ("velocity", "efficiency", "power", "translation", "rotation")
 #: Objectives of a swimmer that translates and rotates (a tree): see docs/tree-optimisation.md.
@@ -19,6 +24,59 @@ MODELS = ("leading", "friction", "oseen", "rpy")
 METHODS = ("auto", "slp", "ipopt")
 #: Relative tolerance within which two starts reached the same optimum.
 AGREE_TOLERANCE = 1e-6
+#: Largest number of starts (documented limit).
+MAX_STARTS = 1000
+
+
+def check_number(key: str, value: Any, *, positive: bool = False, nonnegative: bool = False) -> float:
+    """``value`` as a finite float, or a ProblemError naming ``key``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ProblemError(key, f"must be a number, got {type(value).__name__}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ProblemError(key, f"must be finite, got {x!r}")
+    if positive and x <= 0:
+        raise ProblemError(key, f"must be positive, got {x!r}")
+    if nonnegative and x < 0:
+        raise ProblemError(key, f"must be non-negative, got {x!r}")
+    return x
+
+
+def check_integer(key: str, value: Any, low: int, high: int) -> int:
+    """``value`` as an int in ``[low, high]``, or a ProblemError naming ``key``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise ProblemError(key, f"must be an integer from {low} to {high}, got {value!r}")
+    if not low <= value <= high:
+        raise ProblemError(key, f"must be an integer from {low} to {high}, got {value}")
+    return int(value)
+
+
+def check_boolean(key: str, value: Any) -> bool:
+    """``value`` if it is a bool, or a ProblemError naming ``key``."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ProblemError(key, f"must be true or false, got {value!r}")
+    return bool(value)
+
+
+def check_choice(key: str, value: Any, allowed: tuple[str, ...]) -> str:
+    """``value`` if it is one of ``allowed``; else a ProblemError with the closest allowed value as a hint."""
+    if isinstance(value, str) and value in allowed:
+        return value
+    close = difflib.get_close_matches(str(value), allowed, n=1, cutoff=0.6) if isinstance(value, str) else []
+    hint = f"; did you mean {close[0]!r}?" if close else ""
+    raise ProblemError(key, f"must be one of {', '.join(allowed)}, got {value!r}{hint}")
+
+
+def check_per_arm(key: str, value: Any, n_arms: int | None = None) -> tuple[float, ...]:
+    """A positive number or one per arm, as a tuple (one entry for a single number when ``n_arms`` is None)."""
+    if isinstance(value, (list, tuple, np.ndarray)):
+        values = list(value)
+        if n_arms is not None and len(values) != n_arms:
+            raise ProblemError(key, f"needs one value per arm ({n_arms}), got {len(values)}")
+        if not values:
+            raise ProblemError(key, "needs a positive number, or one per arm")
+        return tuple(check_number(f"{key}[{i}]", v, positive=True) for i, v in enumerate(values))
+    return (check_number(key, value, positive=True),) * (n_arms or 1)
 
 
 @dataclass(frozen=True)
@@ -101,6 +159,109 @@ class OptimiseSettings:
     direction: tuple[float, ...] | None = None
     axis: tuple[float, ...] | None = None
     target_twist: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        def put(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        objective = check_choice("optimise.objective", self.objective, OBJECTIVES)
+        check_choice("optimise.model", self.model, MODELS)
+        harmonics = check_integer("optimise.harmonics", self.harmonics, 1, MAX_HARMONICS)
+        put("harmonics", harmonics)
+        phase_only = check_boolean("optimise.phase_only", self.phase_only)
+        if phase_only and harmonics != 1:
+            raise ProblemError("optimise.harmonics", "phase_only strokes are harmonic; set harmonics = 1 or drop it")
+        put("amplitude", check_per_arm("optimise.amplitude", self.amplitude))
+        if self.rate is not None:
+            put("rate", check_per_arm("optimise.rate", self.rate))
+        if self.power is not None:
+            put("power", check_number("optimise.power", self.power, positive=True))
+        for key in ("direction", "axis", "target_twist"):  # tree keys (the problem file checks them with the tree)
+            value = getattr(self, key)
+            if value is not None:
+                if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+                    raise ProblemError(f"optimise.{key}", f"must be a list of numbers, got {value!r}")
+                put(key, tuple(check_number(f"optimise.{key}[{i}]", x) for i, x in enumerate(value)))
+        if objective == "power" and self.target_twist is not None:
+            if self.target_velocity is not None:
+                raise ProblemError("optimise.target_velocity", "a tree swimmer's target is optimise.target_twist; use it")
+            if self.power is not None:
+                raise ProblemError(
+                    "optimise.power", "a power bound and objective = 'power' conflict; drop optimise.power"
+                )
+        elif objective == "power":
+            if self.target_velocity is None:
+                raise ProblemError(
+                    "optimise.target_velocity", "objective = 'power' needs the velocity to reach; add it"
+                )
+            put("target_velocity", check_number("optimise.target_velocity", self.target_velocity, positive=True))
+            if phase_only:
+                raise ProblemError(
+                    "optimise.phase_only", "objective = 'power' optimises Fourier strokes; set it to false"
+                )
+            if self.power is not None:
+                raise ProblemError(
+                    "optimise.power", "a power bound and objective = 'power' conflict; drop optimise.power"
+                )
+        elif self.target_velocity is not None:
+            raise ProblemError(
+                "optimise.target_velocity", "only applies to objective = 'power'; drop it or change objective"
+            )
+        continuation = check_boolean("optimise.continuation", self.continuation)
+        if self.ladder is not None:
+            if isinstance(self.ladder, (str, bytes)) or not hasattr(self.ladder, "__len__") or not len(self.ladder):
+                raise ProblemError(
+                    "optimise.ladder", "must be a list of increasing harmonics ending at optimise.harmonics"
+                )
+            ladder = tuple(
+                check_integer(f"optimise.ladder[{i}]", k, 1, MAX_HARMONICS) for i, k in enumerate(self.ladder)
+            )
+            if list(ladder) != sorted(set(ladder)) or ladder[-1] != harmonics:
+                raise ProblemError(
+                    "optimise.ladder", f"must increase strictly and end at harmonics = {harmonics}, got {list(ladder)}"
+                )
+            if not continuation and len(ladder) > 1:
+                raise ProblemError(
+                    "optimise.continuation",
+                    "is false, but optimise.ladder asks for continuation over several K; drop one of them",
+                )
+            put("ladder", ladder)
+        if self.collocation is not None:
+            put("collocation", check_integer("optimise.collocation", self.collocation, 2 * harmonics + 1, 4096))
+        method = check_choice("optimise.method", self.method, METHODS)
+        leading_lp = objective != "power" and self.power is None and not phase_only and self.model == "leading"
+        if method == "slp" and not leading_lp:
+            raise ProblemError(
+                "optimise.method",
+                "'slp' solves the leading-order velocity or efficiency under amplitude and rate limits only (no"
+                " power budget, not phase_only); use 'auto' or 'ipopt'",
+            )
+        put("starts", check_integer("optimise.starts", self.starts, 1, MAX_STARTS))
+        put("seed", check_integer("optimise.seed", self.seed, 0, 2**32 - 1))
+        put("max_iter", check_integer("optimise.max_iter", self.max_iter, 1, 100_000))
+        put("tolerance", check_number("optimise.tolerance", self.tolerance, positive=True))
+        put("samples", check_integer("optimise.samples", self.samples, 8, 4096))
+        put("agree", check_integer("optimise.agree", self.agree, 0, MAX_STARTS))
+        put("certify", check_boolean("optimise.certify", self.certify))
+        put("certify_gap", check_number("optimise.certify_gap", self.certify_gap, positive=True))
+        put("certify_seconds", check_number("optimise.certify_seconds", self.certify_seconds, positive=True))
+        put("certify_nodes", check_integer("optimise.certify_nodes", self.certify_nodes, 1, 10_000_000))
+        if self.certify:
+            check_certifiable(self)
+
+    def for_arms(self, n_arms: int) -> OptimiseSettings:
+        """These settings with ``amplitude`` and ``rate`` given per arm of an ``n_arms``-arm swimmer.
+
+        A single value applies to every arm; any other length than 1 or ``n_arms`` is refused.
+        """
+        for key, value in (("optimise.amplitude", self.amplitude), ("optimise.rate", self.rate)):
+            if value is not None and len(value) not in (1, n_arms):
+                raise ProblemError(key, f"needs one value per arm ({n_arms}), got {len(value)}")
+        amplitude = self.amplitude if len(self.amplitude) == n_arms else self.amplitude * n_arms
+        rate = None if self.rate is None else self.rate if len(self.rate) == n_arms else self.rate * n_arms
+        if amplitude == self.amplitude and rate == self.rate:
+            return self
+        return replace(self, amplitude=amplitude, rate=rate)
 
     def collocation_points_for(self, harmonics: int) -> int:
         """Collocation points used at ``harmonics`` harmonics (default ``max(16 K, 128)``)."""

@@ -1,7 +1,7 @@
 """The swimmer: N spheres on a line joined by N-1 arms.
 
-Lengths are in units of the mean arm L, radii in units of the mean radius R
-(physics notes, "Model and conventions").
+Lengths are in units of the mean arm L, radii in units of the mean radius R (physics notes); radii and
+arms given in other units are divided by those means on construction, the one place for API and CLI.
 """
 
 from __future__ import annotations
@@ -16,6 +16,16 @@ from optstroke.errors import ProblemError
 
 #: Largest number of spheres accepted (documented limit).
 MAX_SPHERES = 64
+#: How given radii and arms become the engine's units (docs/units.md): divided by the mean radius and the mean
+#: arm (``"mean"``), by the radius whose cube is the mean of ``R_i^3`` and the mean arm (``"volume"``), or taken
+#: as already in the engine's units (``"as_given"``: stored results, co-design geometries).
+UNITS = ("mean", "volume", "as_given")
+
+
+def unit_scale(values: tuple[float, ...], power: int = 1) -> float:
+    """Mean (power 1) or root-mean-cube (power 3) of positive values; exactly 1.0 when it is 1 to rounding."""
+    scale = float(np.mean(np.asarray(values) ** power) ** (1.0 / power))
+    return 1.0 if math.isclose(scale, 1.0, rel_tol=1e-12, abs_tol=0.0) else scale
 
 
 def _positive_finite_vector(key: str, values: object, min_len: int) -> tuple[float, ...]:
@@ -52,13 +62,17 @@ class Swimmer:
     Parameters
     ----------
     radii
-        Sphere radii ``R_i`` in units of the mean radius; ``N = len(radii) >= 3``.
+        Sphere radii ``R_i``, in any unit: divided by their mean (see ``units``); ``N = len(radii) >= 3``.
     arms
-        Mean arm lengths ``L_alpha`` in units of the mean arm; ``len(arms) == N - 1``.
+        Mean arm lengths ``L_alpha``, in any unit: divided by their mean; ``len(arms) == N - 1``.
     eps
         Optional amplitude parameter ``eps = amplitude / L``.
     delta
         Optional size parameter ``delta = 3 R / (2 L)``.
+    units
+        One of :data:`UNITS`: ``"mean"`` (default, as problem files), ``"volume"`` (``design.size =
+        "volume"``) or ``"as_given"``. ``radii_as_given``, ``arms_as_given``, ``radius_scale`` and
+        ``arm_scale`` record what was divided (scales exactly 1.0 when nothing was).
 
     Raises
     ------
@@ -70,7 +84,12 @@ class Swimmer:
     arms: tuple[float, ...]
     eps: float | None = None
     delta: float | None = None
+    units: str = field(default="mean", repr=False, compare=False)
     _key: str = field(default="swimmer", repr=False, compare=False)
+    radii_as_given: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    arms_as_given: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    radius_scale: float = field(init=False, repr=False, compare=False)
+    arm_scale: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         k = self._key
@@ -83,6 +102,18 @@ class Swimmer:
                 f"{k}.arms",
                 f"needs len(radii) - 1 = {len(radii) - 1} entries (one per arm), got {len(arms)}",
             )
+        if self.units not in UNITS:
+            raise ProblemError(f"{k}.units", f"must be one of {', '.join(UNITS)}, got {self.units!r}")
+        radius_scale = 1.0 if self.units == "as_given" else unit_scale(radii, 3 if self.units == "volume" else 1)
+        arm_scale = 1.0 if self.units == "as_given" else unit_scale(arms)
+        object.__setattr__(self, "radii_as_given", radii)
+        object.__setattr__(self, "arms_as_given", arms)
+        object.__setattr__(self, "radius_scale", radius_scale)
+        object.__setattr__(self, "arm_scale", arm_scale)
+        if radius_scale != 1.0:
+            radii = tuple(float(r) for r in np.asarray(radii) / radius_scale)
+        if arm_scale != 1.0:
+            arms = tuple(float(a) for a in np.asarray(arms) / arm_scale)
         object.__setattr__(self, "radii", radii)
         object.__setattr__(self, "arms", arms)
         object.__setattr__(self, "eps", _optional_small_parameter(f"{k}.eps", self.eps))

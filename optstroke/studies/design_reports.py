@@ -75,7 +75,7 @@ def co_design_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
             data, _ = solve_problem(problem, cross_check=False)
             d = data["design"]
             scales = data["swimmer"]
-            swimmer = Swimmer(tuple(d["radii"]), tuple(d["arms"]), scales.get("eps"), scales.get("delta"))
+            swimmer = Swimmer(tuple(d["radii"]), tuple(d["arms"]), scales.get("eps"), scales.get("delta"), "as_given")
             rows.append(
                 {
                     "N": n,

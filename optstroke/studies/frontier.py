@@ -184,11 +184,9 @@ def power_frontier(swimmer: Swimmer, settings: OptimiseSettings, points: int = 2
         FourierStroke(np.zeros((swimmer.n_arms, settings.harmonics)), np.zeros((swimmer.n_arms, settings.harmonics)))
     ]
     previous: FourierStroke | None = None
-    power_settings = replace(settings, objective="power")
     for target in targets[1:-1]:
-        res = optimise_min_power(
-            swimmer, replace(power_settings, target_velocity=float(target)), initial=previous, reachable=reachable
-        )
+        power_settings = replace(settings, objective="power", target_velocity=float(target))
+        res = optimise_min_power(swimmer, power_settings, initial=previous, reachable=reachable)
         stroke = res.stroke
         vs.append(float(velocity_coefficient(swimmer, stroke)))
         ps.append(float(power_coefficient(swimmer, stroke)))

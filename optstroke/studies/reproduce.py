@@ -429,7 +429,7 @@ def paper_notes(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     # 4. power weighting with unequal radii
     rng = np.random.default_rng(0)
     stroke = FourierStroke(rng.normal(size=(3, 2)), rng.normal(size=(3, 2)))
-    sw = Swimmer((1.0, 2.0, 0.7, 1.3), (1.0, 1.4, 0.8), 1e-4, 1e-4)
+    sw = Swimmer((1.0, 2.0, 0.7, 1.3), (1.0, 1.4, 0.8), 1e-4, 1e-4, "as_given")
     lo = leading_order(sw, stroke)
     ex = exact(sw, stroke, "friction")
     _, dlt = stroke.evaluate(sample_times(64))

@@ -85,7 +85,7 @@ def evaluate_chunk(task: SweepTask, start: int, stop: int) -> tuple[int, np.ndar
     ``exp(i d_j)``, looked up from tables on the (short) grid axes.
     """
     if task.pair_weights is None or task.gram is None:
-        swimmer = Swimmer(task.radii, task.arms)
+        swimmer = Swimmer(task.radii, task.arms, units="as_given")
         w, g = swimmer.coupling_matrix, swimmer.gram_matrix
     else:
         w, g = task.pair_weights, task.gram
