@@ -46,8 +46,6 @@ def optimise(
         For settings that do not fit the swimmer (e.g. one amplitude per arm of another swimmer), with the
         messages of the problem-file checks.
     """
-    if not isinstance(swimmer, Swimmer):
-        raise ProblemError("swimmer", f"must be an optstroke.Swimmer, got {type(swimmer).__name__}")
     if not isinstance(settings, OptimiseSettings):
         raise ProblemError("optimise", f"must be an optstroke.OptimiseSettings, got {type(settings).__name__}")
     settings = settings.for_arms(swimmer.n_arms)

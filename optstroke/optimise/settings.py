@@ -184,7 +184,9 @@ class OptimiseSettings:
                 put(key, tuple(check_number(f"optimise.{key}[{i}]", x) for i, x in enumerate(value)))
         if objective == "power" and self.target_twist is not None:
             if self.target_velocity is not None:
-                raise ProblemError("optimise.target_velocity", "a tree swimmer's target is optimise.target_twist; use it")
+                raise ProblemError(
+                    "optimise.target_velocity", "a tree swimmer's target is optimise.target_twist; use it"
+                )
             if self.power is not None:
                 raise ProblemError(
                     "optimise.power", "a power bound and objective = 'power' conflict; drop optimise.power"
