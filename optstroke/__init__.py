@@ -14,6 +14,7 @@ from typing import Any
 from optstroke import blas_threads  # noqa: F401  (first: one BLAS thread before numpy or casadi load)
 from optstroke.errors import (
     ContactError,
+    IgnoredSettingWarning,
     IllPosedError,
     OptstrokeError,
     OutputExistsError,
@@ -53,6 +54,7 @@ _LAZY = {
 __all__ = [
     "ContactError",
     "FourierStroke",
+    "IgnoredSettingWarning",
     "IllPosedError",
     "OptstrokeError",
     "OutputExistsError",

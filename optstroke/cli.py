@@ -10,12 +10,13 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
 from optstroke import interrupt
-from optstroke.errors import OptstrokeError, OutputError, ProblemError, SolverError
+from optstroke.errors import IgnoredSettingWarning, OptstrokeError, OutputError, ProblemError, SolverError
 from optstroke.version import __version__
 
 EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
@@ -135,7 +136,7 @@ def _solve_and_write(
         print(
             f"error: interrupted; the best point so far is in {partial} (status 'interrupted', partial); {out} and"
             " earlier results are untouched; a re-run starts afresh (to start from this point, add"
-            f' [stroke] from = "{partial / "result.json"}" to the problem)',
+            f' [stroke] from = "{resume_path(partial)}" to the problem)',
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
@@ -158,6 +159,12 @@ def _solve_and_write(
             )
             return EXIT_SOLVER
     return EXIT_OK
+
+
+def resume_path(partial: Path) -> str:
+    """The partial result.json as a ``[stroke] from`` that works from any problem file: an absolute path
+    (``from`` is read relative to the problem file's folder, not the current one)."""
+    return (partial.resolve() / "result.json").as_posix()
 
 
 def _advice(status: str) -> str:
@@ -212,18 +219,30 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_frontier(args: argparse.Namespace) -> int:
-    from optstroke.io.output import check_output_dir, to_json
+    from optstroke.io.output import check_run_output, remove_owned, to_json
     from optstroke.io.problem import load_problem
     from optstroke.studies.frontier import check_frontier, frontier_problem, write_frontier
 
-    problem = load_problem(args.problem)
+    problem = load_problem(args.problem, sweeps_target=True)
     check_frontier(problem)
     if not 3 <= args.points <= 1000:
         raise ProblemError("--points", f"must be from 3 to 1000, got {args.points}")
     out = Path(args.out)
-    check_output_dir(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
+    partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
     data, result = frontier_problem(problem, args.points)
+    if result.interrupted:
+        data["partial"] = True
+        write_frontier(problem, data, result, partial, force=True, figure=False)  # stop within seconds
+        done = sum(1 for s in result.status[1:-1] if s not in ("interrupted",))
+        print(
+            f"error: interrupted after {done} of {args.points - 2} least-power points; they are in"
+            f" {partial / 'frontier.csv'} (status 'interrupted', partial, no figure); {out} and earlier results are"
+            " untouched; a re-run starts afresh",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
     write_frontier(problem, data, result, out, args.force)
+    remove_owned(partial)  # the finished curve supersedes an interrupted one
     if args.json:
         print(to_json(data))
     else:
@@ -444,6 +463,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``optimise-stroke``; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", IgnoredSettingWarning)
+        code = _run(args)
+    for w in caught:  # what was ignored, one note a line, after the work (a refusal stays a single line)
+        if issubclass(w.category, IgnoredSettingWarning):
+            if code != EXIT_INPUT:
+                print(f"note: {w.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    return code
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Run the subcommand; every error becomes one line on stderr and an exit status."""
     try:
         with interrupt.watch():
             return int(args.func(args))

@@ -48,3 +48,8 @@ class OutputExistsError(OutputError):
 
 class SolverError(OptstrokeError):
     """A solver failed in a way that left no usable point."""
+
+
+class IgnoredSettingWarning(UserWarning):
+    """A setting that has no effect as given (e.g. ``eps`` without ``delta``), or a caution about the model's
+    validity; the command line prints it as one ``note:`` line on stderr."""

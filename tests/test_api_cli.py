@@ -35,8 +35,19 @@ def _toml(radii, arms, optimise: dict) -> str:
 def test_api_and_cli_give_identical_numbers_for_unequal_swimmers(tmp_path, radii, arms):
     path = tmp_path / "p.toml"
     path.write_text(_toml(radii, arms, LIMITS))
-    code, out, err = run_main(["solve", str(path), "--out", str(tmp_path / "o"), "--json", "--no-figures",
-                               "--no-cross-check", "--workers", "1"])
+    code, out, err = run_main(
+        [
+            "solve",
+            str(path),
+            "--out",
+            str(tmp_path / "o"),
+            "--json",
+            "--no-figures",
+            "--no-cross-check",
+            "--workers",
+            "1",
+        ]
+    )
     assert code == 0, err
     data = json.loads(out)
     swimmer = Swimmer(radii, arms)

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import re
 import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +17,7 @@ from test_fuzz import run_main
 
 from optstroke import Swimmer
 from optstroke.io.output import ownership, write_marker
+from optstroke.io.problem import load_problem
 from optstroke.optimise import FourierNLP, optimise
 from optstroke.optimise.limits import check_limits
 from optstroke.optimise.settings import OptimiseSettings
@@ -99,10 +102,12 @@ def test_cvxpy_solver_error_is_reported(monkeypatch, tmp_path):
     assert data["status"] == "optimal"  # IPOPT's own result stands, labelled unconfirmed by the exit status
 
 
-def _signal_after(args: list[str], sig: int, delay: float, timeout: float = 60) -> tuple[int, str, float]:
+def _signal_after(
+    args: list[str], sig: int, delay: float, timeout: float = 60, cwd: Path = ROOT
+) -> tuple[int, str, float]:
     proc = subprocess.Popen(
         [sys.executable, "-m", "optstroke.cli", *args],
-        cwd=ROOT,
+        cwd=cwd,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -132,11 +137,12 @@ agree = 0
 def test_interrupted_solve_stops_and_labels_partial(tmp_path, sig):
     path = tmp_path / "long.toml"
     path.write_text(LONG_SOLVE)
-    out = tmp_path / "out"
-    out.mkdir()
+    work = tmp_path / "work"  # the current folder: --out relative to it, the problem file elsewhere
+    out = work / "out"
+    out.mkdir(parents=True)
     (out / "stroke.csv").write_text("earlier result")
     write_marker(out, ["stroke.csv"])  # an earlier result that --force may replace
-    code, err, took = _signal_after(["solve", str(path), "--out", str(out), "--force"], sig, delay=4.0)
+    code, err, took = _signal_after(["solve", str(path), "--out", "out", "--force"], sig, delay=4.0, cwd=work)
     assert code == 130, err
     assert took < 10, took
     assert "Traceback" not in err and "interrupted" in err
@@ -144,12 +150,18 @@ def test_interrupted_solve_stops_and_labels_partial(tmp_path, sig):
     assert "re-run starts afresh" in err and "re-run to finish" not in err
     assert (out / "stroke.csv").read_text() == "earlier result"  # untouched
     assert not (out / "result.json").exists()
-    partial = json.loads((tmp_path / "out.partial" / "result.json").read_text())
+    partial = json.loads((work / "out.partial" / "result.json").read_text())
     assert partial["status"] == "interrupted" and partial["success"] is False and partial["partial"] is True
-    assert ownership(tmp_path / "out.partial") is None  # marked, so that a later finished run removes it
+    assert ownership(work / "out.partial") is None  # marked, so that a later finished run removes it
     if sig == signal.SIGINT:
+        # the resume hint works from a problem file in any folder (``from`` is relative to the problem file)
+        hinted = re.search(r'from = "([^"]+)"', err).group(1)
+        elsewhere = tmp_path / "elsewhere"
+        elsewhere.mkdir()
+        (elsewhere / "resume.toml").write_text(LONG_SOLVE + f'[stroke]\nfrom = "{hinted}"\n')
+        assert load_problem(elsewhere / "resume.toml").stroke is not None
         # the hint in the message works: the partial stroke evaluates and can start a solve ...
-        code, stdout, stderr = run_main(["evaluate", str(tmp_path / "out.partial" / "result.json"), "--json"])
+        code, stdout, stderr = run_main(["evaluate", str(work / "out.partial" / "result.json"), "--json"])
         assert code == 0, stderr
         assert json.loads(stdout)["asymptotic"]["velocity_coefficient"] == pytest.approx(partial["value"], rel=1e-9)
         # ... and a later run that finishes with the same --out removes the partial folder
@@ -157,7 +169,7 @@ def test_interrupted_solve_stops_and_labels_partial(tmp_path, sig):
         quick.write_text(LONG_SOLVE.replace("harmonics = 12", "harmonics = 1").replace("starts = 40", "starts = 1"))
         code, _, stderr = run_main(["solve", str(quick), "--out", str(out), "--force", "--no-cross-check"])
         assert code == 0, stderr
-        assert not (tmp_path / "out.partial").exists() and (out / "result.json").exists()
+        assert not (work / "out.partial").exists() and (out / "result.json").exists()
 
 
 LONG_SWEEP = """

@@ -23,8 +23,13 @@ CASES = {
     "co-design, volume, free length": {
         "swimmer": {"radii": [1.0, 1.0, 1.0, 1.0], "arms": [1.0, 1.0, 1.0], "eps": 0.1, "delta": 0.1},
         "optimise": {**CHEAP, "objective": "efficiency"},
-        "design": {"radii": [[0.5, 1.6]] * 4, "arms": [[0.7, 1.5]] * 3, "size": "volume", "total_length": "free",
-                   "starts": 1},
+        "design": {
+            "radii": [[0.5, 1.6]] * 4,
+            "arms": [[0.7, 1.5]] * 3,
+            "size": "volume",
+            "total_length": "free",
+            "starts": 1,
+        },
     },
     "unequal swimmer with eps and delta": {
         "swimmer": {"radii": [1.0, 2.0, 0.7, 1.3], "arms": [1.0, 1.4, 0.8], "eps": 0.15, "delta": 0.1},

@@ -9,13 +9,14 @@ from __future__ import annotations
 import difflib
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from optstroke.errors import ProblemError
+from optstroke.errors import IgnoredSettingWarning, ProblemError
 from optstroke.io.results import read_result
 from optstroke.optimise.design_settings import SIZES, TOTAL_LENGTHS, DesignSettings, check_design
 from optstroke.optimise.settings import (
@@ -611,8 +612,12 @@ def _check_contact(swimmer: Swimmer | TreeSwimmer, stroke: FourierStroke) -> Non
         check_no_contact(swimmer, stroke)
 
 
-def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem:
-    """Validate a problem given as nested dictionaries (the TOML structure)."""
+def problem_from_dict(raw: dict[str, Any], source: str | None = None, sweeps_target: bool = False) -> Problem:
+    """Validate a problem given as nested dictionaries (the TOML structure).
+
+    ``sweeps_target``: the command sweeps the target velocity itself (``frontier``), so ``objective = "power"``
+    needs no ``target_velocity`` (one given is ignored, with a warning).
+    """
     if not isinstance(raw, dict):
         raise ProblemError("", "a problem must be a table of tables")
     _unknown_keys(raw, TOP_KEYS, "")
@@ -631,6 +636,14 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None) -> Problem
     folder = None if source is None else Path(source).parent
     stroke = None if stroke_table is None else parse_stroke(stroke_table, n_arms, folder)
     optimise_table = _table(raw, "optimise")
+    if optimise_table is not None and sweeps_target and optimise_table.get("objective") == "power":
+        if "target_velocity" in optimise_table:
+            warnings.warn(
+                "optimise.target_velocity is ignored: the frontier sweeps the target velocity itself",
+                IgnoredSettingWarning,
+                stacklevel=2,
+            )
+        optimise_table = {k: v for k, v in optimise_table.items() if k not in ("objective", "target_velocity")}
     optimise = (
         None
         if optimise_table is None
@@ -695,8 +708,10 @@ def problem_from_result(path: Path) -> Problem:
     return Problem(swimmer, stroke, optimise, title=title if isinstance(title, str) else "", source=str(path))
 
 
-def load_problem(path: str | Path) -> Problem:
+def load_problem(path: str | Path, sweeps_target: bool = False) -> Problem:
     """Read and validate a TOML problem file, or the result.json of a solve (``*.json``: its swimmer and stroke).
+
+    ``sweeps_target``: for ``frontier`` (:func:`problem_from_dict`).
 
     Raises
     ------
@@ -721,4 +736,4 @@ def load_problem(path: str | Path) -> Problem:
         raise ProblemError("", f"{p}: is not UTF-8 text; a problem file is TOML") from None
     except tomllib.TOMLDecodeError as exc:
         raise ProblemError("", f"{p}: broken TOML ({exc}); fix the syntax") from None
-    return problem_from_dict(raw, str(p))
+    return problem_from_dict(raw, str(p), sweeps_target)

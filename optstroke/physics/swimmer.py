@@ -7,12 +7,13 @@ arms given in other units are divided by those means on construction, the one pl
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 
-from optstroke.errors import ProblemError
+from optstroke.errors import IgnoredSettingWarning, ProblemError
 
 #: Largest number of spheres accepted (documented limit).
 MAX_SPHERES = 64
@@ -118,6 +119,15 @@ class Swimmer:
         object.__setattr__(self, "arms", arms)
         object.__setattr__(self, "eps", _optional_small_parameter(f"{k}.eps", self.eps))
         object.__setattr__(self, "delta", _optional_small_parameter(f"{k}.delta", self.delta))
+        if (self.eps is None) != (self.delta is None):
+            given, missing = ("eps", "delta") if self.delta is None else ("delta", "eps")
+            use = "is ignored" if given == "eps" else "only checks that the spheres do not overlap at rest"
+            warnings.warn(
+                f"{k}.{given} {use} without {k}.{missing}: the physical values, the finite-amplitude models and the"
+                f" no-contact limit need both; give {k}.{missing} too, or drop {k}.{given}",
+                IgnoredSettingWarning,
+                stacklevel=3,
+            )
         if self.delta is not None:
             a = (2.0 * self.delta / 3.0) * np.asarray(radii)
             gap = np.asarray(arms) - a[:-1] - a[1:]

@@ -19,13 +19,14 @@ from typing import Any
 
 import numpy as np
 
+from optstroke import interrupt
 from optstroke.errors import ProblemError
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
 from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.optimise.least_power import optimise_min_power
 from optstroke.optimise.limits import Limits, feasible_scale
-from optstroke.optimise.result import FINE_FACTOR
+from optstroke.optimise.result import FINE_FACTOR, OptimisationResult
 from optstroke.optimise.settings import OptimiseSettings, check_well_posed
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import harmonic_coefficients, power_coefficient, to_vector, velocity_coefficient
@@ -68,10 +69,14 @@ class FrontierResult:
     max_velocity_status: str
     strokes: list[FourierStroke] = field(default_factory=list, repr=False)
     seconds: float = 0.0
+    interrupted: bool = False
 
     @property
     def overall_status(self) -> Status:
-        """The worst status along the curve (the first failure, else optimal_inaccurate if any)."""
+        """``interrupted`` if the curve was stopped; else the worst status along it (the first failure, else
+        optimal_inaccurate if any)."""
+        if self.interrupted:
+            return Status.INTERRUPTED
         statuses = [Status(s) for s in self.status]
         failed = [s for s in statuses if not s.success]
         if failed:
@@ -92,6 +97,7 @@ class FrontierResult:
             "max_velocity_status": self.max_velocity_status,
             "harmonic_phase_only_power": self.harmonic_power.tolist(),
             "harmonic_phase_only_max_velocity": self.harmonic_max_velocity,
+            "interrupted": self.interrupted,
             "seconds": self.seconds,
         }
 
@@ -174,30 +180,47 @@ def power_frontier(swimmer: Swimmer, settings: OptimiseSettings, points: int = 2
     if points < 3:
         raise ProblemError("--points", f"must be at least 3, got {points}")
     t0 = time.perf_counter()
-    top = optimise(swimmer, replace(settings, objective="velocity", target_velocity=None))
+    top: OptimisationResult | None = None
+    zero = FourierStroke(np.zeros((swimmer.n_arms, settings.harmonics)), np.zeros((swimmer.n_arms, settings.harmonics)))
+    rows: list[tuple[float, float, str, FourierStroke]] = [(0.0, 0.0, "optimal", zero)]
+    with interrupt.stoppable():  # SIGINT/SIGTERM ends the curve where it is; each row is appended whole
+        top = optimise(swimmer, replace(settings, objective="velocity", target_velocity=None))
+        targets = np.linspace(0.0, top.value, points)
+        reachable = (float(velocity_coefficient(swimmer, top.stroke)), to_vector(top.stroke))  # the same optimum
+        previous: FourierStroke | None = None
+        for target in targets[1:-1]:
+            if interrupt.requested():
+                break
+            power_settings = replace(settings, objective="power", target_velocity=float(target))
+            res = optimise_min_power(swimmer, power_settings, initial=previous, reachable=reachable)
+            stroke = res.stroke
+            rows.append(
+                (
+                    float(velocity_coefficient(swimmer, stroke)),
+                    float(power_coefficient(swimmer, stroke)),
+                    str(res.status),
+                    stroke,
+                )
+            )
+            if res.status.success:
+                previous = stroke
+    interrupted = interrupt.requested()
+    if top is None:
+        raise interrupt.Interrupted(
+            "the frontier was stopped before its largest velocity was known; nothing was written"
+        )
     v_max = top.value
-    reachable = (float(velocity_coefficient(swimmer, top.stroke)), to_vector(top.stroke))  # the same optimum
     lam, v_limit, name = limit_velocity(swimmer, settings)
-    targets = np.linspace(0.0, v_max, points)
-    vs, ps, statuses = [0.0], [0.0], ["optimal"]
-    strokes = [
-        FourierStroke(np.zeros((swimmer.n_arms, settings.harmonics)), np.zeros((swimmer.n_arms, settings.harmonics)))
-    ]
-    previous: FourierStroke | None = None
-    for target in targets[1:-1]:
-        power_settings = replace(settings, objective="power", target_velocity=float(target))
-        res = optimise_min_power(swimmer, power_settings, initial=previous, reachable=reachable)
-        stroke = res.stroke
-        vs.append(float(velocity_coefficient(swimmer, stroke)))
-        ps.append(float(power_coefficient(swimmer, stroke)))
-        statuses.append(str(res.status))
-        strokes.append(stroke)
-        if res.status.success:
-            previous = stroke
-    vs.append(float(velocity_coefficient(swimmer, top.stroke)))
-    ps.append(float(power_coefficient(swimmer, top.stroke)))
-    statuses.append(str(top.status))
-    strokes.append(top.stroke)
+    rows.append(
+        (
+            float(velocity_coefficient(swimmer, top.stroke)),
+            float(power_coefficient(swimmer, top.stroke)),
+            str(top.status),
+            top.stroke,
+        )
+    )
+    vs, ps = [r[0] for r in rows], [r[1] for r in rows]
+    statuses, strokes = [r[2] for r in rows], [r[3] for r in rows]
     v_arr, p_arr = np.array(vs), np.array(ps)
     with np.errstate(divide="ignore", invalid="ignore"):
         e_arr = np.where(p_arr > 0, swimmer.rho * v_arr**2 / np.where(p_arr > 0, p_arr, 1.0), 0.0)
@@ -216,6 +239,7 @@ def power_frontier(swimmer: Swimmer, settings: OptimiseSettings, points: int = 2
         str(top.status),
         strokes,
         time.perf_counter() - t0,
+        interrupted,
     )
 
 
@@ -244,15 +268,27 @@ def frontier_figure(swimmer: Swimmer, settings: OptimiseSettings, result: Fronti
         limits += f", rate {', '.join(f'{r:.4g}' for r in sorted(set(settings.rate)))}"
     vv = np.linspace(0, result.max_velocity, 200)
     hp, _ = harmonic_frontier(swimmer, settings, vv, settings.seed)
-    ax1.plot(v[:-1], p[:-1], "o-", ms=4, label=f"least power, K = {k}")
-    ax1.plot(v[-2:], p[-2:], "--", color="C0")
+    solved = np.array([Status(s).success for s in result.status])  # stopped or failed rows are no frontier points
+    on = solved.copy()
+    on[-1] = False
     top = "velocity optimum (v_max)"
-    ax1.plot(v[-1:], p[-1:], "s", ms=6, color="C0", mfc="white", label=f"{top}: least p there <= its p")
+    last = int(np.flatnonzero(on)[-1]) if on.any() else 0  # the top point joins the last solved one
+    ax1.plot(v[on], p[on], "o-", ms=4, label=f"least power, K = {k}")
+    if solved[-1]:
+        ax1.plot(v[[last, -1]], p[[last, -1]], "--", color="C0")
+        ax1.plot(v[-1:], p[-1:], "s", ms=6, color="C0", mfc="white", label=f"{top}: least p there <= its p")
+    if not solved.all():
+        bad = sorted({s for s, ok in zip(result.status, solved, strict=True) if not ok})
+        label = f"{', '.join(bad)}: not on the frontier (p is only an upper bound)"
+        ax1.plot(v[~solved], p[~solved], "x", ms=7, color="C3", ls="none", label=label)
     ax1.plot(vv, hp, "--", color="C1", label="harmonic, phases free (equal-amplitude scale)")
     ax1.plot(vv, vv / result.velocity_per_power, ":", color="k", label=r"$p = v/\lambda_{max}$ (no limit active)")
-    ax2.plot(v[1:-1], e[1:-1], "o-", ms=4, label=f"K = {k}")
-    ax2.plot(v[-2:], e[-2:], "--", color="C0")  # drawn as in the power panel: the same point, the same meaning
-    ax2.plot(v[-1:], e[-1:], "s", ms=6, color="C0", mfc="white", label=f"{top}: best e there >= its e")
+    middle = on.copy()
+    middle[0] = False
+    ax2.plot(v[middle], e[middle], "o-", ms=4, label=f"K = {k}")
+    if solved[-1]:
+        ax2.plot(v[[last, -1]], e[[last, -1]], "--", color="C0")  # drawn as in the power panel
+        ax2.plot(v[-1:], e[-1:], "s", ms=6, color="C0", mfc="white", label=f"{top}: best e there >= its e")
     ax2.plot(vv[1:], swimmer.rho * vv[1:] ** 2 / hp[1:], "--", color="C1", label="harmonic, phases free")
     from matplotlib.ticker import MaxNLocator
 
@@ -303,10 +339,13 @@ def frontier_problem(problem: Problem, points: int = 21) -> tuple[dict[str, Any]
     return data, result
 
 
-def write_frontier(problem: Problem, data: dict[str, Any], result: FrontierResult, out: Path, force: bool) -> None:
-    """frontier.csv, frontier.png and result.json into ``out``, atomically."""
+def write_frontier(
+    problem: Problem, data: dict[str, Any], result: FrontierResult, out: Path, force: bool, figure: bool = True
+) -> None:
+    """frontier.csv, frontier.png (unless ``figure`` is false) and result.json into ``out``, atomically."""
     settings = problem.require_optimise()
     with staged_output_dir(out, force) as stage:
         write_text_atomic(stage / "frontier.csv", frontier_csv(result))
-        frontier_figure(problem.swimmer, settings, result, stage / "frontier.png")
+        if figure:
+            frontier_figure(problem.swimmer, settings, result, stage / "frontier.png")
         write_text_atomic(stage / "result.json", to_json(data))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import io
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from optstroke import interrupt
-from optstroke.errors import ProblemError
+from optstroke.errors import IgnoredSettingWarning, ProblemError
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
 from optstroke.io.stroke_table import stroke_csv
@@ -214,6 +215,12 @@ def solve_problem(
         if supremum is not None:
             data["supremum"] = supremum
         data.update(evaluation_block(problem.swimmer, stroke))
+        if settings.model == "leading":
+            notes = validity_notes(problem.swimmer, stroke, data.get("exact"))
+            for note in notes:
+                warnings.warn(note, IgnoredSettingWarning, stacklevel=2)
+            if notes:
+                data["validity_notes"] = notes
     data["swimmer"] = problem.swimmer.to_dict()
     if problem.normalisation is not None:
         data["normalisation"] = problem.normalisation.to_dict()
@@ -289,6 +296,38 @@ def recheck_limits(swimmer: Swimmer, settings: OptimiseSettings, result: Optimis
     own: dict[str, Any] = check_limits(swimmer, result.stroke, limits, points).to_dict()
     reported = float(result.check.get("largest_violation", 0.0))
     return {**result.check, **own, "largest_violation": max(float(own["largest_violation"]), reported)}
+
+
+#: A gap between neighbouring spheres below this fraction of the sum of their radii counts as near contact.
+NEAR_CONTACT = 0.1
+
+
+def validity_notes(swimmer: Swimmer, stroke: FourierStroke, exact_block: dict[str, Any] | None) -> list[str]:
+    """Words for a leading-order optimum that eps and delta put outside a model's validity or near contact."""
+    if not swimmer.has_scales or exact_block is None:
+        return []
+    notes = []
+    invalid = [m for m, block in exact_block.items() if isinstance(block, dict) and block.get("model_valid") is False]
+    scales = f"eps = {swimmer.eps:g}, delta = {swimmer.delta:g}"
+    if invalid:
+        notes.append(
+            f"at {scales} this leading-order stroke leaves the valid region of the {', '.join(invalid)} model"
+            " (smallest eigenvalue below its threshold): its finite-amplitude values there are not to be trusted;"
+            " lower eps or delta, or optimise on a valid model (--model rpy)"
+        )
+    assert swimmer.eps is not None
+    lt, _ = stroke.evaluate(sample_times(2400))
+    a = swimmer.sphere_radii_in_arm_units()
+    touching = (a[:-1] + a[1:])[:, None]
+    gap = (swimmer.arm_array[:, None] + swimmer.eps * lt - touching) / touching
+    alpha, j = np.unravel_index(int(np.argmin(gap)), gap.shape)
+    if gap[alpha, j] < NEAR_CONTACT:
+        notes.append(
+            f"at {scales} spheres {alpha + 1} and {alpha + 2} come within {100 * gap[alpha, j]:.3g} % of the sum of"
+            " their radii of touching: the leading-order theory assumes well-separated spheres; lower eps or delta,"
+            " or optimise on a finite-amplitude model (--model rpy)"
+        )
+    return notes
 
 
 def square_loop_comparison(
