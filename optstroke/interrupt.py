@@ -5,14 +5,17 @@ While :func:`watch` is active (main thread only), SIGINT and SIGTERM set a flag 
 optimisers also poll :func:`requested` after every solve and stop with status
 ``interrupted``; the sweep saves a checkpoint to resume from. While it is active, the
 warning lines that CasADi prints on an interrupted solve are kept off stderr, so the user
-sees only optstroke's one-line message.
+sees only optstroke's one-line message. :func:`die_with_parent` makes forked workers end with their parent.
 """
 
 from __future__ import annotations
 
+import ctypes
+import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from types import FrameType
@@ -145,3 +148,37 @@ def stoppable() -> Iterator[None]:
             yield
         except KeyboardInterrupt:
             _state["requested"] = True
+
+
+#: ``PR_SET_PDEATHSIG`` of Linux's ``prctl(2)``: the signal the kernel sends a process when its parent dies.
+PR_SET_PDEATHSIG = 1
+#: Seconds between two looks at the parent by the fallback watch.
+PARENT_WATCH_SECONDS = 0.25
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_WATCH_SECONDS)
+    os._exit(1)
+
+
+def die_with_parent(parent: int) -> str:
+    """In a forked worker: end this process as soon as ``parent`` (the pid that forked it) dies.
+
+    A parent killed with SIGKILL (a scheduler's time limit, the OOM killer) runs no clean-up, so the worker
+    sees to it itself: on Linux the kernel sends it SIGKILL (``prctl(PR_SET_PDEATHSIG)``); elsewhere, or if
+    that call fails, a daemon thread watches the parent's pid. Returns which (``"pdeathsig"`` or ``"watch"``).
+    """
+    how = "watch"
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0:
+                how = "pdeathsig"
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the parent died before the request took effect
+        os._exit(1)
+    if how == "watch":
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="optstroke-parent-watch").start()
+    return how

@@ -112,9 +112,10 @@ Solve = Callable[[np.ndarray], tuple[np.ndarray, Status, str, int, float]]
 _POOL_SOLVE: list[Solve] = []  # the solve of the running multistart, inherited by forked workers
 
 
-def _worker_init() -> None:
+def _worker_init(parent: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles interrupts and stops the pool
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    interrupt.die_with_parent(parent)  # a parent killed with SIGKILL takes its workers with it
 
 
 def _worker_solve(x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
@@ -147,7 +148,9 @@ def start_pool(solve: Solve, workers: int, n_starts: int) -> Iterator[Any]:
         yield None
         return
     _POOL_SOLVE[:] = [solve]
-    pool = multiprocessing.get_context("fork").Pool(min(workers, n_starts), initializer=_worker_init)
+    pool = multiprocessing.get_context("fork").Pool(
+        min(workers, n_starts), initializer=_worker_init, initargs=(os.getpid(),)
+    )
     try:
         yield pool
     finally:

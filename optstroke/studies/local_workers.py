@@ -19,6 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from optstroke import interrupt
+
 PROBE_SECONDS = 0.03
 """The calling process times its own chunks for this long before deciding on helpers."""
 
@@ -170,7 +172,10 @@ def run_chunks(
         plan = plan_helpers(workers, per_chunk * left, idle, left)
     else:
         plan = WorkerPlan(helpers, f"{1 + helpers} processes (set by the caller)")
-    procs = [ctx.Process(target=_helper, args=(claim, work, len(todo)), daemon=True) for _ in range(plan.helpers)]
+    parent = os.getpid()
+    procs = [
+        ctx.Process(target=_helper, args=(claim, work, len(todo), parent), daemon=True) for _ in range(plan.helpers)
+    ]
     try:
         for proc in procs:
             proc.start()
@@ -196,10 +201,12 @@ def run_chunks(
     return plan
 
 
-def _helper(claim: Callable[[], int], work: Callable[[int], None], n: int) -> None:
-    """Body of a forked helper: take chunks until none are left; signals are the parent's business."""
+def _helper(claim: Callable[[], int], work: Callable[[int], None], n: int, parent: int) -> None:
+    """Body of a forked helper: take chunks until none are left; signals are the parent's business, and the
+    helper ends with its parent even when that is killed with SIGKILL."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    interrupt.die_with_parent(parent)
     try:
         while (k := claim()) < n:
             work(k)
