@@ -6,7 +6,9 @@ finite-amplitude model. Nothing below this module imports it.
 
 from __future__ import annotations
 
-from optstroke.errors import ProblemError
+import warnings
+
+from optstroke.errors import IgnoredSettingWarning, ProblemError
 from optstroke.optimise.finite_amplitude import optimise_exact
 from optstroke.optimise.fourier import optimise_fourier
 from optstroke.optimise.least_power import optimise_min_power
@@ -54,6 +56,14 @@ def optimise(
             "stroke", f"has {initial.n_arms} arms, but the swimmer has {swimmer.n_arms}; give a stroke of this swimmer"
         )
     if settings.model != "leading":
+        if settings.method == "ipopt":
+            warnings.warn(
+                "optimise.method = 'ipopt' is ignored on a finite-amplitude model: its solver is the sequential LP"
+                " on the model's quadrature, polished by IPOPT and cross-checked by IPOPT from the leading-order"
+                " optimum (solver.method says which won)",
+                IgnoredSettingWarning,
+                stacklevel=2,
+            )
         return optimise_exact(swimmer, settings, initial, workers=workers)
     if settings.objective == "power":
         return optimise_min_power(swimmer, settings, initial, workers=workers)

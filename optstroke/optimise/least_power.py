@@ -67,12 +67,13 @@ def optimise_min_power(
     k = settings.harmonics
     limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, None)
     points = settings.collocation_points_for(k)
+    t_eigen = time.perf_counter()
     eigen, p_exact = min_power_stroke(swimmer, target)
     eigen = eigen.with_harmonics(k)
     fine = FINE_FACTOR * points
     check = check_limits(swimmer, eigen, limits, fine)
     records: list[StartRecord] = []
-    if check.largest_violation <= 0.0:
+    if check.largest_violation <= 0.0:  # the exact answer: the eigen path's own method and time
         result = OptimisationResult(
             "power",
             p_exact,
@@ -82,9 +83,10 @@ def optimise_min_power(
             records,
             [{"harmonics": k, "value": p_exact, "status": "optimal"}],
             {**check.to_dict(), "collocation_points": points},
-            0.0,
+            time.perf_counter() - t_eigen,
             0.0,
             0,
+            method="eigen",
         )
         result.extra["method"] = "generalised eigenvalue (exact; no limit is active)"
         return result
@@ -199,6 +201,7 @@ def optimise_min_power(
     result.extra["method"] = "ipopt: minimise p subject to v >= target and the limits"
     result.extra["unconstrained_minimum_power"] = p_exact
     result.extra["largest_reachable_velocity"] = v_max
+    result.extra["reachability_seconds"] = reach_seconds
     result.extra["velocity_reached"] = float(best_x @ qv @ best_x)
     result.extra["collocation_limits"] = Limits(
         limits.amplitude * shrink,

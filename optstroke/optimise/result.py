@@ -24,6 +24,7 @@ METHOD_NAMES = {
     "ipopt": "ipopt (casadi)",
     "slp": "sequential LP (highspy), confirmed by ipopt (casadi)",
     "slp+ipopt": "sequential LP (highspy), polished by ipopt (casadi)",
+    "eigen": "generalised eigenvalue problem (scipy): exact, no limit is active",
 }
 
 FEASIBILITY_TOLERANCE = 1e-9

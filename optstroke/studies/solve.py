@@ -542,9 +542,13 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
     if "supremum" in data:
         lines.append(supremum_line(data["supremum"]))
     solver = data["solver"]
-    lines.append(
-        f"  solver {solver['seconds']:.3f} s, {solver['iterations']} iterations, {len(solver['starts'])} starts"
-    )
+    if solver.get("method") == "eigen":
+        lines.append(f"  solver: {solver['name']}, {solver['seconds']:.3g} s")
+    else:
+        lines.append(
+            f"  solver {solver['method']}, {solver['seconds']:.3f} s, {solver['iterations']} iterations,"
+            f" {len(solver['starts'])} starts"
+        )
     check_method = solver.get("method_check")
     if check_method:
         lines.append(
