@@ -37,15 +37,17 @@ def test_every_target_up_to_the_velocity_optimum_is_reached_and_one_above_refuse
     fast = optimise(problem.swimmer, settings, workers=1)
     assert fast.status.success
     v = fast.value
-    power = dataclasses.replace(settings, objective="power")
+    def power(target: float):  # objective and target together: settings are validated whole
+        return dataclasses.replace(settings, objective="power", target_velocity=target)
+
     for target in (0.999 * v, v):
-        r = optimise(problem.swimmer, dataclasses.replace(power, target_velocity=target), workers=1)
+        r = optimise(problem.swimmer, power(target), workers=1)
         assert r.status.success and r.feasible, (target, r.status)
         assert r.extra["largest_reachable_velocity"] == pytest.approx(v, rel=1e-12)
         assert float(velocity_coefficient(problem.swimmer, r.stroke)) >= target * (1 - 1e-8)
         assert continuous_scale(r.stroke, r.limits) >= 1 - 1e-12  # the limits hold at every time
         assert r.seconds >= fast.seconds * 0.5  # the reachability search is counted
-    above = optimise(problem.swimmer, dataclasses.replace(power, target_velocity=v * (1 + 1e-5)), workers=1)
+    above = optimise(problem.swimmer, power(v * (1 + 1e-5)), workers=1)
     assert above.status == Status.INFEASIBLE and not above.stroke_found
     assert above.extra["largest_reachable_velocity"] == pytest.approx(v, rel=1e-12)
     assert f"{v:.6g}" in above.extra["hint"]

@@ -21,7 +21,7 @@ from optstroke.io.stroke_table import stroke_csv
 from optstroke.optimise.convex import block_ascent, block_efficiency_ascent, block_power_descent
 from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.eigen import velocity_per_power_bound
-from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale
+from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, peak_values
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult
 from optstroke.optimise.settings import OptimiseSettings, check_certifiable
 from optstroke.optimise.status import Status
@@ -179,9 +179,14 @@ def solve_problem(
         )  # [stroke] is the first start
     if result.stroke_found:  # re-check the stroke it writes, from the settings, whatever the optimiser says
         result.check = recheck_limits(problem.swimmer, settings, result)
-    if not result.feasible and result.status.success:  # never report a stroke that breaks a limit as a solution
+    writable = result.feasible
+    if writable:  # re-checked here, independently of the optimiser's own check, at the stroke's exact peaks
+        excess = peak_excess(problem.swimmer, result.stroke, result.limits)
+        result.check["peak_excess"] = excess
+        writable = excess <= RECHECK_TOLERANCE
+    if not writable and result.status.success:  # never report a stroke that breaks a limit as a solution
         result = replace(result, status=Status.INFEASIBLE)
-    stroke = result.stroke if result.feasible else None  # nothing that breaks a limit on the fine grid is written
+    stroke = result.stroke if writable else None  # nothing that breaks a limit is written
     data: dict[str, Any] = {
         "version": __version__,
         "problem": {"path": problem.source, "title": problem.title, "as_given": problem.raw},
@@ -296,6 +301,23 @@ def recheck_limits(swimmer: Swimmer, settings: OptimiseSettings, result: Optimis
     own: dict[str, Any] = check_limits(swimmer, result.stroke, limits, points).to_dict()
     reported = float(result.check.get("largest_violation", 0.0))
     return {**result.check, **own, "largest_violation": max(float(own["largest_violation"]), reported)}
+
+
+#: Largest relative excess over a limit at the written stroke's exact peaks: the fine-grid check holds to 1e-9 at
+#: its points, and strokes scaled on the fine grid alone (IPOPT paths) overshoot between them by about 1e-6.
+RECHECK_TOLERANCE = 1e-5
+
+
+def peak_excess(swimmer: Any, stroke: FourierStroke, limits: Any) -> float:
+    """Largest relative excess of ``stroke`` over its amplitude, rate and power limits, at the exact peaks of
+    ``|lt|`` and ``|d lt/d tau|`` (:func:`optstroke.optimise.limits.peak_values`), 0 when all hold."""
+    amp, rate = peak_values(stroke)
+    excess = [float(np.max(amp / np.asarray(limits.amplitude))) - 1.0]
+    if limits.rate is not None:
+        excess.append(float(np.max(rate / np.asarray(limits.rate))) - 1.0)
+    if limits.power is not None:
+        excess.append(float(power_coefficient(swimmer, stroke)) / limits.power - 1.0)
+    return max(0.0, *excess)
 
 
 #: A gap between neighbouring spheres below this fraction of the sum of their radii counts as near contact.
