@@ -23,7 +23,7 @@ MAX_SPHERES = 64
 UNITS = ("mean", "volume", "as_given")
 
 
-def unit_scale(values: tuple[float, ...], power: int = 1) -> float:
+def unit_scale(values: tuple[float, ...] | np.ndarray, power: int = 1) -> float:
     """Mean (power 1) or root-mean-cube (power 3) of positive values; exactly 1.0 when it is 1 to rounding."""
     scale = float(np.mean(np.asarray(values) ** power) ** (1.0 / power))
     return 1.0 if math.isclose(scale, 1.0, rel_tol=1e-12, abs_tol=0.0) else scale
