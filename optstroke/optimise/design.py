@@ -434,16 +434,22 @@ def optimise_design(
     value = objective_value(best_swimmer, stroke, settings)
     # the standard optimiser at the optimal geometry: is the joint stroke optimal for it?
     fixed = optimise(best_swimmer, settings)
-    improved = bool(fixed.status.success and fixed.value > value * (1 + 1e-7) + 1e-12)
+    # on the same quadrature as the joint optimum; any stroke found that holds the limits and does better is
+    # reported instead, whatever its solver status: co-design never reports less than a stroke it has found
+    fixed_value = objective_value(best_swimmer, fixed.stroke, settings) if fixed.feasible else -math.inf
+    improved = bool(fixed_value > value)
     fixed_check = {
         "value": fixed.value,
+        "value_same_quadrature": fixed_value if math.isfinite(fixed_value) else None,
         "status": str(fixed.status),
         "relative_difference": (fixed.value - value) / abs(value) if value else None,
         "agrees": bool(abs(fixed.value - value) <= 1e-5 * max(abs(value), 1e-12)),
         "stroke_replaced": improved,
     }
     if improved:
-        stroke, value = fixed.stroke, fixed.value
+        stroke, value = fixed.stroke, fixed_value
+        if fixed.status.success and not status.success:
+            status = fixed.status  # the reported stroke is the fixed-geometry optimum's
     check = check_limits(best_swimmer, stroke, limits, fine).to_dict()
     check["collocation_points"] = nlp.points
     records: list[StartRecord] = run.records

@@ -252,6 +252,13 @@ def solve_problem(
         if checks.get("interrupted") and result.status != Status.INTERRUPTED:
             result.status = Status.INTERRUPTED  # the optimum stands; its cross-check was stopped
             data.update(status=str(result.status), success=False)
+    if stroke is not None:
+        verdicts = disagreements(data)
+        if verdicts:
+            data["cross_check_disagreements"] = verdicts
+            if result.status == Status.OPTIMAL:  # the optimum stands, but is not confirmed to its tolerance
+                result.status = Status.OPTIMAL_INACCURATE
+                data["status"] = str(result.status)
     if settings.certify:
         data["certificate"] = (
             certificate_block(problem, settings, result)
@@ -301,6 +308,43 @@ def recheck_limits(swimmer: Swimmer, settings: OptimiseSettings, result: Optimis
     own: dict[str, Any] = check_limits(swimmer, result.stroke, limits, points).to_dict()
     reported = float(result.check.get("largest_violation", 0.0))
     return {**result.check, **own, "largest_violation": max(float(own["largest_violation"]), reported)}
+
+
+def disagreements(data: dict[str, Any]) -> list[str]:
+    """One sentence per cross-check that disagrees beyond its tolerance: what it means and what to do.
+
+    A non-empty list turns status ``optimal`` into ``optimal_inaccurate`` (:func:`solve_problem`).
+    """
+    out = []
+    cc = data.get("cross_checks", {})
+    for name in ("block_ascent", "block_efficiency_ascent"):
+        b = cc.get(name)
+        if b is not None and not b["agrees"]:
+            out.append(
+                f"{name.replace('_', ' ')} (cvxpy) gains {b['relative_gain']:.2g} (relative, above 1e-6) over the"
+                " solver's collocation optimum: the solver stopped short of a local optimum, and a better stroke"
+                " exists; re-run with more optimise.starts or a tighter optimise.tolerance"
+            )
+    b = cc.get("block_descent")
+    if b is not None and not b["agrees"]:
+        out.append(
+            f"block descent (cvxpy) lowers the power by {b['relative_gain']:.2g} (relative, above 1e-6): the"
+            " least-power solve stopped short; re-run with more optimise.starts or a tighter optimise.tolerance"
+        )
+    if cc and cc["velocity_per_power"] > cc["velocity_per_power_bound"] * (1 + 1e-9):
+        out.append(
+            "v/p exceeds its exact eigenvalue bound: the stroke's numbers are inconsistent; please report this problem"
+        )
+    mc = data.get("solver", {}).get("method_check")
+    if mc and "agrees" in mc and not mc["agrees"] and not mc.get("improves", False):
+        residual = mc.get("kkt_residual")
+        kkt = "" if residual is None else f", KKT residual {residual:.2g}"
+        out.append(
+            f"IPOPT from the sequential LP's optimum ends {mc['relative_difference']:.2g} (relative, beyond 1e-6) from"
+            f" it{kkt}: the reported optimum is not confirmed as a local optimum to 1e-6; re-run with more"
+            " optimise.starts, or method = 'ipopt' to compare"
+        )
+    return out
 
 
 #: Largest relative excess over a limit at the written stroke's exact peaks: the fine-grid check holds to 1e-9 at
@@ -597,6 +641,8 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
         lines.append(f"  block descent (cvxpy) {b['value']:.10g} from {b['start_value']:.10g}: agrees = {b['agrees']}")
     if cc:
         lines.append(f"  v/p = {cc['velocity_per_power']:.6g} <= bound {cc['velocity_per_power_bound']:.6g}")
+    for verdict in data.get("cross_check_disagreements", []):
+        lines.append(f"  cross-check disagrees (status {data['status']}): {verdict}")
     cert = data.get("certificate")
     if cert is not None and cert.get("attempted"):
         reached = "reached" if cert["target_reached"] else f"NOT reached (stopped by {cert['stopped_by']})"
