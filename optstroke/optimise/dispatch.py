@@ -14,6 +14,7 @@ from optstroke.optimise.fourier import optimise_fourier
 from optstroke.optimise.least_power import optimise_min_power
 from optstroke.optimise.phase_only import optimise_phases
 from optstroke.optimise.result import OptimisationResult
+from optstroke.optimise.scaling import scaled_problem, unit_of, unscaled_result
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
@@ -51,6 +52,11 @@ def optimise(
     if not isinstance(settings, OptimiseSettings):
         raise ProblemError("optimise", f"must be an optstroke.OptimiseSettings, got {type(settings).__name__}")
     settings = settings.for_arms(swimmer.n_arms)
+    s = unit_of(swimmer, settings)
+    if s != 1.0:  # solve in units of the largest amplitude: the result scales exactly with it (docs/units.md)
+        scaled_swimmer, scaled, start = scaled_problem(swimmer, settings, initial, s)
+        result = optimise(scaled_swimmer, scaled, ladder, start, workers)
+        return unscaled_result(result, s, settings)
     if initial is not None and initial.n_arms != swimmer.n_arms:
         raise ProblemError(
             "stroke", f"has {initial.n_arms} arms, but the swimmer has {swimmer.n_arms}; give a stroke of this swimmer"

@@ -42,6 +42,15 @@ def largest_reachable_velocity(
     return float(velocity_coefficient(swimmer, stroke)), to_vector(stroke), fast.seconds + fast.build_seconds
 
 
+def out_of_reach_hint(target: float, harmonics: int, v_max: float) -> str:
+    """The words for a target velocity above the velocity optimum ``v_max``."""
+    return (
+        f"optimise.target_velocity = {target:g} is out of reach: the largest velocity coefficient under these"
+        f" limits at K = {harmonics} is {v_max:.6g}; lower target_velocity below it, or relax optimise.amplitude"
+        " or optimise.rate"
+    )
+
+
 def optimise_min_power(
     swimmer: Forms,
     settings: OptimiseSettings,
@@ -125,11 +134,7 @@ def optimise_min_power(
         result.extra["method"] = "ipopt: minimise p subject to v >= target and the limits"
         result.extra["unconstrained_minimum_power"] = p_exact
         result.extra["largest_reachable_velocity"] = v_max
-        result.extra["hint"] = (
-            f"optimise.target_velocity = {target:g} is out of reach: the largest velocity coefficient under these"
-            f" limits at K = {k} is {v_max:.6g}; lower target_velocity below it, or relax optimise.amplitude"
-            " or optimise.rate"
-        )
+        result.extra["hint"] = out_of_reach_hint(target, k, v_max)
         return result
     # the fastest stroke scaled down to the target keeps every limit and reaches the target exactly
     reach = x_fast * np.sqrt(target / v_max)

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import IllPosedError, ProblemError
-from optstroke.physics.stroke import MAX_HARMONICS
+from optstroke.physics.stroke import MAX_AMPLITUDE, MAX_HARMONICS, MIN_AMPLITUDE
 
 OBJECTIVES = ("velocity", "efficiency", "power", "translation", "rotation")
 #: Objectives of a swimmer that translates and rotates (a tree): see docs/tree-optimisation.md.
@@ -75,8 +75,19 @@ def check_per_arm(key: str, value: Any, n_arms: int | None = None) -> tuple[floa
             raise ProblemError(key, f"needs one value per arm ({n_arms}), got {len(values)}")
         if not values:
             raise ProblemError(key, "needs a positive number, or one per arm")
-        return tuple(check_number(f"{key}[{i}]", v, positive=True) for i, v in enumerate(values))
-    return (check_number(key, value, positive=True),) * (n_arms or 1)
+        return tuple(_amplitude(f"{key}[{i}]", v) for i, v in enumerate(values))
+    return (_amplitude(key, value),) * (n_arms or 1)
+
+
+def _amplitude(key: str, value: Any) -> float:
+    x = check_number(key, value, positive=True)
+    if not MIN_AMPLITUDE <= x <= MAX_AMPLITUDE:
+        raise ProblemError(
+            key,
+            f"must lie in [{MIN_AMPLITUDE:g}, {MAX_AMPLITUDE:g}], got {x!r}: beyond, v, p and e (which scale as its"
+            " square) leave double precision; solve at amplitude 1 and multiply v, p and e by its square",
+        )
+    return x
 
 
 @dataclass(frozen=True)

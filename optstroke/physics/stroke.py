@@ -17,6 +17,11 @@ from optstroke.errors import ProblemError
 
 #: Largest number of harmonics accepted (documented limit).
 MAX_HARMONICS = 64
+#: Largest size of a stroke coefficient or amplitude limit: v, p and e grow as its square, and e's v^2 as its fourth
+#: power, so beyond about 1e75 they overflow double precision (docs/units.md, "Scale").
+MAX_AMPLITUDE = 1e50
+#: Smallest amplitude limit: the solvers work in units of the largest amplitude, exact down to here.
+MIN_AMPLITUDE = 1e-50
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,6 +47,13 @@ class FourierStroke:
             raise ProblemError("stroke", "needs at least one harmonic")
         if not (np.isfinite(a).all() and np.isfinite(b).all()):
             raise ProblemError("stroke", "coefficients must be finite numbers")
+        if a.size and max(float(np.max(np.abs(a))), float(np.max(np.abs(b)))) > MAX_AMPLITUDE:
+            raise ProblemError(
+                "stroke",
+                f"coefficients above {MAX_AMPLITUDE:g} are beyond what double precision supports (v and p grow as"
+                " their square, e's v^2 as their fourth power); scale the stroke down: v, p and e scale exactly as"
+                " the square of its size",
+            )
         object.__setattr__(self, "cos", a)
         object.__setattr__(self, "sin", b)
 

@@ -7,7 +7,7 @@ import io
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +23,7 @@ from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, peak_values
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult
+from optstroke.optimise.scaling import scale_limits
 from optstroke.optimise.settings import OptimiseSettings, check_certifiable
 from optstroke.optimise.status import Status
 from optstroke.physics.leading_order import (
@@ -60,12 +61,17 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
         "velocity_per_power": v / p if p > 0 else 0.0,
     }
     settings = problem.require_optimise()
+    # in the units the optimiser solved in (the largest amplitude, optstroke.optimise.scaling): values times s^2
+    s = float(result.extra.get("solved_in_units_of", 1.0))
     if settings.objective == "power" and result.status.success and "unconstrained_minimum_power" in result.extra:
         points = settings.collocation_points_for(settings.harmonics)
         assert settings.target_velocity is not None
         # the same (tightened) collocation limits that IPOPT solved with
-        limits = result.extra["collocation_limits"]
-        polish = block_power_descent(swimmer, limits, result.stroke, points, settings.target_velocity)
+        limits = scale_limits(result.extra["collocation_limits"], 1.0 / s)
+        polish = block_power_descent(
+            swimmer, limits, result.stroke.scaled(1.0 / s), points, settings.target_velocity / s**2
+        )
+        polish = replace(polish, value=polish.value * s**2, stroke=polish.stroke.scaled(s))
         gain = (result.value - polish.value) / result.value
         out["block_descent"] = {
             **polish.to_dict(),
@@ -76,12 +82,14 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
     start = result.extra.get("collocation_optimum")  # only for leading-order Fourier solves
     if settings.objective in ("velocity", "efficiency") and not settings.phase_only and start is not None:
         points = settings.collocation_points_for(settings.harmonics)
+        limits, unit_start = scale_limits(result.limits, 1.0 / s), start.scaled(1.0 / s)
         if settings.objective == "velocity":
-            name, polish = "block_ascent", block_ascent(swimmer, result.limits, start, points)
+            name, polish = "block_ascent", block_ascent(swimmer, limits, unit_start, points)
             start_value = float(velocity_coefficient(swimmer, start))
         else:
-            name, polish = "block_efficiency_ascent", block_efficiency_ascent(swimmer, result.limits, start, points)
+            name, polish = "block_efficiency_ascent", block_efficiency_ascent(swimmer, limits, unit_start, points)
             start_value = float(efficiency_coefficient(swimmer, start))
+        polish = replace(polish, value=polish.value * s**2, stroke=polish.stroke.scaled(s))
         gain = (polish.value - start_value) / max(abs(start_value), 1e-300)
         # the block ascent's stroke scaled to hold the limits at every time, against the reported value
         into = continuous_scale(polish.stroke, result.limits) * feasible_scale(

@@ -1,0 +1,61 @@
+"""Results scale exactly with the amplitude, and numbers beyond double precision are refused up front (16.5)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+from test_fuzz import run_main
+
+from optstroke import OptimiseSettings, ProblemError, Swimmer, optimise
+
+RADII, ARMS = (1.0, 1.5, 0.8, 1.2), (1.0, 1.2, 0.9)
+CASES = {
+    "velocity": {"objective": "velocity", "harmonics": 2, "rate": 1.2},
+    "efficiency": {"objective": "efficiency", "harmonics": 1},
+    "power": {"objective": "power", "harmonics": 2, "rate": 1.2, "target_velocity": 0.25},
+    "phase-only": {"objective": "velocity", "phase_only": True},
+}
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_value_and_stroke_scale_exactly_with_the_amplitude(name):
+    given = CASES[name]
+    values, strokes = {}, {}
+    for a in (1e-12, 1.0, 3e13):
+        settings = dict(given, amplitude=0.9 * a, starts=2)
+        for key in ("rate",):
+            if key in settings:
+                settings[key] = settings[key] * a
+        if "target_velocity" in settings:
+            settings["target_velocity"] = settings["target_velocity"] * a**2
+        # eps / a keeps the physical stroke eps lt, and so the no-contact bound (lt >= -1.05 a here), the same
+        r = optimise(Swimmer(RADII, ARMS, 0.5 / a, 0.3), OptimiseSettings(**settings), workers=1)
+        assert r.status.success, (a, r.status)
+        values[a], strokes[a] = r.value / a**2, r.stroke.scaled(1 / a)
+        assert r.limits.amplitude.tolist() == pytest.approx([0.9 * a] * 3, rel=1e-15)
+    for a in (1e-12, 3e13):
+        assert values[a] == pytest.approx(values[1.0], rel=1e-12), (a, values)
+        assert math.dist(strokes[a].cos.ravel(), strokes[1.0].cos.ravel()) < 1e-12
+
+
+def test_amplitudes_beyond_double_precision_are_refused(tmp_path):
+    with pytest.raises(ProblemError, match="double precision"):
+        OptimiseSettings(amplitude=1e-60)
+    path = tmp_path / "big.toml"
+    path.write_text(
+        "[swimmer]\nradii = [1, 1.3, 0.9]\narms = [1, 1.1]\n[stroke]\nphases = [1.0, 0.0]\namplitudes = 1e200\n"
+    )
+    code, out, err = run_main(["evaluate", str(path), "--json"])
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and "double precision" in err
+    path.write_text(
+        "[swimmer]\nradii = [1, 1.3, 0.9]\narms = [1, 1.1]\n[stroke]\nphases = [1.0, 0.0]\namplitudes = 1e40\n"
+    )
+    code, out, err = run_main(["evaluate", str(path), "--json"])
+    big = json.loads(out)["asymptotic"]
+    path.write_text("[swimmer]\nradii = [1, 1.3, 0.9]\narms = [1, 1.1]\n[stroke]\nphases = [1.0, 0.0]\n")
+    code, out, err = run_main(["evaluate", str(path), "--json"])
+    unit = json.loads(out)["asymptotic"]
+    for key in ("velocity_coefficient", "power_coefficient", "efficiency_coefficient"):
+        assert big[key] == pytest.approx(unit[key] * 1e80, rel=1e-12)
