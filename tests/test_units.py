@@ -68,7 +68,7 @@ def test_cli_says_so_in_one_line_and_records_the_scales(tmp_path):
     path.write_text(_toml([2.0, 2.0, 2.0], [1.5, 1.5]))
     code, _, stderr = run_main(["solve", str(path), "--out", str(tmp_path / "o"), "--no-cross-check"])
     assert code == 0
-    lines = [line for line in stderr.splitlines() if line]
+    lines = [line for line in stderr.splitlines() if line and "divided" in line]  # (a validity note may follow)
     assert len(lines) == 1 and "swimmer.radii by the mean radius, 2" in lines[0]
     assert "swimmer.arms by the mean arm, 1.5" in lines[0] and "units of the mean radius" in lines[0]
     assert "[design]" not in lines[0]
