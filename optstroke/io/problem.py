@@ -683,16 +683,16 @@ def problem_from_result(path: Path) -> Problem:
     """
     data = read_result(path)
     block = data["swimmer"]
-    table = {k: block[k] for k in SWIMMER_KEYS if k in block}
+    stored = {k: block[k] for k in SWIMMER_KEYS if k in block}
     for key in ("radii", "arms"):
-        if key not in table:
+        if key not in stored:
             raise ProblemError(f"swimmer.{key}", f"{path} holds no swimmer.{key}; give a result.json written by solve")
     # stored in the engine's units already (a co-design's arms sum to N - 1 only to solver accuracy): as given
     swimmer: Swimmer | TreeSwimmer
-    if any(key in table for key in TREE_KEYS):
-        swimmer = parse_swimmer(table)
+    if any(key in stored for key in TREE_KEYS):
+        swimmer = parse_swimmer(stored)
     else:
-        swimmer = Swimmer(table["radii"], table["arms"], table.get("eps"), table.get("delta"), "as_given")
+        swimmer = Swimmer(stored["radii"], stored["arms"], stored.get("eps"), stored.get("delta"), "as_given")
     stroke = stored_stroke(path, swimmer.n_arms, "")
     if swimmer.has_scales:
         _check_contact(swimmer, stroke)
