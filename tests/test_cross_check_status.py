@@ -64,7 +64,7 @@ def test_co_design_reports_at_least_the_fixed_geometry_optimum(monkeypatch):
         return replace(result, status=Status.NOT_CONVERGED) if len(calls) == 2 else result
 
     monkeypatch.setattr(dispatch, "optimise", optimise)
-    settings = OptimiseSettings(harmonics=2, amplitude=(0.8, 0.8), rate=(1.0, 1.0), starts=1, max_iter=4)
+    settings = OptimiseSettings(harmonics=2, amplitude=(1.0, 1.0), rate=(1.25, 1.25), starts=1, max_iter=4)
     design = DesignSettings(radii=((0.6, 1.6),) * 3, arms=((0.6, 1.4),) * 2, starts=1)
     d = optimise_design(Swimmer.equal(3), settings, design)  # a joint NLP stopped after 4 iterations
     assert len(calls) == 2 and d.fixed_geometry["status"] == "not_converged" and calls[1].feasible
