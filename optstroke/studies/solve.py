@@ -339,7 +339,8 @@ def disagreements(data: dict[str, Any]) -> list[str]:
             f"block descent (cvxpy) lowers the power by {b['relative_gain']:.2g} (relative, above 1e-6): the"
             " least-power solve stopped short; re-run with more optimise.starts or a tighter optimise.tolerance"
         )
-    if cc and cc["velocity_per_power"] > cc["velocity_per_power_bound"] * (1 + 1e-9):
+    ratio, bound = cc.get("velocity_per_power"), cc.get("velocity_per_power_bound")
+    if ratio is not None and bound is not None and ratio > bound * (1 + 1e-9):
         out.append(
             "v/p exceeds its exact eigenvalue bound: the stroke's numbers are inconsistent; please report this problem"
         )
