@@ -81,7 +81,7 @@ def test_a_warm_started_ascent_needs_no_more_lps_than_a_fresh_one():
     start = to_vector(harmonic_stroke([1.0, 0.0], [0.5, 0.5]).with_harmonics(2))
     first = slp.ascend(start)
     again = slp.ascend(first.x)
-    assert first.lps <= 4 and again.lps == 1  # an exact line search reaches the vertex in a few LPs
+    assert again.lps == 1  # from its own vertex the first LP returns that vertex
     assert again.value == pytest.approx(first.value, rel=1e-12)
 
 

@@ -116,7 +116,7 @@ def optimise_min_power(
         v_max, x_fast, reach_seconds = largest_reachable_velocity(swimmer, settings, initial, workers)
     else:
         v_max, x_fast = reachable
-    if v_max < target:  # no stroke within the limits reaches the target: report none
+    if v_max < target * (1 - 1e-12):  # no stroke within the limits reaches it (beyond rounding): report none
         result = OptimisationResult(
             "power",
             float("nan"),
