@@ -25,6 +25,7 @@ from optstroke.optimise.settings import (
     TWIST_OBJECTIVES,
     OptimiseSettings,
     check_boolean,
+    check_certifiable,
     check_choice,
     check_integer,
     check_number,
@@ -378,6 +379,8 @@ def parse_optimise(table: dict[str, Any], n_arms: int, tree: bool = False) -> Op
         if key in given:
             given[key] = check_per_arm(f"optimise.{key}", given[key], n_arms)
     settings = OptimiseSettings(**given)
+    if settings.certify:
+        check_certifiable(settings)
     return settings.for_arms(n_arms)
 
 

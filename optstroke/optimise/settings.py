@@ -259,8 +259,7 @@ class OptimiseSettings:
         put("certify_gap", check_number("optimise.certify_gap", self.certify_gap, positive=True))
         put("certify_seconds", check_number("optimise.certify_seconds", self.certify_seconds, positive=True))
         put("certify_nodes", check_integer("optimise.certify_nodes", self.certify_nodes, 1, 10_000_000))
-        if self.certify:
-            check_certifiable(self)
+        # whether a certificate applies is checked where the request is known (problem file or --certify flag)
 
     def for_arms(self, n_arms: int) -> OptimiseSettings:
         """These settings with ``amplitude`` and ``rate`` given per arm of an ``n_arms``-arm swimmer.
