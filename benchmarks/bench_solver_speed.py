@@ -6,7 +6,8 @@ Every problem leaves the solver settings at their defaults. "command s" is the w
 whole `optimise-stroke` process (figures off), "solver s" is `solver.seconds` of result.json, and
 "refinement s" the top rung's `refine_seconds` (the semi-infinite ascent and peak rows of the
 rung's best point). The naive row is one IPOPT start without continuation (`method = "ipopt"`,
-`starts = 1`, `continuation = false`), timed in this process. The least-power row is compared with
+`starts = 1`, `continuation = false`), timed in this process, up to 400 coefficients unless `--all-naive`
+(one IPOPT start at N = 10, K = 32 takes minutes). The least-power row is compared with
 the velocity solve of the same swimmer and limits (target <= 1.5x). `--big` adds N = 64, K = 32.
 The machine's load is printed with every row: timings on a busy machine are inflated.
 """
@@ -71,6 +72,9 @@ def main() -> None:
     parser.add_argument("--big", action="store_true", help="also N = 64, K = 32")
     parser.add_argument("--repeats", type=int, default=1, help="runs per problem; the median is shown")
     parser.add_argument("--no-naive", action="store_true", help="skip the naive IPOPT rows")
+    parser.add_argument(
+        "--all-naive", action="store_true", help="also the naive IPOPT start above 400 coefficients (minutes at K = 32)"
+    )
     args = parser.parse_args()
     rows = ROWS + ([BIG] if args.big else [])
     print("| problem | target | command s | solver s | refinement s | value | status | naive IPOPT s (value) | load |")
@@ -95,7 +99,8 @@ def main() -> None:
             goal = f"<= {target:g} s ({'met' if wall <= target else 'MISSED'})"
         objective = d.get("problem", {}).get("optimise", {}).get("objective", "")
         base = "-"
-        if not args.no_naive and objective != "power":
+        coefficients = 2 * len((d.get("stroke") or {}).get("cos", [])) * int(d.get("settings", {}).get("harmonics", 0))
+        if not args.no_naive and objective != "power" and (args.all_naive or coefficients <= 400):
             seconds, value = naive(problem)
             base = f"{seconds:.2f} ({value:.8g})"
         value = d.get("value")

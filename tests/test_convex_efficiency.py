@@ -75,6 +75,7 @@ def test_efficiency_solve_is_cross_checked_by_the_block_method():
     data, _ = solve_problem(problem)
     check = data["cross_checks"]["block_efficiency_ascent"]
     assert check["status"] == "optimal" and check["agrees"] is True
-    assert -1e-9 <= check["relative_gain"] <= 1e-6
+    assert check["relative_gain"] >= -1e-9  # cvxpy on the collocation grid never loses from the solver's point
+    assert check["gain_over_reported"] <= 1e-6  # and within the limits at every time it finds no better stroke
     assert check["start_value"] == pytest.approx(data["collocation_value"], rel=1e-12)
     assert "block_ascent" not in data["cross_checks"]

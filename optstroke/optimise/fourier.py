@@ -269,7 +269,7 @@ def optimise_fourier(
             if isinstance(solver, SequentialLP) and run.best_raw is not None and run.best_x is not None:
                 method = "slp" if settings.objective == "velocity" else "slp+ipopt"
                 refined = None
-                if settings.objective == "velocity" and not interrupt.requested():  # the rung's best point only
+                if not interrupt.requested():  # the rung's best point only
                     refined = solver.refine(run.best_raw, scale_into(swimmer, limits, points))
                     solve_seconds += refined.seconds
                     iterations += refined.lps
