@@ -270,9 +270,9 @@ def test_solve_evaluate_and_certificate_report_the_supremum(tmp_path):
             "harmonics": 3,
             "amplitude": 1.0,
             "rate": 0.9,
-            "starts": 2,
+            "starts": 1,
             "certify": True,
-            "certify_seconds": 2.0,
+            "certify_nodes": 3,
         },
     }
     data, _ = solve_problem(problem_from_dict(raw), cross_check=False)
@@ -299,7 +299,15 @@ def test_reproduction_logic_on_cheap_settings(tmp_path):
 
     out = tmp_path / "tsl"
     summary = three_sphere_limits(
-        tmp_path, out, False, rates=(1.0,), velocity_k=3, efficiency_k=1, swimmers=EFFICIENCY_SWIMMERS[1:2]
+        tmp_path,
+        out,
+        False,
+        rates=(1.0,),
+        velocity_k=3,
+        efficiency_k=1,
+        swimmers=EFFICIENCY_SWIMMERS[1:2],
+        extra=(),
+        starts=1,
     )
     assert {p.name for p in out.iterdir()} >= {"result.json", "README.md", "velocity-vs-rate.png", "gap-vs-K.png"}
     data = json.loads((out / "result.json").read_text())
@@ -335,7 +343,10 @@ def test_committed_results_readme_is_generated_from_its_data():
         sw = Swimmer(tuple(problem["swimmer"]["radii"]), tuple(problem["swimmer"]["arms"]))
         amp = np.asarray(problem["optimise"]["amplitude"], float)
         if case["objective"] == "velocity":
-            sup = velocity_supremum(sw, amp, np.asarray(problem["optimise"]["rate"], float))
+            rate = np.asarray(problem["optimise"]["rate"], float)
+            sup = velocity_supremum(sw, amp, rate)
+            if np.allclose(rate, 4 * amp / np.pi):  # the 2/pi case: W_12 2 A_1 A_2 / pi
+                assert sup.value == pytest.approx(sw.coupling_matrix[0, 1] * 2 * amp[0] * amp[1] / np.pi, rel=1e-12)
         else:
             sup = efficiency_supremum(sw, amp)
         assert case["supremum"]["value"] == pytest.approx(sup.value, rel=1e-12)

@@ -32,12 +32,18 @@ EFFICIENCY_SWIMMERS = (
     ("unequal A", (0.5, 1.5, 1.0), (1.4, 0.6), (1.0, 0.4)),
     ("unequal B", (1.6, 0.6, 0.8), (0.7, 1.3), (0.5, 1.0)),
 )
+#: (label, radii, arms, amplitudes, rates) of velocity cases beside the equal swimmer's rate scan.
+VELOCITY_EXTRA = (("unequal A at r = 4A/pi", (0.5, 1.5, 1.0), (1.4, 0.6), (1.0, 0.4), (4 / math.pi, 1.6 / math.pi)),)
 GAPS = (0.01, 0.001)
 
 
-def problem_dict(radii: Any, arms: Any, objective: str, k: int, amp: Any, rate: Any = None) -> dict[str, Any]:
-    """The problem of one optimum: default solver settings, leading order."""
+def problem_dict(
+    radii: Any, arms: Any, objective: str, k: int, amp: Any, rate: Any = None, starts: int | None = None
+) -> dict[str, Any]:
+    """The problem of one optimum: default solver settings (``starts`` only for cheap tests), leading order."""
     optimise: dict[str, Any] = {"objective": objective, "harmonics": k, "amplitude": list(amp)}
+    if starts is not None:
+        optimise["starts"] = starts
     if rate is not None:
         optimise["rate"] = list(rate)
     return {
@@ -72,13 +78,17 @@ def gap_fit(ks: list[int], gaps: list[float]) -> dict[str, Any]:
     for target in GAPS:
         reached = [kk for kk, gg in zip(ks, gaps, strict=True) if gg <= target]
         out[f"k_for_{target:g}"] = reached[0] if reached else None
-        out[f"k_for_{target:g}_extrapolated"] = None if reached or q >= 0 else float(np.exp((math.log(target) - c) / q))
+        out[f"k_for_{target:g}_extrapolated"] = (
+            None if reached or q > -1e-3 else float(np.exp((math.log(target) - c) / q))
+        )
     return out
 
 
-def run_case(label: str, radii: Any, arms: Any, objective: str, k: int, amp: Any, rate: Any = None) -> dict[str, Any]:
+def run_case(
+    label: str, radii: Any, arms: Any, objective: str, k: int, amp: Any, rate: Any = None, starts: int | None = None
+) -> dict[str, Any]:
     """Solve one problem (defaults), the supremum and the ladder's ratios to it."""
-    raw = problem_dict(radii, arms, objective, k, amp, rate)
+    raw = problem_dict(radii, arms, objective, k, amp, rate, starts)
     problem = problem_from_dict(raw, source=f"three-sphere-limits: {label}")
     data, result = solve_problem(problem, cross_check=False)
     sup = supremum_of(problem.swimmer, objective, result.limits)
@@ -110,18 +120,22 @@ def three_sphere_limits(
     velocity_k: int = VELOCITY_K,
     efficiency_k: int = EFFICIENCY_K,
     swimmers: tuple[Any, ...] = EFFICIENCY_SWIMMERS,
+    extra: tuple[Any, ...] = VELOCITY_EXTRA,
+    starts: int | None = None,
 ) -> dict[str, Any]:
-    """Run every case; write result.json, README.md and the figures (``problems`` is not used: built here)."""
+    """Run every case; write result.json, README.md and the figures (``problems`` is not used: built here).
+
+    The keywords are for cheap tests of this logic; ``reproduce`` uses the defaults.
+    """
     del problems
-    velocity = [
-        run_case(f"rate {r:.4g} A", (1.0, 1.0, 1.0), (1.0, 1.0), "velocity", velocity_k, (1, 1), (r, r)) for r in rates
-    ]
-    efficiency = [run_case(label, rd, ar, "efficiency", efficiency_k, amp) for label, rd, ar, amp in swimmers]
-    equal = Swimmer.equal(3)
+    equal = ((1.0, 1.0, 1.0), (1.0, 1.0))
+    velocity = [run_case(f"rate {r:.4g} A", *equal, "velocity", velocity_k, (1, 1), (r, r), starts) for r in rates]
+    velocity += [run_case(lb, rd, ar, "velocity", velocity_k, amp, rt, starts) for lb, rd, ar, amp, rt in extra]
+    efficiency = [run_case(lb, rd, ar, "efficiency", efficiency_k, amp, None, starts) for lb, rd, ar, amp in swimmers]
     dense = np.linspace(0.2, 3.0, 141)
     from optstroke.physics.three_sphere_limits import velocity_supremum
 
-    curve = [float(velocity_supremum(equal, np.ones(2), np.full(2, r)).value or 0.0) for r in dense]
+    curve = [float(velocity_supremum(Swimmer.equal(3), np.ones(2), np.full(2, r)).value or 0.0) for r in dense]
     cases = velocity + efficiency
     summary = {
         "version": __version__,
@@ -137,10 +151,15 @@ def three_sphere_limits(
         write_summary(stage, summary, md)
         from optstroke.studies.three_sphere_figures import efficiency_figure, gap_figure, velocity_figure
 
-        velocity_figure(stage / "velocity-vs-rate.png", velocity, dense, curve)
+        scan = [c for c in velocity if c["label"].startswith("rate ")]  # the equal swimmer's rate scan
+        velocity_figure(stage / "velocity-vs-rate.png", scan, dense, curve)
         efficiency_figure(stage / "efficiency-vs-K.png", efficiency)
         gap_figure(stage / "gap-vs-K.png", velocity, efficiency)
     return summary
+
+
+def _round(values: list[float]) -> list[float]:
+    return [round(float(v), 4) for v in values]
 
 
 def _q(fit: dict[str, Any]) -> str:
@@ -166,7 +185,14 @@ def readme(summary: dict[str, Any], velocity: list[dict[str, Any]], efficiency: 
             "-" if k not in ratios else f"{ratios[k]:.4f}" for k in ks
         ]
 
-    vrows = [row(c, vk, f"{c['problem']['optimise']['rate'][0]:.4f}") for c in velocity]
+    def first(c: dict[str, Any]) -> str:
+        if c["label"].startswith("rate "):
+            return f"{c['problem']['optimise']['rate'][0]:.4f}"
+        o = c["problem"]["optimise"]
+        sw = c["problem"]["swimmer"]
+        return f"{c['label']}: radii {sw['radii']}, arms {sw['arms']}, A {o['amplitude']}, r {_round(o['rate'])}"
+
+    vrows = [row(c, vk, first(c)) for c in velocity]
     erows = []
     for c in efficiency:
         sw = c["problem"]["swimmer"]
@@ -192,7 +218,8 @@ def readme(summary: dict[str, Any], velocity: list[dict[str, Any]], efficiency: 
         "",
         "## Velocity against the actuator rate",
         "",
-        "Three equal spheres, equal arms; `|lt_alpha| <= A = 1`, `|d lt_alpha/d tau| <= r` on both arms.",
+        "Three equal spheres, equal arms; `|lt_alpha| <= A = 1`, `|d lt_alpha/d tau| <= r` on both arms (and one",
+        "unequal swimmer with per-arm limits at `r_alpha = 4 A_alpha/pi`, where the supremum is `W_12 2 A_1 A_2/pi`).",
         f"Critical rate `4A/pi = {CRITICAL:.4f}`: below it the optimal loop is the box clipped by the diamond",
         "`|lt_1| + |lt_2| <= c r` (both actuators at full speed on the diagonals), at it the square, above it",
         "the loop runs round more than once. Ratio of the K-optimum to the supremum:",
