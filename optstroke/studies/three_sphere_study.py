@@ -185,19 +185,19 @@ def readme(summary: dict[str, Any], velocity: list[dict[str, Any]], efficiency: 
             "-" if k not in ratios else f"{ratios[k]:.4f}" for k in ks
         ]
 
-    def first(c: dict[str, Any]) -> str:
+    def velocity_case(c: dict[str, Any]) -> str:
         if c["label"].startswith("rate "):
             return f"{c['problem']['optimise']['rate'][0]:.4f}"
         o = c["problem"]["optimise"]
         sw = c["problem"]["swimmer"]
         return f"{c['label']}: radii {sw['radii']}, arms {sw['arms']}, A {o['amplitude']}, r {_round(o['rate'])}"
 
-    vrows = [row(c, vk, first(c)) for c in velocity]
+    vrows = [row(c, vk, velocity_case(c)) for c in velocity]
     erows = []
     for c in efficiency:
         sw = c["problem"]["swimmer"]
-        first = f"{c['label']}: radii {sw['radii']}, arms {sw['arms']}, A {c['problem']['optimise']['amplitude']}"
-        erows.append(row(c, ek, first))
+        name = f"{c['label']}: radii {sw['radii']}, arms {sw['arms']}, A {c['problem']['optimise']['amplitude']}"
+        erows.append(row(c, ek, name))
     grows = [
         [
             f"{c['objective']}, {c['label']}",
