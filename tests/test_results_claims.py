@@ -1,6 +1,7 @@
 """Every results README says only what its result.json supports: its tables are read back against the data,
-numbers carry no more digits than their stated accuracy, verdicts are recomputed with tolerances derived from
-the data, and each row's numbers belong to one stroke that holds its limits at every time."""
+numbers are exact for the strokes they describe or carry no more digits than their stated accuracy, verdicts
+are recomputed with tolerances derived from the data, and each row's numbers belong to one stroke that holds
+its limits at every time."""
 
 from __future__ import annotations
 
@@ -177,8 +178,10 @@ def test_two_over_pi_rows_are_one_stroke_each_within_the_limits():
         acc = _accuracy(v, row["collocation_value"])
         assert int(cells[0]) == row["harmonics"]
         for token, value in ((cells[1], corr), (cells[2], corr / (2 / math.pi)), (cells[3], v)):
-            assert _matches(token, value), (cells, value)
-            assert _supported(token, acc * abs(value)), (cells, "more digits than the accuracy", acc)
+            assert _matches(token, value), (cells, value)  # each the exact value of the row's stroke
+        if row["collocation_value"] is not None:  # the bracket: the bound, and its distance as stated
+            assert _matches(cells[4], row["collocation_value"]) and row["collocation_value"] >= v * (1 - 1e-12)
+            assert _matches(cells[5], acc), (cells, acc)
         assert cells[-1] == row["status"]
 
 
@@ -202,10 +205,9 @@ def test_nonharmonic_efficiency_rows_and_reading():
         if row["N"] == 3 and row["harmonics"] <= 2:
             assert e <= e_star * (1 + 1e-12)  # no K = 1 (or 2) stroke within |lt| <= 1 beats the exact optimum
         acc = _accuracy(e, row["collocation_value"])
-        assert _matches(cells[2], e) and _supported(cells[2], acc * e), cells
-        gain_acc = e / row["best_harmonic"] * (acc + row["best_harmonic_accuracy"])
+        assert _matches(cells[2], e) and _matches(cells[5], acc), cells
+        assert row["gain_accuracy"] == pytest.approx(e / row["best_harmonic"] * (acc + row["best_harmonic_accuracy"]))
         assert _matches(cells[4].split()[0], row["gain"], percent=True), cells
-        assert _supported(cells[4].split()[0], 100 * gain_acc), cells
     by = {(r["N"], r["harmonics"]): r for r in rows}
     pairs = [(n, k) for (n, k) in by if k % 2 == 0 and (n, k - 1) in by]
     same = all(
@@ -238,16 +240,16 @@ def test_gain_vs_n_tolerances_are_derived_and_verdicts_recomputed():
         for token, k in zip(cells[3:-1], ks[1:], strict=True):
             token = token.split()[0]
             assert _matches(token, r["gain"][k], percent=True), (cells, k)
-            assert _supported(token, 100 * r["gain_accuracy"][k]), (cells, k, "more digits than the accuracy")
     assert "stops" not in text and "levels off" not in text  # a verdict the accuracy cannot support
     for objective in ("velocity", "efficiency"):
         sel = sorted((r for r in rows if r["objective"] == objective), key=lambda r: r["N"])
-        holds = True
+        holds, any_fall = True, False
         for k in ks[1:]:
             g = np.array([100 * r["gain"][k] for r in sel])
             a = np.array([100 * r["gain_accuracy"][k] for r in sel])
             falls = int(np.sum(np.diff(g) < -(a[1:] + a[:-1])))
             holds &= bool(g[-1] - g[0] > a[-1] + a[0] and falls == 0)
+            any_fall |= falls > 0
             line = next(x for x in text.splitlines() if x.startswith(f"- {objective}, K = {k}:"))
             if falls:
                 assert f"falls beyond the accuracy at {falls} of" in line, line
@@ -256,7 +258,9 @@ def test_gain_vs_n_tolerances_are_derived_and_verdicts_recomputed():
             tail, tol = g[-1] - g[-5], a[-1] + a[-5]
             assert f"add {tail:+.2f} points (accuracy {tol:.2f}" in line, line
         summary = next(x for x in text.splitlines() if x.startswith(f"- **{objective}"))
-        assert ("does not hold" in summary) == (not holds), summary
+        assert ("does not hold" in summary) == (not holds and any_fall), summary
+        assert ("cannot be told from these optima" in summary) == (not holds and not any_fall), summary
+        assert ("the claim holds" in summary) == holds, summary
 
 
 # ---------------------------------------------------------------- co-design

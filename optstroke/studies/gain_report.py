@@ -10,7 +10,7 @@ import numpy as np
 
 from optstroke.io.output import markdown_table, staged_output_dir, write_summary
 from optstroke.io.problem import problem_from_dict
-from optstroke.studies.claims import fixed, method_text, rung_rows
+from optstroke.studies.claims import method_text, rung_rows
 from optstroke.studies.problems import RATE_FOR_SQUARE
 from optstroke.version import __version__
 
@@ -81,8 +81,8 @@ def gain_vs_n_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         "seconds_total": seconds,
     }
     table = [
-        [str(r["N"]), r["objective"], fixed(r["values"]["1"], r["relative_accuracy"]["1"] * r["values"]["1"])]
-        + [fixed(100 * r["gain"][str(k)], 100 * r["gain_accuracy"][str(k)], 2) + " %" for k in GAIN_K[1:]]
+        [str(r["N"]), r["objective"], f"{r['values']['1']:.6f}"]
+        + [f"{100 * r['gain'][str(k)]:+.2f} %" for k in GAIN_K[1:]]
         + [r["status"]]
         for r in rows
     ]
@@ -94,10 +94,11 @@ def gain_vs_n_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         "(well posed: running a loop k times leaves `e` unchanged). Gain = optimum at K / optimum at K = 1",
         f"- 1 (percent); solver: {method_text({r['method'] for r in rows})}, with continuation K = 1, 3, 5, 9",
         "(each K warm-started from the lower one, 2 starts per rung); every stroke is scaled to hold its",
-        "limits at every time (exact peaks). Accuracy of a value: its relative distance to the collocation",
-        "optimum at that K (at least the solver's agreement tolerance); a gain is uncertain by the accuracies",
-        "of both its values, and is printed to the digits that supports. The verdicts below use these",
-        "accuracies as their tolerances.",
+        "limits at every time (exact peaks); the values and gains are those of the strokes found, exact to",
+        "rounding. Whether they are the optima at K: each value is bracketed by the collocation optimum at",
+        "that K (an upper bound if the solver found it; the bracket is at least the solver's agreement",
+        "tolerance), so a gain is uncertain by the brackets of both its values (`gain_accuracy` in",
+        "result.json). The verdicts below use these brackets as their tolerances.",
         "",
         markdown_table(["N", "objective", "K = 1 value"] + [f"gain K = {k}" for k in GAIN_K[1:]] + ["status"], table),
         "",
@@ -160,9 +161,11 @@ def gain_verdict(rows: list[dict[str, Any]]) -> dict[str, Any]:
             tail_tol = float(acc[-1] + acc[i0])
             head = float(gains[min(4, len(gains) - 1)] - gains[0])
             grows = bool(gains[-1] - gains[0] > acc[-1] + acc[0] and falls == 0)
+            undecided = bool(falls == 0 and not grows)  # no fall, but no rise beyond the accuracy either
             still = bool(tail > tail_tol)
             verdict[f"{objective}-K{k}"] = {
                 "increases_with_N": grows,
+                "undecided": undecided,
                 "falls": falls,
                 "steps_within_accuracy": flat,
                 "steps": len(steps),
@@ -200,8 +203,16 @@ def gain_verdict(rows: list[dict[str, Any]]) -> dict[str, Any]:
         cases = {key: v for key, v in verdict.items() if key.startswith(o)}
         growing = [key.split("-K")[1] for key, v in cases.items() if v["still_growing"]]
         stopped = [key.split("-K")[1] for key, v in cases.items() if not v["still_growing"]]
-        if not ok:
-            summary.append(f"- **{o}: the claim does not hold** over the N computed.")
+        if not ok and any(v["falls"] for v in cases.values()):
+            summary.append(
+                f"- **{o}: the claim does not hold** over the N computed: the gain falls beyond the accuracy."
+            )
+        elif not ok:
+            open_k = [key.split("-K")[1] for key, v in cases.items() if v["undecided"]]
+            summary.append(
+                f"- **{o}: cannot be told from these optima**: at K = {', '.join(open_k)} the gain neither rises nor"
+                " falls by more than the accuracy of the values (the brackets of the collocation bounds)."
+            )
         elif not stopped:
             summary.append(
                 f"- **{o}: the claim holds**: the gain grows with N at every K, and over the last four steps of N"

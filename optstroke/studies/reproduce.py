@@ -23,7 +23,7 @@ from optstroke.physics.leading_order import correlation_matrix, velocity_coeffic
 from optstroke.physics.stroke import FourierStroke, harmonic_stroke, phases_from_differences
 from optstroke.physics.swimmer import Swimmer
 from optstroke.studies.certificates import certificates
-from optstroke.studies.claims import fixed, method_text, rung_rows
+from optstroke.studies.claims import method_text, rung_rows
 from optstroke.studies.design_reports import co_design_report, frontier_n4_report, gain_vs_n_report
 from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
 from optstroke.studies.solve import solve_problem
@@ -71,12 +71,14 @@ def two_over_pi(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         rows.append(
             {**rung, "correlation": corr, "ratio_to_two_over_pi": corr / square, "velocity_coefficient": rung["value"]}
         )
+        bound = rung["collocation_value"]
         table.append(
             [
                 str(k),
-                fixed(corr, acc * corr),
-                fixed(corr / square, acc * corr / square),
-                fixed(rung["value"], acc * rung["value"]),
+                f"{corr:.6f}",
+                f"{corr / square:.5f}",
+                f"{rung['value']:.6f}",
+                "-" if bound is None else f"{bound:.6f}",
                 f"{acc:.1e}",
                 rung["status"],
             ]
@@ -100,11 +102,12 @@ def two_over_pi(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         f"with K harmonics, continuation in K; solver: {method_text([method])}. Correlation",
         "`<lt_1 d lt_2/d tau> = 18 v / 7`. The best harmonic stroke gives 1/2; the square loop run once at",
         f"uniform speed gives 2/pi = {TWO_OVER_PI:.6f}. Each row is one stroke, scaled to hold the limits at every",
-        "time (exact peaks), and every number of the row is that stroke's. Accuracy: the relative distance",
-        "to the collocation optimum at that K, which bounds the K-harmonic optimum from above if the solver",
-        "found it (at least the solver's agreement tolerance); each number is printed to the digits it supports.",
+        "time (exact peaks), and every number of the row is that stroke's, exact to rounding. Whether it is",
+        "the optimum at K: the collocation bound is the optimum of the collocation problem, which relaxes the",
+        "limits between its points, so if the solver found it the K-harmonic optimum lies between v and the",
+        "bound; 'bracket' is their relative distance (at least the solver's agreement tolerance).",
         "",
-        markdown_table(["K", "correlation", "ratio to 2/pi", "v", "accuracy", "status"], table),
+        markdown_table(["K", "correlation", "ratio to 2/pi", "v", "collocation bound", "bracket", "status"], table),
         "",
         f"Harmonic stroke: correlation 0.5, ratio {0.5 / TWO_OVER_PI:.5f}.",
         "",
@@ -264,9 +267,9 @@ def nonharmonic_efficiency(problems: Path, out: Path, force: bool) -> dict[str, 
             [
                 str(r["N"]),
                 str(r["harmonics"]),
-                fixed(r["efficiency"], acc * r["efficiency"]),
-                fixed(r["best_harmonic"], r["best_harmonic_accuracy"] * r["best_harmonic"]),
-                fixed(100 * r["gain"], 100 * r["gain_accuracy"], 2) + " %",
+                f"{r['efficiency']:.6f}",
+                f"{r['best_harmonic']:.6f}",
+                f"{100 * r['gain']:+.2f} %",
                 f"{acc:.1e}",
                 r["status"],
             ]
@@ -281,11 +284,11 @@ def nonharmonic_efficiency(problems: Path, out: Path, force: bool) -> dict[str, 
         "phase-only optimum with unit amplitudes and the general K = 1 optimum. Each K is warm-started from",
         "the lower K; solver: " + method_text({r["method"] for r in runs}) + ". Each row is one stroke,"
         " scaled to hold",
-        "`|lt| <= 1` at every time (exact peaks). Accuracy: the relative distance to the collocation optimum",
-        "at that K (at least the solver's agreement tolerance); numbers are printed to the digits it supports,",
-        "the gain with the accuracy of both efficiencies.",
+        "`|lt| <= 1` at every time (exact peaks); its numbers are exact to rounding. 'Bracket': the relative",
+        "distance to the collocation optimum at that K, which bounds the K-harmonic optimum from above if the",
+        "solver found it (at least the solver's agreement tolerance); the reading below uses it as its tolerance.",
         "",
-        markdown_table(["N", "K", "efficiency e", "best harmonic e", "gain", "accuracy", "status"], table),
+        markdown_table(["N", "K", "efficiency e", "best harmonic e", "gain", "bracket", "status"], table),
         "",
         "## Reading (computed from the rows above)",
         "",
