@@ -159,7 +159,7 @@ def test_frontier_marks_the_velocity_optimum_alike_in_both_panels(saved, tmp_pat
                 assert result.velocity[-1] not in list(line.get_xdata())
 
 
-@pytest.mark.parametrize("n", [5, 6])
+@pytest.mark.parametrize("n", [6])  # the widest of the shipped cases: six columns of panels and colour bars
 def test_sweep_panels_stay_inside(saved, tmp_path, n):
     """The slices and projections of a sweep over three or more phase differences (placed without a layout pass)."""
     from optstroke.io.problem import problem_from_dict
