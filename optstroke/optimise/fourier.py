@@ -398,8 +398,9 @@ def scale_into(swimmer: Forms, limits: Limits, points: int) -> Any:
     return scale
 
 
-#: IPOPT iterations of the polish: warm from a vertex and its multipliers it needs 1-4; a cold one is capped.
-POLISH_ITERATIONS = 100
+#: IPOPT iterations of the polish (a cross-check): warm from a vertex and its multipliers it needs 1-4. Capped: at
+#: N = 10, K = 32 an unconverged polish of 576 coefficients and ~10 000 rows costs seconds per iteration under load.
+POLISH_ITERATIONS = 20
 
 #: Relative gain above which the IPOPT polish replaces the sequential-LP point.
 POLISH_GAIN = 1e-12
