@@ -161,7 +161,8 @@ def test_random_instances_never_exceed_the_bound(instances):
 
 def test_random_instances_gap_closes_around_the_brute_force_value(instances):
     for swimmer, s, brute in instances[1:3]:
-        cert = certify(swimmer, replace(s, certify_gap=0.02, certify_nodes=400), brute)
+        # node-limited, not time-limited: the same node count on a busy machine as on a quiet one
+        cert = certify(swimmer, replace(s, certify_gap=0.02, certify_nodes=400, certify_seconds=600.0), brute)
         assert cert.target_reached, (s.objective, s.harmonics, cert.gap)
         assert cert.lower_bound <= brute <= cert.lower_bound * (1 + cert.gap) * (1 + 1e-9)
 
