@@ -31,6 +31,48 @@ class ChildError(RuntimeError):
     """The forked call raised something that does not pickle; the message carries its traceback."""
 
 
+def _outcome(fn: Callable[..., Any], args: tuple[Any, ...]) -> bytes:
+    """In the child: ``fn(*args)`` pickled as ("ok", value), ("raise", exception) or ("error", traceback)."""
+    try:
+        return pickle.dumps(("ok", fn(*args)))
+    except BaseException as exc:  # everything goes back to the parent
+        try:
+            return pickle.dumps(("raise", exc))
+        except Exception:
+            return pickle.dumps(("error", traceback.format_exc()))
+
+
+def _kill(pid: int) -> None:
+    """SIGKILL a child and reap it (gone already: nothing to do)."""
+    try:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+    except (ProcessLookupError, ChildProcessError):
+        pass
+
+
+def _reply(pid: int, fd: int) -> Any:
+    """In the parent: read the child's outcome from ``fd``, reap it, return the value or raise its exception.
+
+    An interruption while waiting kills the child and passes on.
+    """
+    try:
+        with os.fdopen(fd, "rb") as pipe:
+            payload = pipe.read()
+    except BaseException:
+        _kill(pid)
+        raise
+    _, status = os.waitpid(pid, 0)
+    if not payload:
+        raise ChildError(f"the forked child ended with status {status} and sent nothing")
+    kind, value = pickle.loads(payload)
+    if kind == "ok":
+        return value
+    if kind == "raise":
+        raise value
+    raise ChildError(value)
+
+
 class Forked:
     """``fn(*args)`` in a forked child, started at once; :meth:`result` waits for it.
 
@@ -55,15 +97,8 @@ class Forked:
                 _die_with_parent()
                 if os.getppid() != parent:
                     os._exit(1)
-                try:
-                    payload = pickle.dumps(("ok", fn(*args)))
-                except BaseException as exc:  # everything goes back to the parent
-                    try:
-                        payload = pickle.dumps(("raise", exc))
-                    except Exception:
-                        payload = pickle.dumps(("error", traceback.format_exc()))
                 with os.fdopen(write, "wb") as out:
-                    out.write(payload)
+                    out.write(_outcome(fn, args))
             except BaseException:
                 code = 1
             finally:
@@ -76,23 +111,9 @@ class Forked:
         if self.pid is None:
             return self.fn(*self.args)
         assert self.fd is not None
-        try:
-            with os.fdopen(self.fd, "rb") as pipe:
-                self.fd = None
-                payload = pipe.read()
-        except BaseException:
-            self.cancel()
-            raise
-        _, status = os.waitpid(self.pid, 0)
-        self.pid = None
-        if not payload:
-            raise ChildError(f"the forked child ended with status {status} and sent nothing")
-        kind, value = pickle.loads(payload)
-        if kind == "ok":
-            return value
-        if kind == "raise":
-            raise value
-        raise ChildError(value)
+        fd, self.fd = self.fd, None
+        pid, self.pid = self.pid, None
+        return _reply(pid, fd)
 
     def cancel(self) -> None:
         """Stop the child (SIGKILL) and reap it; nothing is returned."""
@@ -100,11 +121,7 @@ class Forked:
             os.close(self.fd)
             self.fd = None
         if self.pid is not None:
-            try:
-                os.kill(self.pid, signal.SIGKILL)
-                os.waitpid(self.pid, 0)
-            except (ProcessLookupError, ChildProcessError):
-                pass
+            _kill(self.pid)
             self.pid = None
 
 
@@ -145,15 +162,8 @@ class Prepared:
                 with os.fdopen(req_read, "rb") as requests:
                     size = int.from_bytes(requests.read(8), "little")
                     fn, args = pickle.loads(requests.read(size))
-                try:
-                    payload = pickle.dumps(("ok", fn(*args)))
-                except BaseException as exc:
-                    try:
-                        payload = pickle.dumps(("raise", exc))
-                    except Exception:
-                        payload = pickle.dumps(("error", traceback.format_exc()))
                 with os.fdopen(rep_write, "wb") as out:
-                    out.write(payload)
+                    out.write(_outcome(fn, args))
             except BaseException:
                 code = 1
             finally:
@@ -180,23 +190,9 @@ class Prepared:
             fn, args = self.call
             return fn(*args)
         assert self.replies is not None
-        try:
-            with os.fdopen(self.replies, "rb") as pipe:
-                self.replies = None
-                payload = pipe.read()
-        except BaseException:
-            self.cancel()
-            raise
-        _, status = os.waitpid(self.pid, 0)
-        self.pid = None
-        if not payload:
-            raise ChildError(f"the forked child ended with status {status} and sent nothing")
-        kind, value = pickle.loads(payload)
-        if kind == "ok":
-            return value
-        if kind == "raise":
-            raise value
-        raise ChildError(value)
+        fd, self.replies = self.replies, None
+        pid, self.pid = self.pid, None
+        return _reply(pid, fd)
 
     def cancel(self) -> None:
         """Stop the child (SIGKILL) and reap it."""
@@ -205,9 +201,5 @@ class Prepared:
                 os.close(fd)
         self.requests = self.replies = None
         if self.pid is not None:
-            try:
-                os.kill(self.pid, signal.SIGKILL)
-                os.waitpid(self.pid, 0)
-            except (ProcessLookupError, ChildProcessError):
-                pass
+            _kill(self.pid)
             self.pid = None
