@@ -399,8 +399,8 @@ def scale_into(swimmer: Forms, limits: Limits, points: int) -> Any:
 
 
 #: IPOPT iterations of the polish (a cross-check): warm from a vertex and its multipliers it needs 1-4. Capped: at
-#: N = 10, K = 32 an unconverged polish of 576 coefficients and ~10 000 rows costs seconds per iteration under load.
-POLISH_ITERATIONS = 20
+#: N = 10, K = 32 (576 coefficients, ~10 000 rows) 20 iterations took 45.7 s at load 3.9 without converging.
+POLISH_ITERATIONS = 5
 
 #: Relative gain above which the IPOPT polish replaces the sequential-LP point.
 POLISH_GAIN = 1e-12
