@@ -364,7 +364,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--workers",
         type=_positive_int,
         default=None,
-        help="processes for the starts (default: the available cores); the result does not depend on it",
+        help="processes for the starts (default: 1 at leading order, the available cores on a finite-amplitude model); "
+        "the result does not depend on it",
     )
     so.add_argument(
         "--certify",

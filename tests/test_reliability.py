@@ -128,9 +128,9 @@ objective = "velocity"
 harmonics = 12
 amplitude = 1.0
 rate = 1.3
-starts = 40
+starts = 400
 agree = 0
-"""
+"""  # about 17 s on one quiet core: still running when the signal comes at 4 s
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -166,7 +166,7 @@ def test_interrupted_solve_stops_and_labels_partial(tmp_path, sig):
         assert json.loads(stdout)["asymptotic"]["velocity_coefficient"] == pytest.approx(partial["value"], rel=1e-9)
         # ... and a later run that finishes with the same --out removes the partial folder
         quick = tmp_path / "quick.toml"
-        quick.write_text(LONG_SOLVE.replace("harmonics = 12", "harmonics = 1").replace("starts = 40", "starts = 1"))
+        quick.write_text(LONG_SOLVE.replace("harmonics = 12", "harmonics = 1").replace("starts = 400", "starts = 1"))
         code, _, stderr = run_main(["solve", str(quick), "--out", str(out), "--force", "--no-cross-check"])
         assert code == 0, stderr
         assert not (work / "out.partial").exists() and (out / "result.json").exists()

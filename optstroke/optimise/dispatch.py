@@ -40,7 +40,7 @@ def optimise(
     initial
         Optional extra first start, e.g. a stored stroke (``[stroke] from``); kind ``initial``.
     workers
-        Worker processes for the multistart (default: the available cores). The result is
+        Worker processes for the multistart (default: 1 at leading order, the cores on a model). The result is
         the same for any number of workers.
 
     Raises

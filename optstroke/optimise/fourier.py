@@ -20,7 +20,6 @@ from optstroke import interrupt
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
 from optstroke.optimise.multistart import (
     announce_best,
-    available_cores,
     default_ladder,
     ipopt_options,
     run_ipopt,
@@ -189,7 +188,7 @@ def optimise_fourier(
     initial
         Optional extra start (e.g. a stroke from an earlier run).
     workers
-        Worker processes for the starts (default: the available cores); the result does not
+        Worker processes for the starts (default 1: on two cores a second process was slower); the result does not
         depend on it.
     check_posed
         Refuse a velocity objective that is ill-posed as K grows (:func:`check_well_posed`); the
@@ -202,7 +201,7 @@ def optimise_fourier(
         ladder = list(settings.ladder)
     if ladder is None:
         ladder = default_ladder(settings.harmonics) if settings.continuation else [settings.harmonics]
-    workers = available_cores() if workers is None else max(1, workers)
+    workers = 1 if workers is None else max(1, workers)  # measured: a second process costs more than it gives
     slp = uses_slp(settings)
     rng = np.random.default_rng(settings.seed)
     records: list[StartRecord] = []

@@ -159,7 +159,7 @@ def solve_problem(
     """Optimise the problem and build the ``result.json`` dictionary.
 
     ``model`` overrides ``optimise.model`` (``leading``, ``friction``, ``oseen`` or ``rpy``);
-    ``workers`` is the number of processes for the starts (default: the available cores).
+    ``workers`` is the number of processes for the starts (default: 1 at leading order, the cores on a model).
     ``certify`` overrides ``optimise.certify`` (add the ``certificate`` block).
     ``alongside(data, result)`` runs while the cross-checks run in a forked child (the command line
     draws its figures there); it is called only when there are cross-checks to run.
