@@ -9,6 +9,7 @@ import json
 import math
 import os
 import re
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -43,25 +44,19 @@ def _tables(text: str) -> list[tuple[list[str], list[list[str]]]]:
     return out
 
 
+def _nodes(x: Any) -> Iterator[Any]:
+    """Every value in a JSON document, the document itself first, depth first."""
+    yield x
+    children = x.values() if isinstance(x, dict) else x if isinstance(x, list) else ()
+    for v in children:
+        yield from _nodes(v)
+
+
 def _leaves(data: Any) -> np.ndarray:
     """Every finite number in a JSON document."""
-    found: list[float] = []
-
-    def walk(x: Any) -> None:
-        if isinstance(x, bool):
-            return
-        if isinstance(x, int | float):
-            if math.isfinite(x):
-                found.append(float(x))
-        elif isinstance(x, dict):
-            for v in x.values():
-                walk(v)
-        elif isinstance(x, list):
-            for v in x:
-                walk(v)
-
-    walk(data)
-    return np.array(found)
+    return np.array(
+        [float(x) for x in _nodes(data) if isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)]
+    )
 
 
 def _printed_decimals(token: str) -> int:
@@ -129,20 +124,11 @@ def test_every_number_in_a_table_is_in_the_data(name):
 def test_readme_names_the_methods_the_data_records(name):
     """A README that says which solver ran names every ``solver.method`` of its runs, and no other."""
     text, data = _load(name)
-    methods = set()
-
-    def walk(x: Any) -> None:
-        if isinstance(x, dict):
-            m = x.get("method")
-            if isinstance(m, str) and m in ("ipopt", "slp", "slp+ipopt") and "seconds" in x:
-                methods.add(m)
-            for v in x.values():
-                walk(v)
-        elif isinstance(x, list):
-            for v in x:
-                walk(v)
-
-    walk(data)
+    methods = {
+        x["method"]
+        for x in _nodes(data)
+        if isinstance(x, dict) and x.get("method") in ("ipopt", "slp", "slp+ipopt") and "seconds" in x
+    }
     for row in data.get("rows", []) if isinstance(data.get("rows"), list) else []:
         if isinstance(row, dict) and row.get("method") in ("ipopt", "slp", "slp+ipopt"):
             methods.add(row["method"])
