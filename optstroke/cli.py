@@ -85,7 +85,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
     from optstroke.optimise.settings import check_well_posed
     from optstroke.studies.forked import Prepared
-    from optstroke.studies.solve import check_certify_request, prepare_figures
+    from optstroke.studies.solve import check_certify_request, prepare_cross_checks, prepare_figures
 
     if args.model is not None:
         settings = replace(settings, model=args.model)
@@ -97,18 +97,20 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         raise ProblemError(
             "swimmer.eps", f"--model {settings.model} needs swimmer.eps and swimmer.delta in the problem"
         )
-    # the figures are drawn by a child forked now, which imports matplotlib while the solve runs; they are
-    # drawn once the optimum is known, while a second child runs the cross-check
+    # two children forked now import matplotlib and cvxpy while the solve runs; once the optimum is known, one
+    # draws the figures while the other runs the cross-checks
     artist = None if args.no_figures or problem.is_tree else Prepared(prepare_figures)
+    checker = None if args.no_cross_check or problem.is_tree else Prepared(prepare_cross_checks)
     try:
-        return _solve_and_write(args, problem, settings, out, partial, artist)
+        return _solve_and_write(args, problem, settings, out, partial, artist, checker)
     finally:
-        if artist is not None:
-            artist.cancel()
+        for child in (artist, checker):
+            if child is not None:
+                child.cancel()
 
 
 def _solve_and_write(
-    args: argparse.Namespace, problem: Any, settings: Any, out: Path, partial: Path, artist: Any
+    args: argparse.Namespace, problem: Any, settings: Any, out: Path, partial: Path, artist: Any, checker: Any
 ) -> int:
     from optstroke.io.output import remove_owned, to_json
     from optstroke.io.progress import solve_progress
@@ -128,6 +130,7 @@ def _solve_and_write(
             workers=args.workers,
             certify=True if args.certify else None,
             alongside=draw if artist is not None else None,
+            checker=checker,
         )
     _note_units(problem)
     if str(result.status) == "interrupted":

@@ -8,7 +8,7 @@ import warnings
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path as Path  # re-exported: callers build output paths from here
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -44,6 +44,9 @@ from optstroke.studies.solve_output import (
 )
 from optstroke.studies.supremum import certificate_comparison, solve_supremum_block
 from optstroke.version import __version__
+
+if TYPE_CHECKING:
+    from optstroke.studies.forked import Prepared
 
 
 def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]:
@@ -117,20 +120,46 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
     return out
 
 
+def prepare_cross_checks() -> None:
+    """Import what the cross-checks need (cvxpy, which probes its solvers on import), e.g. in a child forked
+    before the solve."""
+    from optstroke.optimise.lazy_cvxpy import cvxpy
+
+    cvxpy()
+
+
 def cross_checks_beside(
-    problem: Problem, result: OptimisationResult, alongside: Callable[[], None] | None = None
+    problem: Problem,
+    result: OptimisationResult,
+    alongside: Callable[[], None] | None = None,
+    checker: Prepared | None = None,
 ) -> dict[str, Any]:
-    """:func:`cross_checks`, in a forked child while ``alongside()`` runs here (in turn without a safe fork)."""
-    if alongside is None:
+    """:func:`cross_checks`, in a forked child while ``alongside()`` runs here (in turn without a safe fork).
+
+    ``checker``: a child forked earlier with :func:`prepare_cross_checks` (it has imported cvxpy during the
+    solve), which then runs the cross-checks; without one a child is forked now.
+    """
+    if alongside is None and checker is None:
         return cross_checks(problem, result)
     from optstroke.studies.forked import Forked
 
-    job = Forked(cross_checks, problem, result)
+    job = Forked(cross_checks, problem, result) if checker is None else checker.submit(_cross_checks, problem, result)
+    if alongside is None:
+        alongside = _nothing
     try:
         alongside()
         return job.result()
     finally:
         job.cancel()  # nothing left to stop once the result is in
+
+
+def _nothing() -> None:
+    return None
+
+
+def _cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]:
+    """:func:`cross_checks` as the prepared child knows it (sent by name: pickled by reference)."""
+    return cross_checks(problem, result)
 
 
 def certificate_block(problem: Problem, settings: OptimiseSettings, result: OptimisationResult) -> dict[str, Any]:
@@ -155,6 +184,7 @@ def solve_problem(
     workers: int | None = None,
     certify: bool | None = None,
     alongside: Callable[[dict[str, Any], OptimisationResult], None] | None = None,
+    checker: Prepared | None = None,
 ) -> tuple[dict[str, Any], OptimisationResult]:
     """Optimise the problem and build the ``result.json`` dictionary.
 
@@ -163,6 +193,8 @@ def solve_problem(
     ``certify`` overrides ``optimise.certify`` (add the ``certificate`` block).
     ``alongside(data, result)`` runs while the cross-checks run in a forked child (the command line
     draws its figures there); it is called only when there are cross-checks to run.
+    ``checker``: a :class:`~optstroke.studies.forked.Prepared` child forked with :func:`prepare_cross_checks`
+    before the solve, which runs the cross-checks (the command line's; it is stopped by its owner).
     """
     from dataclasses import replace
 
@@ -261,7 +293,7 @@ def solve_problem(
         checks: dict[str, Any] = {"interrupted": True}
         with interrupt.stoppable():  # a signal here must not lose the optimum found above
             beside = None if alongside is None else functools.partial(alongside, data, result)
-            checks = cross_checks_beside(problem, result, beside)
+            checks = cross_checks_beside(problem, result, beside, checker)
         data["cross_checks"] = checks
         if checks.get("interrupted") and result.status != Status.INTERRUPTED:
             result.status = Status.INTERRUPTED  # the optimum stands; its cross-check was stopped
@@ -446,6 +478,7 @@ __all__ = [
     "draw_figures",
     "format_solution",
     "peak_excess",
+    "prepare_cross_checks",
     "prepare_figures",
     "recheck_limits",
     "solve_problem",
