@@ -42,82 +42,85 @@ def figures(result: SweepResult, folder: Path, data: dict[str, Any]) -> list[str
     Each names the swimmer, the strokes and the maximum (:func:`optstroke.io.describe.sweep_caption`);
     the maximum is a red star, explained in the caption rather than in a legend over the data.
     """
+    written = [objective_figure(result, folder, data, objective) for objective in ("velocity", "efficiency")]
+    if result.ratios is not None:
+        written.append(ratio_figure(result, folder, data))
+    return written
+
+
+def objective_figure(result: SweepResult, folder: Path, data: dict[str, Any], objective: str) -> str:
+    """Write ``OBJECTIVE.png`` of :func:`figures` (one objective) into ``folder``; returns its name."""
     plt = pyplot()
     dims = len(result.axes)
     labels = [difference_label(j) for j in range(dims)]
     names = [difference_name(j) for j in range(dims)]
-    written = []
-    for objective in ("velocity", "efficiency"):
-        values = _field(result, objective, objective)
-        best = result.maxima[objective]
-        caption = sweep_caption(data, objective)
-        if dims == 1:
-            fig, ax = plt.subplots(figsize=(7, 4.6))
-            if result.ratios is not None:  # every ratio's curve, the maximum's drawn thicker
-                field = getattr(result, objective)
-                for k, (ratio, colour) in enumerate(zip(result.ratios, colours(len(result.ratios)), strict=True)):
-                    thick = bool(np.isclose(ratio, best["ratio"]))
-                    width = 2.2 if thick else 1.0
-                    ax.plot(result.axes[0], field[:, k], color=colour, lw=width, label=f"ratio {ratio:g}")
-                ax.legend(fontsize=7, title=f"arm {data['sweep']['ratio_arm']} amplitude", title_fontsize=7)
-            else:
-                ax.plot(result.axes[0], values)
-            ax.plot(best["phase_differences"][0], best["value"], "r*", ms=12)
-            ax.axhline(0, color="k", lw=0.5)
-            ax.set_xlabel(labels[0])
-            ax.set_ylabel(LABELS[objective])
-            ax.grid(alpha=0.3)
-        elif dims == 2:
-            fig, ax = plt.subplots(figsize=(7, 6.2))
-            mesh = _image(ax, result.axes[0], result.axes[1], values, objective)
-            fig.colorbar(mesh, ax=ax, label=LABELS[objective])
-            ax.contour(
-                result.axes[0], result.axes[1], _field(result, "velocity", objective).T, [0.0], colors="k", linewidths=1
-            )
-            ax.plot(*best["phase_differences"], "r*", ms=14)
-            ax.set_xlabel(labels[0])
-            ax.set_ylabel(labels[1])
-            ax.set_title(f"{LABELS[objective]}; black lines: v = 0", fontsize=9)
+    values = _field(result, objective, objective)
+    best = result.maxima[objective]
+    caption = sweep_caption(data, objective)
+    if dims == 1:
+        fig, ax = plt.subplots(figsize=(7, 4.6))
+        if result.ratios is not None:  # every ratio's curve, the maximum's drawn thicker
+            field = getattr(result, objective)
+            for k, (ratio, colour) in enumerate(zip(result.ratios, colours(len(result.ratios)), strict=True)):
+                thick = bool(np.isclose(ratio, best["ratio"]))
+                width = 2.2 if thick else 1.0
+                ax.plot(result.axes[0], field[:, k], color=colour, lw=width, label=f"ratio {ratio:g}")
+            ax.legend(fontsize=7, title=f"arm {data['sweep']['ratio_arm']} amplitude", title_fontsize=7)
         else:
-            pairs = list(itertools.combinations(range(dims), 2))
-            fig, axs = plt.subplots(2, len(pairs), figsize=(4.4 * len(pairs), 8.6), squeeze=False)
-            idx_best = [
-                int(np.argmin(np.abs(ax - x))) for ax, x in zip(result.axes, best["phase_differences"], strict=True)
-            ]
-            for col, (i, j) in enumerate(pairs):
-                others = tuple(k for k in range(dims) if k not in (i, j))
-                sl = [idx_best[k] if k not in (i, j) else slice(None) for k in range(dims)]
-                slab = values[tuple(sl)]
-                if i > j:
-                    slab = slab.T
-                proj = values.max(axis=others)
-                fixed = ", ".join(f"{names[k]} = {result.axes[k][idx_best[k]]:.2f}" for k in others)
-                rest = ", ".join(names[k] for k in others)
-                for row, (img, what) in enumerate(((slab, f"slice at {fixed}"), (proj, f"maximum over {rest}"))):
-                    ax = axs[row, col]
-                    mesh = _image(ax, result.axes[i], result.axes[j], img, objective)
-                    fig.colorbar(mesh, ax=ax)
-                    ax.plot(best["phase_differences"][i], best["phase_differences"][j], "r*", ms=12)
-                    ax.set_xlabel(labels[i], fontsize=8)
-                    ax.set_ylabel(labels[j], fontsize=8)
-                    ax.set_title(what, fontsize=9)
-            caption = [
-                *caption,
-                f"Colour: {LABELS[objective]}; top row: slices through the maximum's grid point,"
-                " bottom row: the largest value over the other phase differences.",
-            ]
-            # fixed margins: a layout pass over a dozen panels and colour bars took half of the sweep's writing
-            caption_block(fig, caption, margins=Margins(left=0.55, right=0.6, above=0.35, below=0.5))
-            fig.subplots_adjust(wspace=0.5, hspace=0.35)
-        if dims <= 2:
-            caption_block(fig, caption)
-        name = f"{objective}.png"
-        fig.savefig(folder / name, dpi=110)
-        plt.close(fig)
-        written.append(name)
-    if result.ratios is not None:
-        written.append(ratio_figure(result, folder, data))
-    return written
+            ax.plot(result.axes[0], values)
+        ax.plot(best["phase_differences"][0], best["value"], "r*", ms=12)
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_xlabel(labels[0])
+        ax.set_ylabel(LABELS[objective])
+        ax.grid(alpha=0.3)
+    elif dims == 2:
+        fig, ax = plt.subplots(figsize=(7, 6.2))
+        mesh = _image(ax, result.axes[0], result.axes[1], values, objective)
+        fig.colorbar(mesh, ax=ax, label=LABELS[objective])
+        ax.contour(
+            result.axes[0], result.axes[1], _field(result, "velocity", objective).T, [0.0], colors="k", linewidths=1
+        )
+        ax.plot(*best["phase_differences"], "r*", ms=14)
+        ax.set_xlabel(labels[0])
+        ax.set_ylabel(labels[1])
+        ax.set_title(f"{LABELS[objective]}; black lines: v = 0", fontsize=9)
+    else:
+        pairs = list(itertools.combinations(range(dims), 2))
+        fig, axs = plt.subplots(2, len(pairs), figsize=(4.4 * len(pairs), 8.6), squeeze=False)
+        idx_best = [
+            int(np.argmin(np.abs(ax - x))) for ax, x in zip(result.axes, best["phase_differences"], strict=True)
+        ]
+        for col, (i, j) in enumerate(pairs):
+            others = tuple(k for k in range(dims) if k not in (i, j))
+            sl = [idx_best[k] if k not in (i, j) else slice(None) for k in range(dims)]
+            slab = values[tuple(sl)]
+            if i > j:
+                slab = slab.T
+            proj = values.max(axis=others)
+            fixed = ", ".join(f"{names[k]} = {result.axes[k][idx_best[k]]:.2f}" for k in others)
+            rest = ", ".join(names[k] for k in others)
+            for row, (img, what) in enumerate(((slab, f"slice at {fixed}"), (proj, f"maximum over {rest}"))):
+                ax = axs[row, col]
+                mesh = _image(ax, result.axes[i], result.axes[j], img, objective)
+                fig.colorbar(mesh, ax=ax)
+                ax.plot(best["phase_differences"][i], best["phase_differences"][j], "r*", ms=12)
+                ax.set_xlabel(labels[i], fontsize=8)
+                ax.set_ylabel(labels[j], fontsize=8)
+                ax.set_title(what, fontsize=9)
+        caption = [
+            *caption,
+            f"Colour: {LABELS[objective]}; top row: slices through the maximum's grid point,"
+            " bottom row: the largest value over the other phase differences.",
+        ]
+        # fixed margins: a layout pass over a dozen panels and colour bars took half of the sweep's writing
+        caption_block(fig, caption, margins=Margins(left=0.55, right=0.6, above=0.35, below=0.5))
+        fig.subplots_adjust(wspace=0.5, hspace=0.35)
+    if dims <= 2:
+        caption_block(fig, caption)
+    name = f"{objective}.png"
+    fig.savefig(folder / name, dpi=110)
+    plt.close(fig)
+    return name
 
 
 def ratio_figure(result: SweepResult, folder: Path, data: dict[str, Any]) -> str:

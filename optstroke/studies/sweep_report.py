@@ -18,11 +18,13 @@ from optstroke.io.describe import (
     sweep_scales_text,
     swimmer_text,
 )
+from optstroke.io.figures import pyplot
 from optstroke.io.output import markdown_table, staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
+from optstroke.studies.forked import Forked
 from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
 from optstroke.studies.sweep import SweepResult, run_sweep
-from optstroke.studies.sweep_figures import LABELS, figures, ratio_caption
+from optstroke.studies.sweep_figures import LABELS, figures, objective_figure, ratio_caption, ratio_figure
 from optstroke.version import __version__
 
 
@@ -202,6 +204,10 @@ def write_sweep(
             progress.flush()
 
     with staged_output_dir(out, force) as stage:
+        # the two figures are drawn in forked children while this process writes the arrays (in turn
+        # without a safe fork)
+        pyplot()
+        drawing = [Forked(objective_figure, result, stage, data, name) for name in ("velocity", "efficiency")]
         arrays: dict[str, Any] = {f"axis_{n}": a for n, a in zip(result.names, result.axes, strict=True)}
         if result.ratios is not None:
             arrays["axis_ratio"] = result.ratios
@@ -213,7 +219,13 @@ def write_sweep(
             say(f"sweep.csv ({int(result.velocity.size)} rows)")
             write_text_atomic(stage / "sweep.csv", csv_text(result))
         say("figures")
-        images = figures(result, stage, data)
+        try:
+            images = [child.result() for child in drawing]
+        finally:
+            for child in drawing:
+                child.cancel()
+        if result.ratios is not None:
+            images.append(ratio_figure(result, stage, data))
         say("report")
         title = problem.title or "phase sweep"
         md, page = report_pages(title, data, images, {img: (stage / img).read_bytes() for img in images})
