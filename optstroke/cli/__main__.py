@@ -1,0 +1,7 @@
+"""``python -m optstroke.cli``."""
+
+import sys
+
+from optstroke.cli import main
+
+sys.exit(main())

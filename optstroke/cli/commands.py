@@ -1,0 +1,254 @@
+"""The subcommands of ``optimise-stroke``: each reads its arguments and calls the library."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from optstroke.errors import ProblemError
+
+EXIT_OK, EXIT_INPUT, EXIT_SOLVER, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
+
+
+def _note_units(problem: Any) -> None:
+    """One line on stderr when the problem's radii or arms were rescaled to the README's units.
+
+    Called once the work is done, so that a refusal (exit 2) stays a single line.
+    """
+    if problem.normalisation is not None and problem.normalisation.changed:
+        print(problem.normalisation.note(), file=sys.stderr)
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from optstroke.io.output import to_json
+    from optstroke.io.problem import load_problem
+    from optstroke.studies.evaluation import evaluate_problem, format_evaluation
+
+    problem = load_problem(args.problem)
+    result = evaluate_problem(problem)
+    _note_units(problem)
+    print(to_json(result) if args.json else format_evaluation(result))
+    return EXIT_OK
+
+
+def cmd_solve(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from optstroke.io.output import check_run_output
+    from optstroke.io.problem import load_problem
+
+    problem = load_problem(args.problem)
+    settings = problem.require_optimise()
+    out = Path(args.out)
+    partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
+
+    from optstroke.optimise.settings import check_well_posed
+    from optstroke.studies.forked import Prepared
+    from optstroke.studies.solve import check_certify_request, prepare_cross_checks, prepare_figures
+
+    if args.model is not None:
+        settings = replace(settings, model=args.model)
+    if args.certify:
+        settings = replace(settings, certify=True)
+    check_well_posed(settings)
+    check_certify_request(problem, settings, args.model, True if args.certify else None)
+    if settings.model != "leading" and not problem.geometry.has_scales:
+        raise ProblemError(
+            "swimmer.eps", f"--model {settings.model} needs swimmer.eps and swimmer.delta in the problem"
+        )
+    # two children forked now import matplotlib and cvxpy while the solve runs; once the optimum is known, one
+    # draws the figures while the other runs the cross-checks
+    artist = None if args.no_figures or problem.is_tree else Prepared(prepare_figures)
+    checker = None if args.no_cross_check or problem.is_tree else Prepared(prepare_cross_checks)
+    try:
+        return _solve_and_write(args, problem, settings, out, partial, artist, checker)
+    finally:
+        for child in (artist, checker):
+            if child is not None:
+                child.cancel()
+
+
+def _solve_and_write(
+    args: argparse.Namespace, problem: Any, settings: Any, out: Path, partial: Path, artist: Any, checker: Any
+) -> int:
+    from optstroke.io.output import remove_owned, to_json
+    from optstroke.io.progress import solve_progress
+    from optstroke.studies.solve import draw_figures, format_solution, solve_problem, write_solution
+
+    drawn: list[Any] = []
+
+    def draw(data: dict[str, Any], result: Any) -> None:
+        if artist is not None and data["stroke"] is not None:
+            drawn.append(artist.submit(draw_figures, problem, data, result).result())
+
+    with solve_progress(settings, sys.stderr, enabled=sys.stderr.isatty() and not args.json):
+        data, result = solve_problem(
+            problem,
+            cross_check=not args.no_cross_check,
+            model=args.model,
+            workers=args.workers,
+            certify=True if args.certify else None,
+            alongside=draw if artist is not None else None,
+            checker=checker,
+        )
+    _note_units(problem)
+    if str(result.status) == "interrupted":
+        data["partial"] = True
+        write_solution(problem, data, result, partial, force=True, figures=False)  # stop within seconds
+        print(
+            f"error: interrupted; the best point so far is in {partial} (status 'interrupted', partial); {out} and"
+            " earlier results are untouched; a re-run starts afresh (to start from this point, add"
+            f' [stroke] from = "{resume_path(partial)}" to the problem)',
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    if artist is not None and not drawn and data["stroke"] is not None:  # no cross-check ran beside them
+        drawn.append(artist.submit(draw_figures, problem, data, result).result())
+    write_solution(problem, data, result, out, args.force, figures=not args.no_figures, drawn=(drawn or [None])[0])
+    remove_owned(partial)  # the finished result supersedes an interrupted one
+    print(to_json(data) if args.json else format_solution(data, out))
+    if not result.status.success:
+        advice = data.get("hint") or _advice(str(result.status))
+        print(f"error: solver status {result.status}; {advice}", file=sys.stderr)
+        return EXIT_SOLVER
+    for name in ("block_ascent", "block_efficiency_ascent"):
+        check = data.get("cross_checks", {}).get(name)
+        if check is not None and check["status"] not in ("optimal", "optimal_inaccurate"):
+            print(
+                f"error: the cvxpy {name.replace('_', ' ')} cross-check ended with status {check['status']}; the IPOPT"
+                f" optimum in {out} is unconfirmed: re-run, or pass --no-cross-check to skip the check",
+                file=sys.stderr,
+            )
+            return EXIT_SOLVER
+    return EXIT_OK
+
+
+def resume_path(partial: Path) -> str:
+    """The partial result.json as a ``[stroke] from`` that works from any problem file: an absolute path
+    (``from`` is read relative to the problem file's folder, not the current one)."""
+    return (partial.resolve() / "result.json").as_posix()
+
+
+def _advice(status: str) -> str:
+    return {
+        "not_converged": "raise optimise.max_iter or loosen optimise.tolerance; the best feasible point was kept",
+        "infeasible": "the limits conflict (e.g. no-contact against amplitude); relax amplitude, eps or arms",
+        "solver_error": "try other starts (optimise.seed, optimise.starts) or fewer harmonics",
+        "interrupted": "the run was stopped; a re-run starts afresh",
+    }.get(status, "see result.json")
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from optstroke.io.output import check_run_output, remove_owned, to_json
+    from optstroke.io.problem import load_problem
+
+    problem = load_problem(args.problem)
+    problem.require_sweep()
+    if args.workers < 1:
+        raise ProblemError("--workers", f"must be at least 1, got {args.workers}")
+    out = Path(args.out)
+    partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
+
+    from optstroke.studies.sweep_report import sweep_problem, write_sweep
+
+    checkpoint = partial / "checkpoint.npz"
+    if checkpoint.exists():
+        print(f"resuming from {partial}", file=sys.stderr)
+    data, result = sweep_problem(problem, args.workers, args.dask, sys.stderr.isatty(), checkpoint)
+    _note_units(problem)
+    write_sweep(
+        problem,
+        data,
+        result,
+        out,
+        args.force,
+        csv_file=True if args.csv else None,
+        float64=True if args.float64 else None,
+        progress=sys.stderr if sys.stderr.isatty() else None,
+    )
+    remove_owned(partial)  # only a folder that optstroke wrote, holding nothing else
+    if args.json:
+        print(to_json(data))
+    else:
+        for objective, m in data["maxima"].items():
+            diffs = ", ".join(f"{x:.6f}" for x in m["phase_differences"])
+            print(f"max {objective:10s} {m['value']:.8g} at ({diffs})")
+        print(f"{data['grid_points']} strokes in {data['seconds']:.3f} s; report written to {out}")
+        for note in ("csv_note", "dtype_note"):
+            if note in data["output"]:
+                print(f"  {data['output'][note]}")
+    return EXIT_OK
+
+
+def cmd_frontier(args: argparse.Namespace) -> int:
+    from optstroke.io.output import check_run_output, remove_owned, to_json
+    from optstroke.io.problem import load_problem
+    from optstroke.studies.frontier import check_frontier, frontier_problem, write_frontier
+
+    problem = load_problem(args.problem, sweeps_target=True)
+    check_frontier(problem)
+    if not 3 <= args.points <= 1000:
+        raise ProblemError("--points", f"must be from 3 to 1000, got {args.points}")
+    out = Path(args.out)
+    partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
+    data, result = frontier_problem(problem, args.points)
+    if result.interrupted:
+        data["partial"] = True
+        write_frontier(problem, data, result, partial, force=True, figure=False)  # stop within seconds
+        done = sum(1 for s in result.status[1:-1] if s not in ("interrupted",))
+        print(
+            f"error: interrupted after {done} of {args.points - 2} least-power points; they are in"
+            f" {partial / 'frontier.csv'} (status 'interrupted', partial, no figure); {out} and earlier results are"
+            " untouched; a re-run starts afresh",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    write_frontier(problem, data, result, out, args.force)
+    remove_owned(partial)  # the finished curve supersedes an interrupted one
+    if args.json:
+        print(to_json(data))
+    else:
+        f = data["frontier"]
+        print(
+            f"{len(f['velocity'])} points, v from 0 to {f['max_velocity']:.8g};"
+            f" p = v / {f['velocity_per_power_bound']:.8g} exactly up to v = {f['limit_active_from_velocity']:.6g}"
+            f" ({f['limit_active']} limit active above);"
+            f" status {data['status']}; written to {out}"
+        )
+    if not result.overall_status.success:
+        print(
+            f"error: solver status {result.overall_status} on part of the curve; see {out}/frontier.csv",
+            file=sys.stderr,
+        )
+        return EXIT_SOLVER
+    return EXIT_OK
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    from optstroke.io.animation import animate
+
+    if not args.periods > 0 or args.periods > 50:
+        raise ProblemError("--periods", f"must be in (0, 50], got {args.periods}")
+    result = Path(args.result)
+    out = Path(args.out) if args.out else result.with_name("animation.gif")
+    print(f"animation written to {animate(result, out, args.periods, force=args.force)}")
+    return EXIT_OK
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from optstroke.studies.reproduce import reproduce
+
+    seconds = reproduce(args.names, Path(args.problems), Path(args.results), args.force)
+    for name, secs in seconds.items():
+        print(f"{name}: written to {Path(args.results) / name} in {secs:.1f} s")
+    return EXIT_OK
+
+
+def cmd_problems(args: argparse.Namespace) -> int:
+    from optstroke.studies.problems import list_problems
+
+    for path, title in list_problems(Path(args.folder)):
+        print(f"{path}  {title}")
+    return EXIT_OK
