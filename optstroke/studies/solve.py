@@ -32,6 +32,7 @@ from optstroke.physics.leading_order import (
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.swimmer import Swimmer
 from optstroke.studies.evaluation import evaluation_block
+from optstroke.studies.result_blocks import run_blocks
 from optstroke.studies.solve_output import (
     DrawnFigures,
     collocation_lines,
@@ -272,13 +273,7 @@ def solve_problem(
                 warnings.warn(note, IgnoredSettingWarning, stacklevel=2)
             if notes:
                 data["validity_notes"] = notes
-    data["swimmer"] = problem.swimmer.to_dict()
-    if problem.normalisation is not None:
-        data["normalisation"] = problem.normalisation.to_dict()
-    data["settings"] = settings.to_dict()
-    data["limits"] = result.limits.to_dict()
-    data["constraint_check"] = result.check
-    data["solver"] = result.solver_block()
+    data.update(run_blocks(problem, problem.swimmer, settings, result))
     if settings.model != "leading":
         data["value_meaning"] = (
             "V / (eps^2 delta) on the model" if settings.objective == "velocity" else "E / (eps^2 delta^2) on the model"

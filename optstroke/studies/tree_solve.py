@@ -23,6 +23,7 @@ from optstroke.optimise.twist import objective_weights
 from optstroke.physics.leading_order import power_coefficient
 from optstroke.physics.tree.exact import check_tree_no_contact
 from optstroke.physics.tree.geometry import TreeSwimmer
+from optstroke.studies.result_blocks import run_blocks
 from optstroke.studies.tree_evaluation import tree_evaluation_block
 from optstroke.version import __version__
 
@@ -103,13 +104,7 @@ def solve_tree_problem(
             data[key] = result.extra[key]
     if stroke is not None:
         data.update(tree_evaluation_block(tree, stroke, model=fm))
-    data["swimmer"] = tree.to_dict()
-    if problem.normalisation is not None:
-        data["normalisation"] = problem.normalisation.to_dict()
-    data["settings"] = settings.to_dict()
-    data["limits"] = result.limits.to_dict()
-    data["constraint_check"] = result.check
-    data["solver"] = result.solver_block()
+    data.update(run_blocks(problem, tree, settings, result))
     if cross_check and stroke is not None:
         with interrupt.stoppable():
             data["cross_checks"] = tree_cross_checks(data, forms, settings, result)
