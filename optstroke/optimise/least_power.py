@@ -51,26 +51,48 @@ def out_of_reach_hint(target: float, harmonics: int, v_max: float) -> str:
     )
 
 
+class PowerNLP:
+    """The least-power NLP ``min p s.t. v >= target`` and the collocation limits of one swimmer, limits and K.
+
+    The target is a bound of the last row, not part of the expression, so one build serves every target
+    (a frontier builds it once instead of at every point).
+    """
+
+    def __init__(self, swimmer: Forms, settings: OptimiseSettings, limits: Limits) -> None:
+        import casadi as ca
+
+        t0 = time.perf_counter()
+        k, points = settings.harmonics, settings.collocation_points_for(settings.harmonics)
+        self.key = (k, points, repr(limits.to_dict()))
+        self.qv, self.qp = velocity_form(swimmer, k), power_form(swimmer, k)
+        a, self.lbg, self.ubg = linear_constraints(limits, k, points)
+        x = ca.MX.sym("x", self.qv.shape[0])
+        g = ca.vertcat(ca.mtimes(ca.sparsify(ca.DM(a)), x), ca.bilin(ca.sparsify(ca.DM(self.qv)), x, x))
+        f = ca.bilin(ca.sparsify(ca.DM(self.qp)), x, x)
+        self.solver = ca.nlpsol("power", "ipopt", {"x": x, "f": f, "g": g}, ipopt_options(settings, False))
+        self.build_seconds = time.perf_counter() - t0
+
+
 def optimise_min_power(
     swimmer: Forms,
     settings: OptimiseSettings,
     initial: FourierStroke | None = None,
     reachable: tuple[float, np.ndarray] | None = None,
     workers: int | None = None,
+    nlp: PowerNLP | None = None,
 ) -> OptimisationResult:
     """Least-power stroke with velocity coefficient at least ``settings.target_velocity``.
 
     ``initial`` is an extra first start (e.g. the neighbouring point of a frontier); ``reachable``
     is the velocity optimum and its coefficient vector for these limits, if already known (a frontier's
     top point); otherwise :func:`largest_reachable_velocity` computes it, and ``solver.seconds`` includes it.
+    ``nlp``: the :class:`PowerNLP` of these settings, built once for every target of a frontier.
 
     Without active limits the optimum is exact: the generalised eigenvector of ``(Q_v, Q_p)``
     scaled to the target, with ``p = v / lambda_max`` (:func:`optstroke.optimise.eigen.min_power_stroke`).
     When that stroke breaks a limit, IPOPT minimises ``p`` subject to ``v >= target`` and the
     collocation limits, from the eigen stroke (scaled into the limits), ``initial`` and random starts.
     """
-    import casadi as ca
-
     target = settings.target_velocity
     assert target is not None
     k = settings.harmonics
@@ -99,15 +121,10 @@ def optimise_min_power(
         )
         result.extra["method"] = "generalised eigenvalue (exact; no limit is active)"
         return result
-    t0 = time.perf_counter()
-    qv, qp = velocity_form(swimmer, k), power_form(swimmer, k)
-    a, lbg, ubg = linear_constraints(limits, k, points)
-    x = ca.MX.sym("x", qv.shape[0])
-    g = ca.vertcat(ca.mtimes(ca.sparsify(ca.DM(a)), x), ca.bilin(ca.sparsify(ca.DM(qv)), x, x))
-    solver = ca.nlpsol(
-        "power", "ipopt", {"x": x, "f": ca.bilin(ca.sparsify(ca.DM(qp)), x, x), "g": g}, ipopt_options(settings, False)
-    )
-    build = time.perf_counter() - t0
+    if nlp is None or nlp.key != (k, points, repr(limits.to_dict())):  # built for other limits: not this one
+        nlp = PowerNLP(swimmer, settings, limits)
+    solver, qv, qp, lbg, ubg, build = nlp.solver, nlp.qv, nlp.qp, nlp.lbg, nlp.ubg, nlp.build_seconds
+    nlp.build_seconds = 0.0  # counted once, by the first solve that builds it
     level = target * (1 + 1e-7)  # above IPOPT's constraint tolerance, so that the stroke reaches the target
     bounds = {"lbg": np.append(lbg, level), "ubg": np.append(ubg, np.inf)}
     scaled_eigen = to_vector(eigen.scaled(feasible_scale(swimmer, eigen, limits, fine)))

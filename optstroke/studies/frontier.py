@@ -24,7 +24,7 @@ from optstroke.errors import ProblemError
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
 from optstroke.optimise.eigen import velocity_per_power_bound
-from optstroke.optimise.least_power import optimise_min_power
+from optstroke.optimise.least_power import PowerNLP, optimise_min_power
 from optstroke.optimise.limits import Limits, feasible_scale
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult
 from optstroke.optimise.settings import OptimiseSettings, check_well_posed
@@ -188,11 +188,14 @@ def power_frontier(swimmer: Swimmer, settings: OptimiseSettings, points: int = 2
         targets = np.linspace(0.0, top.value, points)
         reachable = (float(velocity_coefficient(swimmer, top.stroke)), to_vector(top.stroke))  # the same optimum
         previous: FourierStroke | None = None
+        nlp: PowerNLP | None = None  # built by the first point that needs it, then shared by every point
         for target in targets[1:-1]:
             if interrupt.requested():
                 break
             power_settings = replace(settings, objective="power", target_velocity=float(target))
-            res = optimise_min_power(swimmer, power_settings, initial=previous, reachable=reachable)
+            if nlp is None:
+                nlp = PowerNLP(swimmer, power_settings, Limits.for_swimmer(swimmer, settings.amplitude, settings.rate))
+            res = optimise_min_power(swimmer, power_settings, initial=previous, reachable=reachable, nlp=nlp)
             stroke = res.stroke
             rows.append(
                 (
