@@ -46,7 +46,8 @@ class ArmSubproblem:
         self.power_budget = cp.Parameter()
         k = np.arange(1, harmonics + 1)
         dk = np.concatenate([k, k]).astype(float)
-        cons = [e @ self.y >= self.low, e @ self.y <= self.high, cp.abs(d @ self.y) <= self.rate]
+        rate = d @ self.y  # two rows, not abs(): the same LP, about 30 % faster in Clarabel (K = 32)
+        cons = [e @ self.y >= self.low, e @ self.y <= self.high, rate <= self.rate, rate >= -self.rate]
         # p(y) = power_scale^2 |diag(k) y|^2 + power_linear^T y + constant
         power = cp.sum_squares(self.power_scale * cp.multiply(dk, self.y)) + self.power_linear @ self.y
         if sense == "velocity":
@@ -118,6 +119,18 @@ class BlockAscentResult:
         }
 
 
+#: Coefficients above which the block-ascent cross-check makes one sweep over the arms (each arm's LP once, from the
+#: optimum) instead of sweeping to convergence: at N = 10, K = 32 (576) one arm's Clarabel LP takes 0.15-0.3 s and
+#: the full ascent took 12 s, 5 sweeps that each gained less than its grid relaxes. One sweep still flags a stroke
+#: that any arm alone can improve (tests/test_cheap_checks.py).
+ONE_SWEEP_ABOVE = 400
+
+
+def block_sweeps(coefficients: int) -> int:
+    """Sweeps the block-ascent cross-check makes for this many Fourier coefficients: 500, or 1 above the limit."""
+    return 1 if coefficients > ONE_SWEEP_ABOVE else 500
+
+
 def _arm_slices(n_arms: int, harmonics: int) -> list[slice]:
     return [slice(2 * harmonics * a, 2 * harmonics * (a + 1)) for a in range(n_arms)]
 
@@ -129,6 +142,7 @@ def block_ascent(
     points: int,
     max_sweeps: int = 500,
     tolerance: float = 1e-10,
+    bounded: bool = False,
 ) -> BlockAscentResult:
     """Maximise ``v`` by cycling LPs (or SOCPs with a power budget) over the arms.
 
@@ -143,6 +157,9 @@ def block_ascent(
     max_sweeps, tolerance
         Stop after ``max_sweeps`` cycles or when a cycle gains less than ``tolerance``
         (relative).
+    bounded
+        ``max_sweeps`` is the plan (a cross-check of that many sweeps), not a limit: reaching it keeps
+        the status ``optimal`` instead of ``not_converged``.
     """
     t0 = time.perf_counter()
     harmonics = start.harmonics
@@ -176,7 +193,7 @@ def block_ascent(
         if gain <= tolerance * max(1.0, abs(history[-1])):
             break
     else:
-        status = Status.NOT_CONVERGED
+        status = status if bounded else Status.NOT_CONVERGED
     return BlockAscentResult(
         from_vector(x, swimmer.n_arms), history[-1], status, sweeps, solves, time.perf_counter() - t0, history
     )

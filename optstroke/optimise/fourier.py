@@ -401,6 +401,10 @@ def scale_into(swimmer: Forms, limits: Limits, points: int) -> Any:
 #: N = 10, K = 32 (576 coefficients, ~10 000 rows) 20 iterations took 45.7 s at load 3.9 without converging.
 POLISH_ITERATIONS = 5
 
+#: Coefficients above which the IPOPT polish is skipped: at N = 10, K = 32 (576) its 5 iterations took 3.5-5 s (quiet
+#: machine) without converging, a third of the whole solve; the LP's own KKT residual (numpy) is reported instead.
+POLISH_COEFFICIENTS = 400
+
 #: Relative gain above which the IPOPT polish replaces the sequential-LP point.
 POLISH_GAIN = 1e-12
 
@@ -424,6 +428,9 @@ def polish_slp_optimum(
     lam, residual = slp.multipliers(x_slp)
     # the LP duals are multipliers only at a converged vertex; a point that zigzagged on a face gets a cold start
     converged = confirm.status == Status.OPTIMAL and residual <= 1e-6
+    coefficients = x_slp.size
+    if coefficients > POLISH_COEFFICIENTS:  # IPOPT's dense KKT: seconds an iteration, and no convergence in the cap
+        return skipped_polish(slp, x_slp, confirm, residual, converged, time.perf_counter() - t0)
     capped = replace(settings, max_iter=min(settings.max_iter, POLISH_ITERATIONS))  # a cross-check, not the solve
     # IPOPT solves the collocation problem (its grid and every row of the last LP, where the LP point is feasible);
     # both points are scaled to hold the limits at every time: IPOPT must find no better stroke
@@ -468,4 +475,22 @@ def polish_slp_optimum(
         "x_raw": x_raw,
         "build_seconds": nlp.build_seconds,
         "seconds_total": time.perf_counter() - t0 - nlp.build_seconds,
+    }
+
+
+def skipped_polish(
+    slp: SequentialLP, x: np.ndarray, confirm: Any, residual: float, converged: bool, seconds: float
+) -> dict[str, Any]:
+    """The ``method_check`` of a polish skipped for size: the confirming LP and the KKT residual of its duals."""
+    value = slp.value(x)
+    return {
+        "method": "none: the sequential LP's KKT residual (its duals, checked in numpy) stands for IPOPT",
+        "skipped": f"{x.size} coefficients, above {POLISH_COEFFICIENTS}: IPOPT's capped iterations cost seconds there",
+        "sequential_lp_collocation_value": value,
+        "status": str(confirm.status),
+        "kkt_residual": residual,
+        "kkt_point": bool(converged),  # the confirming LP returned the point and its duals satisfy KKT to 1e-6
+        "confirming_lps": confirm.lps,
+        **{"iterations": 0, "seconds": 0.0, "improves": False, "x": x, "x_raw": x, "build_seconds": 0.0},
+        "seconds_total": seconds,
     }

@@ -15,7 +15,7 @@ import numpy as np
 from optstroke import interrupt
 from optstroke.errors import IgnoredSettingWarning, ProblemError
 from optstroke.io.problem import Problem
-from optstroke.optimise.convex import block_ascent, block_efficiency_ascent, block_power_descent
+from optstroke.optimise.convex import block_ascent, block_efficiency_ascent, block_power_descent, block_sweeps
 from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, peak_values
@@ -93,8 +93,12 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
     if settings.objective in ("velocity", "efficiency") and not settings.phase_only and start is not None:
         points = settings.collocation_points_for(settings.harmonics)
         limits, unit_start = scale_limits(result.limits, 1.0 / s), start.scaled(1.0 / s)
+        sweeps = block_sweeps(2 * swimmer.n_arms * settings.harmonics) if settings.objective == "velocity" else None
         if settings.objective == "velocity":
-            name, polish = "block_ascent", block_ascent(swimmer, limits, unit_start, points)
+            name, polish = (
+                "block_ascent",
+                block_ascent(swimmer, limits, unit_start, points, max_sweeps=sweeps, bounded=sweeps == 1),
+            )
             start_value = float(velocity_coefficient(swimmer, start))
         else:
             name, polish = "block_efficiency_ascent", block_efficiency_ascent(swimmer, limits, unit_start, points)
@@ -112,6 +116,7 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
         beats = (scaled - result.value) / max(abs(result.value), 1e-300)
         out[name] = {
             **polish.to_dict(),
+            "max_sweeps": sweeps,
             "start_value": start_value,
             "relative_gain": gain,
             "value_within_limits": scaled,
@@ -378,6 +383,11 @@ def disagreements(data: dict[str, Any]) -> list[str]:
             "v/p exceeds its exact eigenvalue bound: the stroke's numbers are inconsistent; please report this problem"
         )
     mc = data.get("solver", {}).get("method_check")
+    if mc and mc.get("skipped") and not mc.get("kkt_point"):
+        out.append(
+            f"the sequential LP's optimum is not a confirmed KKT point (KKT residual {mc['kkt_residual']:.2g}) and the"
+            " IPOPT polish was skipped for size: re-run with more optimise.starts, or method = 'ipopt' to compare"
+        )
     if mc and "agrees" in mc and not mc["agrees"] and not mc.get("improves", False):
         residual = mc.get("kkt_residual")
         kkt = "" if residual is None else f", KKT residual {residual:.2g}"

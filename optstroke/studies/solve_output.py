@@ -219,7 +219,12 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
             f" {len(solver['starts'])} starts"
         )
     check_method = solver.get("method_check")
-    if check_method:
+    if check_method and check_method.get("skipped"):
+        lines.append(
+            f"  method {solver['method']}; ipopt cross-check skipped ({check_method['skipped']}); KKT residual of"
+            f" the LP's duals {check_method['kkt_residual']:.2g}: a KKT point = {check_method['kkt_point']}"
+        )
+    elif check_method:
         lines.append(
             f"  method {solver['method']}; ipopt cross-check (collocation grid, then scaled into the limits)"
             f" {check_method['value']:.10g} against {check_method['sequential_lp_value']:.10g}:"
