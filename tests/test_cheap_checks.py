@@ -54,7 +54,7 @@ def test_a_polish_skipped_for_size_reports_the_kkt_residual_and_changes_no_value
 def test_the_summary_and_the_verdicts_name_a_skipped_polish(problem, monkeypatch):
     monkeypatch.setattr(fourier, "POLISH_COEFFICIENTS", 10)
     monkeypatch.setattr(convex, "ONE_SWEEP_ABOVE", 10)
-    data, result = solve_module.solve_problem(problem, workers=1)
+    data, _ = solve_module.solve_problem(problem, workers=1)
     assert data["status"] == "optimal" and data["cross_checks"]["block_ascent"]["max_sweeps"] == 1
     assert data["cross_checks"]["block_ascent"]["status"] == "optimal"  # one sweep is the plan, not a limit hit
     text = solve_module.format_solution(data, solve_module.Path("out"))

@@ -93,8 +93,9 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
     if settings.objective in ("velocity", "efficiency") and not settings.phase_only and start is not None:
         points = settings.collocation_points_for(settings.harmonics)
         limits, unit_start = scale_limits(result.limits, 1.0 / s), start.scaled(1.0 / s)
-        sweeps = block_sweeps(2 * swimmer.n_arms * settings.harmonics) if settings.objective == "velocity" else None
+        sweeps: int | None = None
         if settings.objective == "velocity":
+            sweeps = block_sweeps(2 * swimmer.n_arms * settings.harmonics)
             name, polish = (
                 "block_ascent",
                 block_ascent(swimmer, limits, unit_start, points, max_sweeps=sweeps, bounded=sweeps == 1),
