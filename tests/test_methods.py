@@ -11,7 +11,7 @@ from optstroke.studies.solve import format_solution
 SW = Swimmer((1.0, 1.3, 0.8, 1.1), (1.0, 0.9, 1.2))
 CASES = {
     "velocity, auto": ({"amplitude": 0.8, "rate": 1.0, "harmonics": 2}, ("slp", "slp+ipopt")),
-    "efficiency, auto": ({"objective": "efficiency", "amplitude": 0.8}, ("slp", "slp+ipopt")),
+    "efficiency, auto": ({"objective": "efficiency", "amplitude": 0.8}, ("ipm",)),
     "velocity, ipopt": ({"amplitude": 0.8, "method": "ipopt"}, ("ipopt",)),
     "power budget": ({"amplitude": 0.8, "power": 0.3}, ("ipopt",)),
     "phase-only": ({"amplitude": 0.8, "phase_only": True}, ("ipopt",)),

@@ -239,14 +239,14 @@ def block_power_descent(
 
 
 class EfficiencySubproblem:
-    """One arm's SOCP for the efficiency, compiled once (DPP): ``maximise v(y) - t sqrt(p(y))``.
+    """One arm's SOCP for the efficiency, compiled once (DPP): ``max v(y) / sqrt(p(y))`` in one solve.
 
-    With every other arm fixed, ``v(y) = c . y + v_0`` is affine and ``p(y) = |s K y + h|^2 + c_0``
-    a convex quadratic (``K = diag(k, k)``, the square completed), so ``sqrt(p)`` is the norm of an
-    affine vector and ``v >= t sqrt(p)`` is a second-order cone. The SOCP's optimum is ``>= 0``
-    exactly when some ``y`` in the arm's limits reaches ``v / sqrt(p) >= t``: the feasibility test of
-    a bisection on ``t``. ``t`` enters through the scaled parameters ``t s``, ``t h``, ``t sqrt(c_0)``,
-    which keeps the problem DPP.
+    With every other arm fixed, ``v(y) = c . y + v_0`` is affine and ``p(y) = |s K y + h|^2 + c_0`` a convex
+    quadratic (``K = diag(k, k)``, the square completed), so ``v / sqrt(p)`` is quasi-concave. The
+    Charnes-Cooper substitution ``y = u / t`` (``t > 0``) makes the ratio homogeneous of degree 0 in ``(u, t)``;
+    fixing ``sqrt(p) t <= 1`` turns it into the SOCP ``max c . u + v_0 t`` subject to
+    ``|(s K u + h t, sqrt(c_0) t)| <= 1`` and the arm's limits times ``t``, whose optimum is the arm's exact
+    maximum of ``v / sqrt(p)`` (when positive).
     """
 
     def __init__(self, harmonics: int, points: int, with_power: bool) -> None:
@@ -256,34 +256,32 @@ class EfficiencySubproblem:
         n = 2 * harmonics
         k = np.arange(1, harmonics + 1)
         self.dk = np.concatenate([k, k]).astype(float)
-        self.y = cp.Variable(n)
+        self.u = cp.Variable(n)
+        self.t = cp.Variable(nonneg=True)
         self.c = cp.Parameter(n)
         self.v0 = cp.Parameter()
         self.low = cp.Parameter(points)
         self.high = cp.Parameter(points)
         self.rate = cp.Parameter(nonneg=True)
-        self.t_scale = cp.Parameter(nonneg=True)  # t s
-        self.t_shift = cp.Parameter(n)  # t h
-        self.t_rest = cp.Parameter(nonneg=True)  # t sqrt(c_0)
         self.scale = cp.Parameter(nonneg=True)  # s
         self.shift = cp.Parameter(n)  # h
         self.rest = cp.Parameter(nonneg=True)  # sqrt(c_0)
         self.root_budget = cp.Parameter(nonneg=True)  # sqrt(power budget)
-
-        def root_power(scale: Any, shift: Any, rest: Any) -> Any:  # cvxpy Parameters, an Expression
-            return cp.norm(cp.hstack([scale * cp.multiply(self.dk, self.y) + shift, cp.reshape(rest, (1,), "C")]))
-
-        cons = [e @ self.y >= self.low, e @ self.y <= self.high, cp.abs(d @ self.y) <= self.rate]
+        shifted = self.scale * cp.multiply(self.dk, self.u) + self.shift * self.t
+        root_power = cp.norm(cp.hstack([shifted, cp.reshape(self.rest * self.t, (1,), "C")]))  # sqrt(p(u / t)) t
+        cons = [
+            root_power <= 1.0,
+            e @ self.u >= self.low * self.t,
+            e @ self.u <= self.high * self.t,
+            cp.abs(d @ self.u) <= self.rate * self.t,
+        ]
         if with_power:
-            cons.append(root_power(self.scale, self.shift, self.rest) <= self.root_budget)
-        margin = self.c @ self.y + self.v0 - root_power(self.t_scale, self.t_shift, self.t_rest)
-        self.problem = cp.Problem(cp.Maximize(margin), cons)
+            cons.append(root_power <= self.root_budget * self.t)
+        self.problem = cp.Problem(cp.Maximize(self.c @ self.u + self.v0 * self.t), cons)
         self.points = points
 
-    def load_arm(
-        self, limits: Limits, arm: int, sl: slice, qv: np.ndarray, qp: np.ndarray, x: np.ndarray
-    ) -> tuple[float, np.ndarray, float]:
-        """Fix every arm but ``arm`` at ``x``; return ``s``, ``h``, ``sqrt(c_0)`` of ``p(y) = |s K y + h|^2 + c_0``."""
+    def load_arm(self, limits: Limits, arm: int, sl: slice, qv: np.ndarray, qp: np.ndarray, x: np.ndarray) -> None:
+        """Fix every arm but ``arm`` at ``x``: ``v(y) = c . y + v_0`` and ``p(y) = |s K y + h|^2 + c_0``."""
         rest = x.copy()
         rest[sl] = 0.0
         low, high = limits.amplitude_interval()
@@ -294,54 +292,33 @@ class EfficiencySubproblem:
         self.rate.value = float(limits.rate[arm]) if limits.rate is not None else 1e6
         s = float(np.sqrt(qp[sl, sl][0, 0]))
         h = (qp[sl] @ rest) / (s * self.dk)  # 2 (Q_p rest)_sl / (2 s k)
-        root_c0 = float(np.sqrt(max(float(rest @ qp @ rest) - float(h @ h), 0.0)))
-        self.scale.value, self.shift.value, self.rest.value = s, h, root_c0
+        self.scale.value, self.shift.value = s, h
+        self.rest.value = float(np.sqrt(max(float(rest @ qp @ rest) - float(h @ h), 0.0)))
         self.root_budget.value = float(np.sqrt(limits.power)) if limits.power is not None else 0.0
-        return s, h, root_c0
-
-    def solve_at(self, t: float, s: float, h: np.ndarray, root_c0: float) -> tuple[np.ndarray | None, float, Status]:
-        """The SOCP at level ``t``: its maximiser, its optimum ``max (v - t sqrt(p))`` and the status."""
-        cp = cvxpy()
-
-        self.t_scale.value, self.t_shift.value, self.t_rest.value = t * s, t * h, t * root_c0
-        try:
-            self.problem.solve(solver=cp.CLARABEL)
-        except cp.error.SolverError:
-            return None, -np.inf, Status.SOLVER_ERROR
-        status = from_cvxpy(self.problem.status)
-        if self.y.value is None or self.problem.value is None:
-            return None, -np.inf, status
-        return np.array(self.y.value, float), float(self.problem.value), status
 
     def maximise(
         self, limits: Limits, arm: int, sl: slice, qv: np.ndarray, qp: np.ndarray, x: np.ndarray
     ) -> tuple[np.ndarray, int, Status]:
-        """Best ``x`` over arm ``arm`` (the others fixed): bisection on ``t = v / sqrt(p)`` to 1e-9 (relative).
+        """Best ``x`` over arm ``arm`` (the others fixed): one SOCP (Charnes-Cooper). Returns ``x``, solves, status.
 
-        Each feasible level's point raises the lower end to its own ratio (a Dinkelbach step); the upper
-        end is a level the SOCP shows out of reach. Returns the new ``x``, the solves and a status.
+        The arm's point is replaced only when it raises ``v / sqrt(p)``: the ascent never goes down.
         """
-        s, h, root_c0 = self.load_arm(limits, arm, sl, qv, qp, x)
-        low, high = velocity_per_root_power(x, qv, qp), np.inf
-        t, status, solves = max(low, 0.0), Status.OPTIMAL, 0  # levels t < 0 are never needed: v > 0 is reachable
-        for _ in range(100):
-            y, margin, st = self.solve_at(t, s, h, root_c0)
-            solves += 1
-            if y is None:
-                return x, solves, st
-            if not st.success:
-                status = Status.OPTIMAL_INACCURATE
-            candidate = x.copy()
-            candidate[sl] = y
-            reached = velocity_per_root_power(candidate, qv, qp)
-            if margin > 0 and reached > low:
-                x, low = candidate, reached  # this level is reachable, by this point
-            elif t > low:
-                high = min(high, t)  # this level is out of reach
-            if high - low <= 1e-9 * abs(low) or high <= 0.0:
-                return x, solves, status
-            t = max(low, 0.0) * (1 + 1e-9) if not np.isfinite(high) else 0.5 * (max(low, 0.0) + high)
-        return x, solves, Status.NOT_CONVERGED
+        cp = cvxpy()
+
+        self.load_arm(limits, arm, sl, qv, qp, x)
+        try:
+            self.problem.solve(solver=cp.CLARABEL)
+        except cp.error.SolverError:
+            return x, 1, Status.SOLVER_ERROR
+        status = from_cvxpy(self.problem.status)
+        t = self.t.value
+        if self.u.value is None or t is None or not float(t) > 0:
+            return x, 1, status if not status.success else Status.SOLVER_ERROR
+        candidate = x.copy()
+        candidate[sl] = np.asarray(self.u.value, float) / float(t)
+        if velocity_per_root_power(candidate, qv, qp) > velocity_per_root_power(x, qv, qp):
+            x = candidate
+        return x, 1, status if status.success else Status.OPTIMAL_INACCURATE
 
 
 def velocity_per_root_power(x: np.ndarray, qv: np.ndarray, qp: np.ndarray) -> float:
@@ -358,11 +335,10 @@ def block_efficiency_ascent(
     max_sweeps: int = 200,
     tolerance: float = 1e-10,
 ) -> BlockAscentResult:
-    """Maximise the efficiency ``e = rho v^2 / p`` arm by arm: bisection on ``t = v / sqrt(p)`` over SOCPs.
+    """Maximise the efficiency ``e = rho v^2 / p`` arm by arm: one SOCP per arm (Charnes-Cooper).
 
     ``v / sqrt(p)`` is quasi-concave in one arm's coefficients (``v`` affine, ``p`` convex quadratic),
-    so each arm's maximum is found exactly by bisection on ``t``, testing ``v >= t sqrt(p)`` under the
-    arm's collocation limits (:meth:`EfficiencySubproblem.maximise`).
+    so each arm's maximum under the arm's collocation limits is one SOCP (:meth:`EfficiencySubproblem.maximise`).
 
     Parameters
     ----------

@@ -17,6 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from optstroke import interrupt
+from optstroke.optimise.efficiency import EfficiencyIPM
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
 from optstroke.optimise.multistart import (
     announce_best,
@@ -214,25 +215,23 @@ def optimise_fourier(
     final_status = Status.SOLVER_ERROR
     final_x: np.ndarray | None = None
     final_value = 0.0
-    solver: SequentialLP | FourierNLP | None = None
+    solver: SequentialLP | FourierNLP | EfficiencyIPM | None = None
     method, method_check = "ipopt", None
     with interrupt.stoppable():
         for harmonics in ladder:
             points = settings.collocation_points_for(harmonics)
-            if slp:
-                # IPOPT finishes every efficiency ascent; a velocity ascent that zigzags on a face keeps
-                # its point (not converged), and the best point of the top rung is polished by IPOPT anyway
-                finish = (
-                    LazyNLP(swimmer, settings, limits, harmonics).solve if settings.objective == "efficiency" else None
-                )
-                lps = MAX_LPS[settings.objective]
+            if slp and settings.objective == "efficiency":  # the interior-point method of optimise.efficiency
+                solver = EfficiencyIPM(swimmer, limits, harmonics, points)
+            elif slp:
+                # a velocity ascent that zigzags on a face keeps its point (not converged), and the best point
+                # of the top rung is polished by IPOPT anyway
                 solver = SequentialLP(
                     swimmer,
                     limits,
                     harmonics,
-                    slp_points(settings, harmonics) if settings.objective == "velocity" else points,
-                    min(settings.max_iter, lps),
-                    finish,
+                    slp_points(settings, harmonics),
+                    min(settings.max_iter, MAX_LPS[settings.objective]),
+                    None,
                     settings.objective,
                 )
             else:
@@ -265,8 +264,8 @@ def optimise_fourier(
                 "stopped_early": run.stopped_early,
             }
             rungs.append(rung)
-            if isinstance(solver, SequentialLP) and run.best_raw is not None and run.best_x is not None:
-                method = "slp" if settings.objective == "velocity" else "slp+ipopt"
+            if isinstance(solver, SequentialLP | EfficiencyIPM) and run.best_raw is not None and run.best_x is not None:
+                method = "slp" if settings.objective == "velocity" else "ipm"
                 refined = None
                 if not interrupt.requested():  # the rung's best point only
                     refined = solver.refine(run.best_raw, scale_into(swimmer, limits, points))
@@ -305,7 +304,7 @@ def optimise_fourier(
                     run.best_x = run.best_x * s_all
                     run.best_value = value(run.best_x)
                     rung["value"] = run.best_value
-            if isinstance(solver, SequentialLP) and run.best_x is not None:
+            if isinstance(solver, SequentialLP | EfficiencyIPM) and run.best_x is not None:
                 announce_best(harmonics, len(starts), run.best_value)  # after the polish and the refinement
             if run.best_x is not None:
                 warm = run.best_x

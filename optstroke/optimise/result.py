@@ -25,6 +25,7 @@ METHOD_NAMES = {
     "slp": "sequential LP (highspy), confirmed by ipopt (casadi)",
     "slp+ipopt": "sequential LP (highspy), polished by ipopt (casadi)",
     "eigen": "generalised eigenvalue problem (scipy): exact, no limit is active",
+    "ipm": "primal-dual interior-point method (numpy), exact Hessian, tracked peak rows",
 }
 
 FEASIBILITY_TOLERANCE = 1e-9

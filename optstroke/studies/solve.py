@@ -59,7 +59,7 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
       ascent started from IPOPT's collocation optimum; a gain above 1e-6 (relative)
       means IPOPT stopped short of a local optimum.
     * ``block_efficiency_ascent``: the same for an efficiency objective, each arm's
-      quasi-concave ``v / sqrt(p)`` maximised by bisection over SOCPs.
+      quasi-concave ``v / sqrt(p)`` maximised by one SOCP (Charnes-Cooper).
     * ``block_descent``: for least power, cvxpy block descent from IPOPT's stroke.
     """
     swimmer = problem.swimmer

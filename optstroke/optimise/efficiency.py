@@ -1,0 +1,382 @@
+"""The efficiency ``e = rho v^2 / p`` over the collocation polytope by a primal-dual interior-point method (numpy).
+
+``v = x^T Q_v x`` and ``p = x^T Q_p x`` are quadratic forms (paper eqs. vel-self-prop-final+, G and Eff), so the
+exact gradient and Hessian of ``e`` cost a few dense products; every limit involves one arm, so the barrier's
+Hessian is block-diagonal. Peak rows (:func:`optstroke.optimise.limits.lobe_extrema`) make it semi-infinite.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import scipy.linalg as la
+import scipy.sparse as sp
+
+from optstroke.optimise.limits import Limits, lobe_extrema, time_matrices
+from optstroke.optimise.slp import Ascent
+from optstroke.optimise.status import Status
+from optstroke.physics.forms import Forms
+from optstroke.physics.leading_order import power_form, velocity_form
+from optstroke.physics.stroke import sample_times
+
+#: Largest IPM iterations of one solve.
+MAX_ITERATIONS = 300
+#: Barrier parameter at the start of a cold solve and its floor, times the objective's scale over the rows.
+MU_START, MU_FINAL = 1.0, 1e-11
+#: Barrier parameter of a warm re-solve (after peak rows were added at a near-optimal point).
+MU_WARM = 1e-3
+#: Stationarity tolerance (relative to the gradient) of a converged solve.
+TOLERANCE = 1e-10
+#: A solve whose error stays below this at the smallest barrier parameter while ``e`` stops changing (to 1e-13,
+#: relative, over :data:`STALL` iterations)) ends ``optimal_inaccurate``: the rounding floor of the Newton system.
+ACCEPTABLE, STALL = 1e-6, 5
+
+
+class EfficiencyIPM:
+    """Maximise ``e = rho v^2 / p`` over one K's collocation limits: a primal-dual interior-point method.
+
+    Parameters
+    ----------
+    swimmer, limits
+        The problem (amplitude, rate and no-contact limits; no power budget).
+    harmonics, points
+        K and the collocation grid of the rows.
+
+    Each iteration solves the Newton system of the barrier problem with the exact Hessian of ``e`` (regularised
+    until positive definite, so that the step descends the barrier merit function) and takes a backtracking line
+    search within the fraction-to-boundary rule; the barrier parameter falls superlinearly once the barrier
+    problem is solved to its own accuracy. Every solve is a pure function of its start.
+    """
+
+    def __init__(self, swimmer: Forms, limits: Limits, harmonics: int, points: int) -> None:
+        if limits.power is not None:
+            raise ValueError("the efficiency IPM handles linear limits only")
+        t0 = time.perf_counter()
+        self.swimmer, self.limits, self.harmonics, self.points = swimmer, limits, harmonics, points
+        self.q = sp.csr_matrix(velocity_form(swimmer, harmonics))
+        self.qp = sp.csr_matrix(power_form(swimmer, harmonics))
+        self.qd, self.qpd = self.q.toarray(), self.qp.toarray()
+        self.rho = swimmer.rho
+        # v <= lam p (the largest generalised eigenvalue), so e <= rho lam^2 p: the objective's scale at a start
+        self.lam = float(np.max(np.abs(la.eigh(self.qd, self.qpd, eigvals_only=True))))
+        self.n_arms = int(limits.amplitude.size)
+        self.width = 2 * harmonics
+        self.n = self.n_arms * self.width
+        self.low, self.high = limits.amplitude_interval()
+        e, d = time_matrices(harmonics, sample_times(points))
+        base = [self.one_sided(e, d, alpha) for alpha in range(self.n_arms)]
+        self.g3, self.h3 = np.stack([b[0] for b in base]), np.stack([b[1] for b in base])  # (arms, rows, 2K)
+        w, blocks = self.width, np.arange(self.n_arms)
+        self.diagonal_blocks = (  # flat indices of the arms' diagonal blocks in an n x n matrix
+            (blocks[:, None, None] * w + np.arange(w)[None, :, None]) * self.n
+            + blocks[:, None, None] * w
+            + np.arange(w)[None, None, :]
+        ).ravel()
+        self.peaks = [PeakRows(harmonics) for _ in range(self.n_arms)]
+        self.added_rows = 0
+        self.peak_rows = 0
+        self.build_seconds = time.perf_counter() - t0
+
+    def one_sided(self, e: np.ndarray, d: np.ndarray | None, alpha: int) -> tuple[np.ndarray, np.ndarray]:
+        """Rows ``G y <= h`` of one arm from value rows ``e`` and rate rows ``d`` (both bounds of each)."""
+        rows, bounds = [e, -e], [np.full(e.shape[0], self.high[alpha]), np.full(e.shape[0], -self.low[alpha])]
+        if self.limits.rate is not None and d is not None and d.shape[0]:
+            rate = float(self.limits.rate[alpha])
+            rows += [d, -d]
+            bounds += [np.full(d.shape[0], rate), np.full(d.shape[0], rate)]
+        return np.vstack(rows), np.concatenate(bounds)
+
+    def value(self, x: np.ndarray) -> float:
+        """``e = rho v^2 / p`` (0 at rest)."""
+        v = float(x @ (self.q @ x))
+        p = float(x @ (self.qp @ x))
+        return self.rho * v * v / p if p > 0 else 0.0
+
+    def derivatives(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """``e``, its gradient and its Hessian (exact, dense)."""
+        gv, gp = 2.0 * (self.qd @ x), 2.0 * (self.qpd @ x)
+        v, p = 0.5 * float(x @ gv), 0.5 * float(x @ gp)
+        r = self.rho
+        grad = r * (2.0 * v * gv / p - v * v * gp / p**2)
+        cross = np.outer(gv, gp)
+        hess = r * (
+            2.0 * np.outer(gv, gv) / p
+            + 4.0 * v * self.qd / p
+            - 2.0 * v * (cross + cross.T) / p**2
+            - 2.0 * v * v * self.qpd / p**2
+            + 2.0 * v * v * np.outer(gp, gp) / p**3
+        )
+        return r * v * v / p, grad, hess
+
+    def peak_state(self, y: np.ndarray, taus: list[np.ndarray]) -> tuple[list[np.ndarray], np.ndarray, ...]:
+        """Every arm's tracked peaks moved to their maxima, padded: times, rows, slacks, slopes, curvatures.
+
+        A padding row is zero with slack 1 and no curvature: it changes nothing but the count of rows.
+        """
+        w, count = self.width, max(p.bound.size for p in self.peaks)
+        rows, slopes = np.zeros((self.n_arms, count, w)), np.zeros((self.n_arms, count, w))
+        slack, curvature = np.ones((self.n_arms, count)), np.full((self.n_arms, count), np.inf)
+        moved = []
+        for a, peaks in enumerate(self.peaks):
+            t, r, sl, slope, curv = peaks.at(y[a], taus[a])
+            j = t.size
+            moved.append(t)
+            rows[a, :j], slack[a, :j], slopes[a, :j], curvature[a, :j] = r, sl, slope, curv
+        return moved, rows, slack, slopes, curvature
+
+    def interior(self, x: np.ndarray, margin: float = 1e-9) -> np.ndarray:
+        """``x`` scaled (down only) to lie strictly inside every row and tracked peak, by the relative ``margin``."""
+        y = x.reshape(self.n_arms, self.width)
+        lhs = [self.g3[a] @ y[a] for a in range(self.n_arms)]
+        lhs = [np.concatenate([lhs[a], self.peaks[a].values(y[a])]) for a in range(self.n_arms)]
+        bound = [np.concatenate([self.h3[a], self.peaks[a].bound]) for a in range(self.n_arms)]
+        scale = 1.0
+        for left, right in zip(lhs, bound, strict=True):
+            positive = left > 0
+            if np.any(positive):  # every bound is positive (the zero stroke is strictly inside)
+                scale = min(scale, float(np.min(right[positive] / left[positive])))
+        return x * min(1.0, scale * (1.0 - margin))
+
+    def ipm(self, x0: np.ndarray, mu0: float = MU_START) -> tuple[np.ndarray, Status, int]:
+        """The interior-point solve from ``x0`` (scaled strictly inside first): point, status, iterations.
+
+        The rows are the grid's and the tracked peaks (:class:`PeakRows`), each peak row moved to its lobe's
+        exact peak at every trial point, with the curvature of the peak value in the Newton matrix. Rows are
+        held arm by arm in one array (arms, rows, 2K).
+        """
+        w, na = self.width, self.n_arms
+        tracked = any(p.bound.size for p in self.peaks)
+        m = self.h3.size + sum(p.bound.size for p in self.peaks)
+        x = self.interior(np.asarray(x0, float))
+        # the objective is -e / scale, scale = rho lam^2 p >= e at the start: of order 1 even near the saddle v = 0
+        scale = max(self.rho * self.lam**2 * float(x @ (self.qp @ x)), 1e-300)
+        mu_floor = MU_FINAL / m
+        mu = max(mu0 / m, mu_floor)
+
+        def rows_at(y: np.ndarray, taus: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, Any]:
+            """Rows (grid, then peaks at their relocated times), slacks and the peaks' state, arm by arm."""
+            ya = y.reshape(na, w)
+            base = self.h3 - apply(self.g3, ya)
+            if not tracked:
+                return self.g3, base, None
+            state = self.peak_state(ya, taus)
+            return np.concatenate([self.g3, state[1]], axis=1), np.concatenate([base, state[2]], axis=1), state
+
+        def merit(y: np.ndarray, sl: np.ndarray) -> float:
+            return -self.value(y) / scale - mu * float(np.sum(np.log(sl)))
+
+        taus = [p.tau.copy() for p in self.peaks]
+        g, s, state = rows_at(x, taus)
+        for _ in range(20):  # a relocated peak above its bound: scale further in
+            if float(np.min(s)) > 0:
+                break
+            x = x * (1.0 - 1e-6)
+            g, s, state = rows_at(x, taus)
+        z = mu / s
+        delta_last = 0.0
+        status = Status.NOT_CONVERGED
+        iterations = stalled = 0
+        last = -np.inf
+        while iterations < MAX_ITERATIONS:
+            iterations += 1
+            value, grad, hess = self.derivatives(x)
+            at_floor = mu <= mu_floor * (1 + 1e-12)
+            stalled = stalled + 1 if at_floor and abs(value - last) <= 1e-13 * abs(value) else 0
+            last = value
+            grad, hess = -grad / scale, -hess / scale  # minimise F = -e / scale
+            dual = grad + transpose_apply(g, z)
+            gnorm = max(1.0, float(np.max(np.abs(grad))))
+            stationarity = float(np.max(np.abs(dual))) / gnorm
+            error0 = max(stationarity, float(np.max(z * s)))
+            if at_floor and error0 <= TOLERANCE:
+                status = Status.OPTIMAL
+                break
+            if stalled >= STALL and error0 <= ACCEPTABLE:
+                status = Status.OPTIMAL_INACCURATE
+                break
+            if max(stationarity, float(np.max(np.abs(z * s - mu)))) <= 10.0 * mu and mu > mu_floor:
+                mu = max(mu_floor, min(0.2 * mu, mu**1.5))
+            barrier = grad + transpose_apply(g, mu / s)
+            blocks = weighted_gram(g, z / s)
+            if state is not None:  # z_j grad^2 c_j of each peak row: the peak moves with the stroke
+                count = state[4].shape[1]
+                blocks += weighted_gram(state[3], z[:, -count:] / state[4])
+            hess.flat[self.diagonal_blocks] += blocks.ravel()
+            dx, delta_last = regularised_solve(hess, -barrier, delta_last)
+            if dx is None:
+                status = Status.SOLVER_ERROR
+                break
+            ds = -apply(g, dx.reshape(na, w))
+            dz = (mu - z * s - z * ds) / s
+            fraction = max(0.99, 1.0 - mu)
+            alpha_p = min(1.0, boundary_step(s, ds, fraction))
+            alpha_d = min(1.0, boundary_step(z, dz, fraction))
+            slope = float(barrier @ dx)
+            phi = merit(x, s)
+            accepted = False
+            moved_taus = taus if state is None else state[0]
+            for _ in range(40):
+                trial = x + alpha_p * dx
+                g_t, s_t, state_t = rows_at(trial, moved_taus)  # slacks recomputed, peaks relocated
+                if float(np.min(s_t)) > 0:
+                    if merit(trial, s_t) <= phi + 1e-4 * alpha_p * slope or abs(alpha_p * slope) < 1e-15 * abs(phi):
+                        accepted = True
+                        break
+                alpha_p *= 0.5
+            if not accepted:
+                if mu > mu_floor:  # no progress at this barrier parameter: go on with a smaller one
+                    mu = max(mu_floor, 0.1 * mu)
+                    continue
+                status = Status.OPTIMAL_INACCURATE if error0 <= ACCEPTABLE else Status.NOT_CONVERGED
+                break
+            x, g, s, state = trial, g_t, s_t, state_t
+            z = np.clip(z + alpha_d * dz, mu / (1e10 * s), 1e10 * mu / s)
+        if state is not None:
+            for a in range(na):
+                self.peaks[a].tau = state[0][a]
+        return x, status, iterations
+
+    def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
+        """One cold interior-point solve, as a multistart solve: point, status, detail, iterations, seconds."""
+        t0 = time.perf_counter()
+        x, status, iterations = self.ipm(x0)
+        detail = f"interior point: {status} after {iterations} iterations"
+        return x, status, detail, iterations, time.perf_counter() - t0
+
+    def add_violated_peaks(self, x: np.ndarray, tolerance: float) -> int:
+        """Track, from now on, the exact peak of every lobe of ``lt`` (or ``d lt/d tau``) that breaks a limit."""
+        c = np.asarray(x, float).reshape(self.n_arms, self.width)
+        scale = np.maximum(np.abs(self.low), np.abs(self.high))
+        kinds: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = [(0, self.low, self.high, scale)]
+        if self.limits.rate is not None:
+            kinds.append((1, -self.limits.rate, self.limits.rate, self.limits.rate))
+        added = 0
+        for order, lo, hi, size in kinds:
+            arm, t, value = lobe_extrema(c, order, lo, hi)
+            above, below = value > hi[arm] + tolerance * size[arm], value < lo[arm] - tolerance * size[arm]
+            for sign, over, bound in ((1.0, above, hi), (-1.0, below, -lo)):
+                for alpha in np.unique(arm[over]):
+                    sel = over & (arm == alpha)
+                    self.peaks[int(alpha)].add(order, sign, t[sel], float(bound[alpha]))
+                    added += int(sel.sum())
+        self.added_rows += added
+        return added
+
+    def refine(self, x: np.ndarray, scale: Callable[[np.ndarray], float], rounds: int = 6, **_: Any) -> Ascent:
+        """Semi-infinite from ``x``: track the exact peak of every lobe that ``x`` breaks and re-solve warm.
+
+        Each round adds a tracked peak row (:class:`PeakRows`) for every lobe that breaks a limit by more than
+        1e-12 (relative) and solves again from ``x`` scaled inside every row. ``scale(x)`` brings ``x`` within the
+        limits; the value returned is never below that of the scaled ``x``. Stops when no peak breaks a limit,
+        when a round gains nothing, or after ``rounds``. ``raw`` stays None: the collocation optimum (the
+        cross-checks' start) is the grid's, not the semi-infinite point.
+        """
+        t0 = time.perf_counter()
+        best = Ascent(x * scale(x), self.value(x * scale(x)), 0, 0.0, Status.OPTIMAL, 0.0)
+        iterations = 0
+        for _ in range(rounds):
+            if self.add_violated_peaks(x, 1e-12) == 0:
+                break
+            x_new, status, iters = self.ipm(x, MU_WARM)
+            iterations += iters
+            if status not in (Status.OPTIMAL, Status.OPTIMAL_INACCURATE):
+                break
+            candidate = x_new * scale(x_new)
+            value = self.value(candidate)
+            if value <= best.value:
+                break
+            best = Ascent(candidate, value, 0, 0.0, status, 0.0)  # no raw point: the grid optimum stays the start's
+            x = x_new
+        best.lps, best.seconds = iterations, time.perf_counter() - t0
+        self.peak_rows = sum(p.bound.size for p in self.peaks)
+        return best
+
+
+class PeakRows:
+    """One arm's tracked peak rows: ``sign * d^order lt / d tau^order (tau_j) <= bound_j`` at a lobe's peak ``tau_j``.
+
+    The peak value ``c_j(y) = max_tau sign f(y, tau)`` near ``tau_j`` is convex in the coefficients ``y``: its gradient
+    is the row at the peak (envelope theorem), its Hessian ``r r^T / |sign f''|`` with ``r`` the row of the next
+    derivative. :meth:`at` moves every peak to its lobe's exact maximum (Newton steps on the derivative).
+    """
+
+    def __init__(self, harmonics: int) -> None:
+        self.k = np.arange(1, harmonics + 1, dtype=float)
+        self.order = np.zeros(0, int)
+        self.sign = np.zeros(0)
+        self.tau = np.zeros(0)
+        self.bound = np.zeros(0)
+
+    def add(self, order: int, sign: float, tau: np.ndarray, bound: float) -> None:
+        """Track more peaks."""
+        self.order = np.concatenate([self.order, np.full(tau.size, order)])
+        self.sign = np.concatenate([self.sign, np.full(tau.size, sign)])
+        self.tau = np.concatenate([self.tau, tau])
+        self.bound = np.concatenate([self.bound, np.full(tau.size, bound)])
+
+    def basis(self, tau: np.ndarray, extra: int) -> np.ndarray:
+        """Rows of the ``order + extra``-th derivative at ``tau``, times the sign."""
+        d = (self.order + extra)[:, None]
+        phase = np.outer(tau, self.k) + d * (np.pi / 2)
+        power = self.k[None, :] ** d
+        return self.sign[:, None] * np.hstack([power * np.cos(phase), power * np.sin(phase)])
+
+    def values(self, y: np.ndarray) -> np.ndarray:
+        """``sign f^(order)`` at the tracked times (not moved)."""
+        return self.basis(self.tau, 0) @ y if self.tau.size else np.zeros(0)
+
+    def at(self, y: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Peaks moved from ``tau`` to their lobes' maxima for ``y``: times, rows, slacks, slope rows, curvatures."""
+        if tau.size == 0:
+            empty = np.zeros((0, 2 * self.k.size))
+            return tau, empty, np.zeros(0), empty, np.zeros(0)
+        t = tau.copy()
+        h = np.pi / (4 * self.k.size)
+        for _ in range(3):
+            first, second = self.basis(t, 1) @ y, self.basis(t, 2) @ y
+            step = np.where(second < 0, -first / np.where(second < 0, second, -1.0), 0.0)
+            t = t + np.clip(step, -h, h)
+        rows = self.basis(t, 0)
+        slope = self.basis(t, 1)
+        curvature = -(self.basis(t, 2) @ y)  # > 0 at a proper maximum; flat or dipping peaks add no curvature
+        curvature = np.where(curvature > 1e-12 * np.max(np.abs(rows @ y)), curvature, np.inf)
+        return t, rows, self.bound - rows @ y, slope, curvature
+
+
+def apply(g: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Every arm's rows times its coefficients: (arms, rows, 2K) by (arms, 2K) -> (arms, rows)."""
+    return np.matmul(g, y[:, :, None])[:, :, 0]
+
+
+def transpose_apply(g: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """``G^T z`` arm by arm, as one coefficient vector."""
+    return np.matmul(z[:, None, :], g)[:, 0, :].ravel()
+
+
+def weighted_gram(g: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """``G^T diag(weight) G`` arm by arm: (arms, 2K, 2K)."""
+    return np.matmul(np.swapaxes(g * weight[:, :, None], 1, 2), g)
+
+
+def boundary_step(v: np.ndarray, dv: np.ndarray, tau: float) -> float:
+    """Largest step ``a`` with ``v + a dv >= (1 - tau) v`` (fraction to the boundary)."""
+    falling = dv < 0
+    return float(np.min(-tau * v[falling] / dv[falling])) if np.any(falling) else np.inf
+
+
+def regularised_solve(matrix: np.ndarray, rhs: np.ndarray, delta_last: float) -> tuple[np.ndarray | None, float]:
+    """Solve ``(M + delta I) d = rhs`` with the least ``delta`` (0 first) that makes it positive definite (Cholesky)."""
+    n = matrix.shape[0]
+    size = max(float(np.max(np.abs(np.diag(matrix)))), 1e-300)
+    delta = 0.0
+    for _ in range(60):
+        try:
+            factor = la.cho_factor(matrix + delta * np.eye(n) if delta else matrix, check_finite=False)
+        except la.LinAlgError:
+            delta = max(1e-10 * size, delta_last / 3.0) if delta == 0.0 else 8.0 * delta
+            continue
+        return la.cho_solve(factor, rhs, check_finite=False), delta
+    return None, delta

@@ -1,0 +1,85 @@
+"""The interior-point method for the efficiency: against the closed form, against IPOPT, and within the limits."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from optstroke import OptimiseSettings, Swimmer, optimise
+from optstroke.optimise.efficiency import EfficiencyIPM, PeakRows
+from optstroke.optimise.fourier import FourierNLP, random_start, scale_into
+from optstroke.optimise.limits import Limits, continuous_scale, lobe_extrema
+from optstroke.physics.leading_order import efficiency_coefficient, from_vector
+
+
+def test_three_spheres_k1_reach_the_closed_form_at_every_time():
+    # N = 3, K = 1 under |lt| <= 1 at every time: unit amplitudes at cos(phi) = sqrt(3) - 2 (eq. 3-vel-phase),
+    # e = (7/12)^2 sin^2(phi) / (2 + cos(phi)); the grid optimum scaled into the limits is 6e-4 lower
+    phi = math.acos(math.sqrt(3) - 2)
+    e_star = (7 / 12) ** 2 * math.sin(phi) ** 2 / (2 + math.cos(phi))
+    sw, limits = Swimmer.equal(3), Limits(np.ones(2))
+    rng = np.random.default_rng(5)
+    for _ in range(2):
+        ipm = EfficiencyIPM(sw, limits, 1, 128)
+        x, status, _, _, _ = ipm.solve(random_start(sw, limits, 1, 128, rng))
+        assert status.success
+        assert ipm.value(x) > e_star  # the grid relaxes the limits between its points
+        refined = ipm.refine(x, scale_into(sw, limits, 128))
+        stroke = from_vector(refined.x, 2)
+        assert continuous_scale(stroke, limits) >= 1 - 1e-12  # within the limits at every time
+        assert refined.value == pytest.approx(e_star, rel=1e-9)
+        assert float(efficiency_coefficient(sw, stroke)) == pytest.approx(refined.value, rel=1e-12)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_grid_optimum_is_as_good_as_ipopts_on_random_swimmers(seed):
+    # the same collocation problem, the same starts: the best IPM optimum is at least IPOPT's best (1e-7)
+    rng = np.random.default_rng(seed)
+    n = 3 + seed % 2
+    sw = Swimmer(tuple(rng.uniform(0.6, 1.4, n)), tuple(rng.uniform(0.8, 1.5, n - 1)))
+    harmonics = 2 + seed % 2
+    rate = None if seed == 0 else tuple(rng.uniform(1.0, 2.0, n - 1))
+    settings = OptimiseSettings(objective="efficiency", harmonics=harmonics, amplitude=0.8, rate=rate, method="ipopt")
+    settings = settings.for_arms(n - 1)
+    limits = Limits.for_swimmer(sw, settings.amplitude, settings.rate)
+    points = settings.collocation_points_for(harmonics)
+    ipm, nlp = EfficiencyIPM(sw, limits, harmonics, points), FourierNLP(sw, settings, limits, harmonics)
+    ours, theirs = [], []
+    for _ in range(6):
+        x0 = random_start(sw, limits, harmonics, points, rng)
+        x, status, _, _, _ = ipm.solve(x0)
+        assert status.success
+        ours.append(ipm.value(x))
+        y, st, _, _, _ = nlp.solve(x0)
+        if st.success:
+            theirs.append(ipm.value(y))
+    assert theirs
+    assert max(ours) >= max(theirs) * (1 - 1e-7)
+    assert max(ours) <= max(theirs) * (1 + 1e-3)  # the same problem: no value from outside its limits
+
+
+def test_tracked_peak_moves_to_the_exact_maximum():
+    rng = np.random.default_rng(4)
+    harmonics = 5
+    y = rng.normal(size=2 * harmonics)
+    arm, t, value = lobe_extrema(y[None, :], 0, np.array([-1e9]), np.array([-1e9]))  # every local maximum
+    peaks = PeakRows(harmonics)
+    peaks.add(0, 1.0, t + 0.05, 10.0)  # started off the peaks
+    moved, rows, slack, _, curvature = peaks.at(y, peaks.tau)
+    assert np.allclose(moved, t, atol=1e-9)
+    assert np.allclose(rows @ y, value, rtol=1e-12)
+    assert np.allclose(slack, 10.0 - value)
+    assert np.all(curvature > 0)
+
+
+def test_solve_holds_the_limits_at_every_time_for_any_worker_count():
+    sw = Swimmer((1.0, 1.3, 0.8, 1.1), (1.0, 0.9, 1.2))
+    settings = OptimiseSettings(objective="efficiency", harmonics=3, amplitude=0.8, rate=1.5, starts=3)
+    one, two = optimise(sw, settings, workers=1), optimise(sw, settings, workers=2)
+    assert one.method == "ipm" and one.status.success
+    assert one.value == two.value
+    assert np.array_equal(one.stroke.cos, two.stroke.cos)
+    limits = Limits.for_swimmer(sw, (0.8,) * 3, (1.5,) * 3)
+    assert continuous_scale(one.stroke, limits) >= 1 - 1e-12
