@@ -64,7 +64,7 @@ def test_tracked_peak_moves_to_the_exact_maximum():
     rng = np.random.default_rng(4)
     harmonics = 5
     y = rng.normal(size=2 * harmonics)
-    arm, t, value = lobe_extrema(y[None, :], 0, np.array([-1e9]), np.array([-1e9]))  # every local maximum
+    _, t, value = lobe_extrema(y[None, :], 0, np.array([-1e9]), np.array([-1e9]))  # every local maximum
     peaks = PeakRows(harmonics)
     peaks.add(0, 1.0, t + 0.05, 10.0)  # started off the peaks
     moved, rows, slack, _, curvature = peaks.at(y, peaks.tau)

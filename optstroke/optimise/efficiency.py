@@ -111,7 +111,7 @@ class EfficiencyIPM:
         )
         return r * v * v / p, grad, hess
 
-    def peak_state(self, y: np.ndarray, taus: list[np.ndarray]) -> tuple[list[np.ndarray], np.ndarray, ...]:
+    def peak_state(self, y: np.ndarray, taus: list[np.ndarray]) -> tuple[Any, ...]:
         """Every arm's tracked peaks moved to their maxima, padded: times, rows, slacks, slopes, curvatures.
 
         A padding row is zero with slack 1 and no curvature: it changes nothing but the count of rows.
@@ -265,7 +265,7 @@ class EfficiencyIPM:
         self.added_rows += added
         return added
 
-    def refine(self, x: np.ndarray, scale: Callable[[np.ndarray], float], rounds: int = 6, **_: Any) -> Ascent:
+    def refine(self, x: np.ndarray, scale: Callable[[np.ndarray], float], rounds: int = 6) -> Ascent:
         """Semi-infinite from ``x``: track the exact peak of every lobe that ``x`` breaks and re-solve warm.
 
         Each round adds a tracked peak row (:class:`PeakRows`) for every lobe that breaks a limit by more than

@@ -283,7 +283,7 @@ def optimise_fourier(
                     rung["value"] = refined.value
                 top = harmonics == ladder[-1] and settings.objective == "velocity"
                 usable = run.status.success or run.status == Status.NOT_CONVERGED
-                if top and usable and not interrupt.requested():
+                if top and usable and isinstance(solver, SequentialLP) and not interrupt.requested():
                     method_check = polish_slp_optimum(swimmer, settings, limits, solver, run.best_raw)
                     solve_seconds += method_check.pop("seconds_total")
                     build_seconds += method_check.pop("build_seconds")
