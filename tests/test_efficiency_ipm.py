@@ -65,9 +65,9 @@ def test_tracked_peak_moves_to_the_exact_maximum():
     harmonics = 5
     y = rng.normal(size=2 * harmonics)
     _, t, value = lobe_extrema(y[None, :], 0, np.array([-1e9]), np.array([-1e9]))  # every local maximum
-    peaks = PeakRows(harmonics)
-    peaks.add(0, 1.0, t + 0.05, 10.0)  # started off the peaks
-    moved, rows, slack, _, curvature = peaks.at(y, peaks.tau)
+    peaks = PeakRows(1, harmonics)
+    peaks.add(np.zeros(t.size, int), 0, 1.0, t + 0.05, np.full(t.size, 10.0))  # started off the peaks
+    moved, rows, slack, _, curvature = peaks.at(y[None, :], peaks.tau)
     assert np.allclose(moved, t, atol=1e-9)
     assert np.allclose(rows @ y, value, rtol=1e-12)
     assert np.allclose(slack, 10.0 - value)

@@ -30,6 +30,9 @@ MU_START, MU_FINAL = 1.0, 1e-11
 MU_WARM = 1e-3
 #: Stationarity tolerance (relative to the gradient) of a converged solve.
 TOLERANCE = 1e-10
+#: The barrier problem counts as solved at an error below ``KAPPA_EPS mu``; then ``mu <- min(KAPPA_MU mu, mu^1.5)``.
+KAPPA_EPS, KAPPA_MU = 10.0, 0.2
+TRACE = False
 #: A solve whose error stays below this at the smallest barrier parameter while ``e`` stops changing (to 1e-13,
 #: relative, over :data:`STALL` iterations)) ends ``optimal_inaccurate``: the rounding floor of the Newton system.
 ACCEPTABLE, STALL = 1e-6, 5
@@ -75,7 +78,7 @@ class EfficiencyIPM:
             + blocks[:, None, None] * w
             + np.arange(w)[None, None, :]
         ).ravel()
-        self.peaks = [PeakRows(harmonics) for _ in range(self.n_arms)]
+        self.peaks = PeakRows(self.n_arms, harmonics)
         self.added_rows = 0
         self.peak_rows = 0
         self.build_seconds = time.perf_counter() - t0
@@ -111,33 +114,26 @@ class EfficiencyIPM:
         )
         return r * v * v / p, grad, hess
 
-    def peak_state(self, y: np.ndarray, taus: list[np.ndarray]) -> tuple[Any, ...]:
-        """Every arm's tracked peaks moved to their maxima, padded: times, rows, slacks, slopes, curvatures.
+    def peak_state(self, y: np.ndarray, tau: np.ndarray) -> tuple[Any, ...]:
+        """The tracked peaks moved to their maxima, arm by arm and padded: times, rows, slacks, slopes, curvatures.
 
         A padding row is zero with slack 1 and no curvature: it changes nothing but the count of rows.
         """
-        w, count = self.width, max(p.bound.size for p in self.peaks)
+        peaks, w = self.peaks, self.width
+        t, r, sl, slope, curv = peaks.at(y, tau)
+        arm, slot, count = peaks.arm, peaks.slot, peaks.count
         rows, slopes = np.zeros((self.n_arms, count, w)), np.zeros((self.n_arms, count, w))
         slack, curvature = np.ones((self.n_arms, count)), np.full((self.n_arms, count), np.inf)
-        moved = []
-        for a, peaks in enumerate(self.peaks):
-            t, r, sl, slope, curv = peaks.at(y[a], taus[a])
-            j = t.size
-            moved.append(t)
-            rows[a, :j], slack[a, :j], slopes[a, :j], curvature[a, :j] = r, sl, slope, curv
-        return moved, rows, slack, slopes, curvature
+        rows[arm, slot], slack[arm, slot], slopes[arm, slot], curvature[arm, slot] = r, sl, slope, curv
+        return t, rows, slack, slopes, curvature
 
     def interior(self, x: np.ndarray, margin: float = 1e-9) -> np.ndarray:
         """``x`` scaled (down only) to lie strictly inside every row and tracked peak, by the relative ``margin``."""
         y = x.reshape(self.n_arms, self.width)
-        lhs = [self.g3[a] @ y[a] for a in range(self.n_arms)]
-        lhs = [np.concatenate([lhs[a], self.peaks[a].values(y[a])]) for a in range(self.n_arms)]
-        bound = [np.concatenate([self.h3[a], self.peaks[a].bound]) for a in range(self.n_arms)]
-        scale = 1.0
-        for left, right in zip(lhs, bound, strict=True):
-            positive = left > 0
-            if np.any(positive):  # every bound is positive (the zero stroke is strictly inside)
-                scale = min(scale, float(np.min(right[positive] / left[positive])))
+        lhs = np.concatenate([apply(self.g3, y).ravel(), self.peaks.values(y)])
+        bound = np.concatenate([self.h3.ravel(), self.peaks.bound])
+        positive = lhs > 0  # every bound is positive (the zero stroke is strictly inside)
+        scale = float(np.min(bound[positive] / lhs[positive])) if np.any(positive) else 1.0
         return x * min(1.0, scale * (1.0 - margin))
 
     def ipm(self, x0: np.ndarray, mu0: float = MU_START) -> tuple[np.ndarray, Status, int]:
@@ -148,15 +144,15 @@ class EfficiencyIPM:
         held arm by arm in one array (arms, rows, 2K).
         """
         w, na = self.width, self.n_arms
-        tracked = any(p.bound.size for p in self.peaks)
-        m = self.h3.size + sum(p.bound.size for p in self.peaks)
+        tracked = self.peaks.size > 0
+        m = self.h3.size + self.peaks.size
         x = self.interior(np.asarray(x0, float))
         # the objective is -e / scale, scale = rho lam^2 p >= e at the start: of order 1 even near the saddle v = 0
         scale = max(self.rho * self.lam**2 * float(x @ (self.qp @ x)), 1e-300)
         mu_floor = MU_FINAL / m
         mu = max(mu0 / m, mu_floor)
 
-        def rows_at(y: np.ndarray, taus: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, Any]:
+        def rows_at(y: np.ndarray, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray, Any]:
             """Rows (grid, then peaks at their relocated times), slacks and the peaks' state, arm by arm."""
             ya = y.reshape(na, w)
             base = self.h3 - apply(self.g3, ya)
@@ -168,7 +164,7 @@ class EfficiencyIPM:
         def merit(y: np.ndarray, sl: np.ndarray) -> float:
             return -self.value(y) / scale - mu * float(np.sum(np.log(sl)))
 
-        taus = [p.tau.copy() for p in self.peaks]
+        taus = self.peaks.tau.copy()
         g, s, state = rows_at(x, taus)
         for _ in range(20):  # a relocated peak above its bound: scale further in
             if float(np.min(s)) > 0:
@@ -197,8 +193,8 @@ class EfficiencyIPM:
             if stalled >= STALL and error0 <= ACCEPTABLE:
                 status = Status.OPTIMAL_INACCURATE
                 break
-            if max(stationarity, float(np.max(np.abs(z * s - mu)))) <= 10.0 * mu and mu > mu_floor:
-                mu = max(mu_floor, min(0.2 * mu, mu**1.5))
+            if max(stationarity, float(np.max(np.abs(z * s - mu)))) <= KAPPA_EPS * mu and mu > mu_floor:
+                mu = max(mu_floor, min(KAPPA_MU * mu, mu**1.5))
             barrier = grad + transpose_apply(g, mu / s)
             blocks = weighted_gram(g, z / s)
             if state is not None:  # z_j grad^2 c_j of each peak row: the peak moves with the stroke
@@ -233,10 +229,11 @@ class EfficiencyIPM:
                 status = Status.OPTIMAL_INACCURATE if error0 <= ACCEPTABLE else Status.NOT_CONVERGED
                 break
             x, g, s, state = trial, g_t, s_t, state_t
+            if TRACE:
+                print(iterations, f"mu {mu:.1e} ap {alpha_p:.1e} ad {alpha_d:.1e} d {delta_last:.1e} e {self.value(x):.10f} err {error0:.1e}")
             z = np.clip(z + alpha_d * dz, mu / (1e10 * s), 1e10 * mu / s)
         if state is not None:
-            for a in range(na):
-                self.peaks[a].tau = state[0][a]
+            self.peaks.tau = state[0]
         return x, status, iterations
 
     def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
@@ -258,10 +255,8 @@ class EfficiencyIPM:
             arm, t, value = lobe_extrema(c, order, lo, hi)
             above, below = value > hi[arm] + tolerance * size[arm], value < lo[arm] - tolerance * size[arm]
             for sign, over, bound in ((1.0, above, hi), (-1.0, below, -lo)):
-                for alpha in np.unique(arm[over]):
-                    sel = over & (arm == alpha)
-                    self.peaks[int(alpha)].add(order, sign, t[sel], float(bound[alpha]))
-                    added += int(sel.sum())
+                self.peaks.add(arm[over], order, sign, t[over], bound[arm[over]])
+                added += int(over.sum())
         self.added_rows += added
         return added
 
@@ -291,31 +286,47 @@ class EfficiencyIPM:
             best = Ascent(candidate, value, 0, 0.0, status, 0.0)  # no raw point: the grid optimum stays the start's
             x = x_new
         best.lps, best.seconds = iterations, time.perf_counter() - t0
-        self.peak_rows = sum(p.bound.size for p in self.peaks)
+        self.peak_rows = self.peaks.size
         return best
 
 
 class PeakRows:
-    """One arm's tracked peak rows: ``sign * d^order lt / d tau^order (tau_j) <= bound_j`` at a lobe's peak ``tau_j``.
+    """Tracked peak rows of every arm: ``sign * d^order lt_arm / d tau^order (tau_j) <= bound_j`` at a lobe's peak.
 
     The peak value ``c_j(y) = max_tau sign f(y, tau)`` near ``tau_j`` is convex in the coefficients ``y``: its gradient
     is the row at the peak (envelope theorem), its Hessian ``r r^T / |sign f''|`` with ``r`` the row of the next
     derivative. :meth:`at` moves every peak to its lobe's exact maximum (Newton steps on the derivative).
     """
 
-    def __init__(self, harmonics: int) -> None:
+    def __init__(self, n_arms: int, harmonics: int) -> None:
+        self.n_arms = n_arms
         self.k = np.arange(1, harmonics + 1, dtype=float)
+        self.arm = np.zeros(0, int)
         self.order = np.zeros(0, int)
         self.sign = np.zeros(0)
         self.tau = np.zeros(0)
         self.bound = np.zeros(0)
+        self.slot = np.zeros(0, int)  # position of each peak among its arm's
+        self.count = 0  # most peaks of one arm
 
-    def add(self, order: int, sign: float, tau: np.ndarray, bound: float) -> None:
-        """Track more peaks."""
-        self.order = np.concatenate([self.order, np.full(tau.size, order)])
-        self.sign = np.concatenate([self.sign, np.full(tau.size, sign)])
+    @property
+    def size(self) -> int:
+        """Peaks tracked."""
+        return int(self.tau.size)
+
+    def add(self, arm: np.ndarray, order: int, sign: float, tau: np.ndarray, bound: np.ndarray) -> None:
+        """Track more peaks (of the given arms, one derivative order and one side)."""
+        n = tau.size
+        self.arm = np.concatenate([self.arm, arm.astype(int)])
+        self.order = np.concatenate([self.order, np.full(n, order)])
+        self.sign = np.concatenate([self.sign, np.full(n, sign)])
         self.tau = np.concatenate([self.tau, tau])
-        self.bound = np.concatenate([self.bound, np.full(tau.size, bound)])
+        self.bound = np.concatenate([self.bound, bound])
+        self.slot = np.zeros(self.arm.size, int)
+        for a in range(self.n_arms):
+            mine = self.arm == a
+            self.slot[mine] = np.arange(int(mine.sum()))
+        self.count = int(np.max(np.bincount(self.arm, minlength=self.n_arms))) if self.arm.size else 0
 
     def basis(self, tau: np.ndarray, extra: int) -> np.ndarray:
         """Rows of the ``order + extra``-th derivative at ``tau``, times the sign."""
@@ -325,25 +336,24 @@ class PeakRows:
         return self.sign[:, None] * np.hstack([power * np.cos(phase), power * np.sin(phase)])
 
     def values(self, y: np.ndarray) -> np.ndarray:
-        """``sign f^(order)`` at the tracked times (not moved)."""
-        return self.basis(self.tau, 0) @ y if self.tau.size else np.zeros(0)
+        """``sign f^(order)`` at the tracked times (not moved); ``y`` is (arms, 2K)."""
+        return np.sum(self.basis(self.tau, 0) * y[self.arm], axis=1) if self.size else np.zeros(0)
 
     def at(self, y: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Peaks moved from ``tau`` to their lobes' maxima for ``y``: times, rows, slacks, slope rows, curvatures."""
-        if tau.size == 0:
-            empty = np.zeros((0, 2 * self.k.size))
-            return tau, empty, np.zeros(0), empty, np.zeros(0)
+        """Peaks moved from ``tau`` to their maxima for ``y`` (arms, 2K): times, rows, slacks, slopes, curvatures."""
+        coefficients = y[self.arm]
         t = tau.copy()
         h = np.pi / (4 * self.k.size)
         for _ in range(3):
-            first, second = self.basis(t, 1) @ y, self.basis(t, 2) @ y
+            first = np.sum(self.basis(t, 1) * coefficients, axis=1)
+            second = np.sum(self.basis(t, 2) * coefficients, axis=1)
             step = np.where(second < 0, -first / np.where(second < 0, second, -1.0), 0.0)
             t = t + np.clip(step, -h, h)
-        rows = self.basis(t, 0)
-        slope = self.basis(t, 1)
-        curvature = -(self.basis(t, 2) @ y)  # > 0 at a proper maximum; flat or dipping peaks add no curvature
-        curvature = np.where(curvature > 1e-12 * np.max(np.abs(rows @ y)), curvature, np.inf)
-        return t, rows, self.bound - rows @ y, slope, curvature
+        rows, slope = self.basis(t, 0), self.basis(t, 1)
+        value = np.sum(rows * coefficients, axis=1)
+        curvature = -np.sum(self.basis(t, 2) * coefficients, axis=1)  # > 0 at a proper maximum
+        curvature = np.where(curvature > 1e-12 * np.max(np.abs(value)), curvature, np.inf)  # flat: no curvature
+        return t, rows, self.bound - value, slope, curvature
 
 
 def apply(g: np.ndarray, y: np.ndarray) -> np.ndarray:
