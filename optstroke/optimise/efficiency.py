@@ -32,7 +32,6 @@ MU_WARM = 1e-3
 TOLERANCE = 1e-10
 #: The barrier problem counts as solved at an error below ``KAPPA_EPS mu``; then ``mu <- min(KAPPA_MU mu, mu^1.5)``.
 KAPPA_EPS, KAPPA_MU = 10.0, 0.2
-TRACE = False
 #: A solve whose error stays below this at the smallest barrier parameter while ``e`` stops changing (to 1e-13,
 #: relative, over :data:`STALL` iterations)) ends ``optimal_inaccurate``: the rounding floor of the Newton system.
 ACCEPTABLE, STALL = 1e-6, 5
@@ -229,8 +228,6 @@ class EfficiencyIPM:
                 status = Status.OPTIMAL_INACCURATE if error0 <= ACCEPTABLE else Status.NOT_CONVERGED
                 break
             x, g, s, state = trial, g_t, s_t, state_t
-            if TRACE:
-                print(iterations, f"mu {mu:.1e} ap {alpha_p:.1e} ad {alpha_d:.1e} d {delta_last:.1e} e {self.value(x):.10f} err {error0:.1e}")
             z = np.clip(z + alpha_d * dz, mu / (1e10 * s), 1e10 * mu / s)
         if state is not None:
             self.peaks.tau = state[0]
