@@ -235,7 +235,13 @@ def test_result_json_fields_are_documented_both_ways(tmp_path):
     assert {"square_loop", "exact", "cross_checks", "normalisation", "asymptotic"} <= set(data)
     source = "".join(
         (ROOT / "optstroke" / name).read_text()
-        for name in ("studies/solve.py", "studies/solve_output.py", "studies/evaluation.py", "studies/result_blocks.py", "cli/commands.py")
+        for name in (
+            "studies/solve.py",
+            "studies/solve_output.py",
+            "studies/evaluation.py",
+            "studies/result_blocks.py",
+            "cli/commands.py",
+        )
     )
     for name in fields:
         assert f'"{name}"' in source, (name, "documented but never written")
