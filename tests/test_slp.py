@@ -154,3 +154,20 @@ def test_peak_values_find_the_maxima_between_grid_points():
     assert lt_peak == pytest.approx(np.abs(lt).max(axis=1), rel=1e-9)
     assert dlt_peak == pytest.approx(np.abs(dlt).max(axis=1), rel=1e-9)
     assert np.all(lt_peak >= np.abs(lt).max(axis=1)) and np.all(dlt_peak >= np.abs(dlt).max(axis=1))
+
+
+def test_arm_lps_in_threads_give_bitwise_the_same_solve(monkeypatch):
+    """Nine spheres (8 arms: the threaded route) against the same solve with every arm LP in turn, and 2 workers."""
+    from optstroke.optimise import arm_lp
+
+    sw = Swimmer((1.0, 1.2, 0.9, 1.1, 1.0, 0.8, 1.3, 1.0, 0.9), (1.0, 1.1, 0.9, 1.2, 1.0, 1.0, 0.8, 1.1))
+    s = settings(8, harmonics=3, starts=3)
+    monkeypatch.setattr(arm_lp, "arm_threads", lambda: 2)
+    threaded, forked = optimise(sw, s, workers=1), optimise(sw, s, workers=2)
+    monkeypatch.setattr(arm_lp, "THREAD_ARMS", 10**6)
+    serial = optimise(sw, s, workers=1)
+    for r in (threaded, forked):
+        assert r.value == serial.value and str(r.status) == "optimal"
+        assert np.array_equal(r.stroke.cos, serial.stroke.cos) and np.array_equal(r.stroke.sin, serial.stroke.sin)
+        assert [x.iterations for x in r.starts] == [x.iterations for x in serial.starts]
+        assert [g["peak_rows_added"] for g in r.ladder] == [g["peak_rows_added"] for g in serial.ladder]

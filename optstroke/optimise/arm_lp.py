@@ -11,7 +11,8 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,21 @@ def new_highs() -> Any:
 CUT_TOLERANCE = 1e-6
 #: Rounds of peak rows per LP solve; what remains is scaled away by the caller.
 CUT_ROUNDS = 40
+#: Arms from which the arm LPs are solved in threads (HiGHS releases the GIL; each arm has its own instance, so the
+#: results do not depend on the thread count). Below it the dispatch costs more than it gives (two arms at K = 15:
+#: 0.5 ms an LP).
+THREAD_ARMS = 8
+
+
+def arm_threads() -> int:
+    """Threads for the arm LPs: the cores this process may use, at most 4."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(4, cores))
+
+
 #: HiGHS simplex strategy of the arm LPs: primal (4), 5-20 % faster than dual (1) here (N = 10, K = 32).
 SIMPLEX_STRATEGY = 4
 
@@ -104,7 +120,22 @@ class ArmLPs:
         self.status = "optimal"
         self.cut_rows = 0  # peak rows added by the solves since the last load
         self.duals: list[np.ndarray] = [np.zeros(0)] * self.n_arms
+        self._pool: tuple[int, ThreadPoolExecutor] | None = None  # (pid, pool): a forked worker makes its own
         self.load()
+
+    def map(self, solve: Callable[[int], np.ndarray | None], arms: list[int]) -> list[np.ndarray | None]:
+        """``solve(alpha)`` for every arm in ``arms``, in threads when there are many arms."""
+        threads = arm_threads() if self.n_arms >= THREAD_ARMS else 1
+        if threads == 1 or len(arms) < 2:
+            return [solve(alpha) for alpha in arms]
+        if self._pool is None or self._pool[0] != os.getpid():
+            self._pool = (os.getpid(), ThreadPoolExecutor(threads))
+        return list(self._pool[1].map(solve, arms))
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_pool"] = None  # threads do not pickle
+        return state
 
     def arm_rows(self, alpha: int, temporary: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Rows, lower and upper bounds of one arm: base, then persistent extra rows, then this solve's cuts."""
@@ -158,25 +189,33 @@ class ArmLPs:
         """The vertex maximising ``c^T y``: each arm's LP, then peak rows until every lobe holds (with ``cuts``)."""
         cs = np.asarray(c, float).reshape(self.n_arms, self.width)
         ys = np.zeros((self.n_arms, self.width))
-        for alpha, h in enumerate(self.highs):
-            h.changeColsCost(self.width, self._columns, cs[alpha])
-            y = self._run(alpha)
-            if y is None:
-                return None
-            ys[alpha] = y
+
+        def first(alpha: int) -> np.ndarray | None:
+            self.highs[alpha].changeColsCost(self.width, self._columns, cs[alpha])
+            return self._run(alpha)
+
+        solved = self.map(first, list(range(self.n_arms)))
+        if any(y is None for y in solved):
+            return None
+        ys[:] = solved
         if not self.cuts:
             return ys.ravel()
         for _ in range(CUT_ROUNDS):
             bad = self.violated_peak_rows(ys, self.cut_tolerance)
             if not bad:
                 break
-            for alpha, (rows, lower, upper) in bad.items():
+
+            def again(alpha: int, bad: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = bad) -> np.ndarray | None:
+                rows, lower, upper = bad[alpha]
                 self.add_rows(alpha, rows, lower, upper, persistent=False)
-                self.cut_rows += rows.shape[0]
-                y = self._run(alpha)
-                if y is None:
-                    return None
-                ys[alpha] = y
+                return self._run(alpha)
+
+            arms = list(bad)
+            solved = self.map(again, arms)
+            self.cut_rows += sum(bad[alpha][0].shape[0] for alpha in arms)
+            if any(y is None for y in solved):
+                return None
+            ys[arms] = solved
         return ys.ravel()
 
     def violated_peak_rows(
