@@ -29,3 +29,39 @@ def assert_refused(proc: subprocess.CompletedProcess, *fragments: str) -> None:
     assert proc.stdout == ""
     for frag in fragments:
         assert frag in lines[0], (frag, lines[0])
+
+
+def signal_when_ready(
+    args: list[str], when: str, sig: int, tmp: Path, cwd: Path | None = None, timeout: float = 120
+) -> tuple[int, str, float]:
+    """Run the CLI, send ``sig`` once its work is under way (``when``: see ``cli_ready.py``), wait for it to end.
+
+    Returns ``(exit status, stderr, seconds from the signal to the end)``.
+    """
+    import time
+
+    ready = tmp / f"ready-{time.monotonic_ns()}"
+    proc = subprocess.Popen(
+        [sys.executable, str(Path(__file__).with_name("cli_ready.py")), str(ready), when, *args],
+        cwd=cwd or ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + timeout
+        while not ready.exists():
+            if proc.poll() is not None:
+                _, err = proc.communicate()
+                raise AssertionError(f"the run ended (exit {proc.returncode}) before its work was under way: {err}")
+            if time.monotonic() > deadline:
+                raise AssertionError(f"no sign of work after {timeout} s")
+            time.sleep(0.01)
+        sent = time.monotonic()
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=timeout)
+        return proc.returncode, err, time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()

@@ -1,3 +1,4 @@
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +14,8 @@ _background: dict[str, subprocess.Popen] = {}
 
 def pytest_collection_finish(session):
     """Start mypy (about 15 s on a fresh clone) beside the rest of the suite when its test was collected."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        return  # with xdist both cores run tests: the test runs mypy itself
     if any(item.name == "test_mypy_is_clean" for item in session.items):
         _background["mypy"] = subprocess.Popen(
             MYPY, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True

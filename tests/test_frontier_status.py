@@ -8,12 +8,9 @@ from __future__ import annotations
 import csv
 import json
 import signal
-import subprocess
-import sys
-import time
 
 import numpy as np
-from clihelp import ROOT
+from clihelp import signal_when_ready
 
 from optstroke.io.problem import problem_from_dict
 from optstroke.optimise.settings import OptimiseSettings
@@ -37,18 +34,11 @@ def test_interrupted_frontier_exits_130_and_writes_only_the_partial_folder(tmp_p
     path = tmp_path / "long.toml"
     path.write_text(LONG)  # objective "power" without target_velocity: the frontier sweeps it
     out = tmp_path / "out"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "optstroke.cli", "frontier", str(path), "--out", str(out), "--points", "1000"],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+    code, err, _ = signal_when_ready(
+        ["frontier", str(path), "--out", str(out), "--points", "1000"], "row", signal.SIGINT, tmp_path
     )
     partial = tmp_path / "out.partial"
-    time.sleep(5.0)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    assert code == 130, err
     assert "Traceback" not in err and "interrupted" in err
     assert not out.exists()
     data = json.loads((partial / "result.json").read_text())

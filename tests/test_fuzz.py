@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import functools
 import io
 import json
 import math
 import tempfile
 from pathlib import Path
+from unittest import mock
 
 from clihelp import run_cli
 from hypothesis import HealthCheck, given, settings
@@ -204,6 +206,11 @@ def run_main(argv: list[str]) -> tuple[int, str, str]:
     return code, out.getvalue(), err.getvalue()
 
 
+# The parser is the same object every time: built once for the thousand in-process runs below, it costs them
+# nothing (building it is most of an in-process refusal); the subprocess sample builds it as a user's run does.
+one_parser = functools.cache(cli.build_parser)
+
+
 def check_refused(code: int, stdout: str, stderr: str, must_name: str) -> None:
     lines = stderr.strip().splitlines()
     assert code == 2, (code, stderr)
@@ -220,7 +227,8 @@ def test_fuzzed_problem_files_are_refused(case, command):
         path = Path(tmp) / "p.toml"
         path.write_text(to_toml(problem), encoding="utf-8")
         argv = [command, str(path)] + ([] if command == "evaluate" else ["--out", str(Path(tmp) / "out")])
-        code, stdout, stderr = run_main(argv)
+        with mock.patch.object(cli, "build_parser", one_parser):
+            code, stdout, stderr = run_main(argv)
         check_refused(code, stdout, stderr, must_name)
         assert sorted(p.name for p in Path(tmp).iterdir()) == ["p.toml"]  # nothing written
 
@@ -231,7 +239,8 @@ def test_binary_junk_is_refused(junk):
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "junk.toml"
         path.write_bytes(junk)
-        code, stdout, stderr = run_main(["evaluate", str(path)])
+        with mock.patch.object(cli, "build_parser", one_parser):
+            code, stdout, stderr = run_main(["evaluate", str(path)])
         assert code == 2 and "Traceback" not in stderr and stdout == ""
         assert len(stderr.strip().splitlines()) <= 3
 

@@ -7,12 +7,10 @@ import re
 import signal
 import subprocess
 import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-from clihelp import ROOT
+from clihelp import ROOT, signal_when_ready
 from test_fuzz import run_main
 
 from optstroke import Swimmer
@@ -102,23 +100,6 @@ def test_cvxpy_solver_error_is_reported(monkeypatch, tmp_path):
     assert data["status"] == "optimal"  # IPOPT's own result stands, labelled unconfirmed by the exit status
 
 
-def _signal_after(
-    args: list[str], sig: int, delay: float, timeout: float = 60, cwd: Path = ROOT
-) -> tuple[int, str, float]:
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "optstroke.cli", *args],
-        cwd=cwd,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    time.sleep(delay)
-    sent = time.monotonic()
-    proc.send_signal(sig)
-    _, err = proc.communicate(timeout=timeout)
-    return proc.returncode, err, time.monotonic() - sent
-
-
 LONG_SOLVE = """
 [swimmer]
 radii = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
@@ -130,7 +111,7 @@ amplitude = 1.0
 rate = 1.3
 starts = 400
 agree = 0
-"""  # about 17 s on one quiet core: still running when the signal comes at 4 s
+"""  # about 17 s on one quiet core: still running long after the signal, sent once its first start is done
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -142,7 +123,7 @@ def test_interrupted_solve_stops_and_labels_partial(tmp_path, sig):
     out.mkdir(parents=True)
     (out / "stroke.csv").write_text("earlier result")
     write_marker(out, ["stroke.csv"])  # an earlier result that --force may replace
-    code, err, took = _signal_after(["solve", str(path), "--out", "out", "--force"], sig, delay=4.0, cwd=work)
+    code, err, took = signal_when_ready(["solve", str(path), "--out", "out", "--force"], "start", sig, tmp_path, work)
     assert code == 130, err
     assert took < 10, took
     assert "Traceback" not in err and "interrupted" in err
@@ -177,16 +158,16 @@ LONG_SWEEP = """
 radii = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
 arms = [1.0, 1.0, 1.0, 1.0, 1.0]
 [sweep]
-resolution = 34
+resolution = 16
 chunk = 16
-"""
+"""  # 65 536 chunks of 16 strokes: a second or two unslowed
 
 
 def test_interrupted_sweep_resumes(tmp_path):
     path = tmp_path / "sweep.toml"
     path.write_text(LONG_SWEEP)
     out = tmp_path / "out"
-    code, err, took = _signal_after(["sweep", str(path), "--out", str(out)], signal.SIGTERM, delay=3.0)
+    code, err, took = signal_when_ready(["sweep", str(path), "--out", str(out)], "chunk", signal.SIGTERM, tmp_path)
     assert code == 130, err
     assert took < 10 and "resume" in err and "Traceback" not in err
     assert not out.exists()
