@@ -22,6 +22,12 @@ def pytest_collection_finish(session):
         )
 
 
+def pytest_collection_modifyitems(session, config, items):
+    """Under xdist, mypy (about 15 s, run inside its test there) goes first, not last on one worker."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        items.sort(key=lambda item: item.name != "test_mypy_is_clean")  # stable: the rest keep their order
+
+
 def pytest_sessionfinish(session):
     proc = _background.pop("mypy", None)
     if proc is not None and proc.poll() is None:

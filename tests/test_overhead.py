@@ -35,7 +35,7 @@ def _fail(message):
     raise ValueError(message)
 
 
-def test_forked_call_returns_its_value_and_raises_its_exception_here():
+def _forked_calls() -> None:
     import os
 
     import pytest
@@ -43,13 +43,28 @@ def test_forked_call_returns_its_value_and_raises_its_exception_here():
     from optstroke.studies.forked import Forked
 
     job = Forked(_square, 7)
-    assert job.pid is None or job.pid != os.getpid()
+    assert job.pid is not None and job.pid != os.getpid()  # a child, since this process may fork
     assert job.result() == 49
     with pytest.raises(ValueError, match="from the child"):
         Forked(_fail, "from the child").result()
     job = Forked(_square, 3)
     job.cancel()  # stopped and reaped: nothing left running
     assert job.pid is None
+
+
+def test_forked_call_returns_its_value_and_raises_its_exception_here():
+    from forkhelp import single_threaded
+
+    single_threaded(_forked_calls)
+
+
+def test_without_a_safe_fork_the_call_runs_here(monkeypatch):
+    from optstroke.studies import forked
+
+    monkeypatch.setattr(forked, "fork_is_safe", lambda: False)
+    job = forked.Forked(_square, 5)
+    assert job.pid is None and job.result() == 25
+    assert forked.Prepared(_ready).submit(_square, 4).result() == 16
 
 
 def test_figures_drawn_beside_the_check_are_redrawn_when_the_caption_changed(tmp_path):
@@ -74,17 +89,25 @@ def _ready() -> None:
     import json  # noqa: F401 - a stand-in for the imports a child prepares
 
 
-def test_prepared_child_runs_the_call_sent_later_and_raises_its_exception():
+def _prepared_calls() -> None:
     import pytest
 
     from optstroke.studies.forked import Prepared
 
-    assert Prepared(_ready).submit(_square, 9).result() == 81
+    child = Prepared(_ready)
+    assert child.pid is not None  # a child, since this process may fork
+    assert child.submit(_square, 9).result() == 81
     with pytest.raises(ValueError, match="later"):
         Prepared(_ready).submit(_fail, "later").result()
     unused = Prepared(_ready)
     unused.cancel()  # never sent anything: stopped and reaped
     assert unused.pid is None
+
+
+def test_prepared_child_runs_the_call_sent_later_and_raises_its_exception():
+    from forkhelp import single_threaded
+
+    single_threaded(_prepared_calls)
 
 
 NEEDS_MORE = """

@@ -122,16 +122,45 @@ def test_rung_stops_once_starts_agree_and_counts_distinct_optima():
     assert out.distinct_optima == 3 and out.agreeing() == 2
 
 
-@pytest.mark.parametrize("objective", ["velocity", "efficiency"])
-def test_results_do_not_depend_on_the_number_of_workers(objective):
+def _one_and_two_workers(objective: str) -> tuple[list, list, int]:
+    """Solve with one worker and with two (forked), in a process that may fork; the pools really started."""
+    from contextlib import contextmanager
+
+    from optstroke.optimise import multistart
+
+    pools = []
+    start_pool = multistart.start_pool
+
+    @contextmanager
+    def recording(*args, **kwargs):
+        with start_pool(*args, **kwargs) as pool:
+            pools.append(pool)
+            yield pool
+
     sw = Swimmer.equal(4)
     rate = (RATE,) * 3 if objective == "velocity" else None
     s = OptimiseSettings(objective=objective, harmonics=2, amplitude=(1.0,) * 3, rate=rate, starts=4, agree=0)
-    one, two = optimise(sw, s, workers=1), optimise(sw, s, workers=2)
-    assert one.value == two.value
-    assert np.array_equal(one.stroke.cos, two.stroke.cos) and np.array_equal(one.stroke.sin, two.stroke.sin)
-    assert [x.value for x in one.starts] == [x.value for x in two.starts]
-    assert [x.iterations for x in one.starts] == [x.iterations for x in two.starts]
+    one = optimise(sw, s, workers=1)
+    multistart.start_pool = recording
+    try:
+        two = optimise(sw, s, workers=2)
+    finally:
+        multistart.start_pool = start_pool
+    runs = [
+        (r.value, r.stroke.cos.tolist(), r.stroke.sin.tolist(), [x.value for x in r.starts])
+        + ([x.iterations for x in r.starts],)
+        for r in (one, two)
+    ]
+    return runs[0], runs[1], sum(pool is not None for pool in pools)
+
+
+@pytest.mark.parametrize("objective", ["velocity", "efficiency"])
+def test_results_do_not_depend_on_the_number_of_workers(objective):
+    from forkhelp import single_threaded
+
+    one, two, forked = single_threaded(_one_and_two_workers, objective)
+    assert forked >= 1  # the two-worker solve did run its starts in forked workers
+    assert one == two  # value, stroke, and every start's value and iterations, exactly
 
 
 def test_method_and_agree_keys_are_validated():
