@@ -83,3 +83,23 @@ def test_solve_holds_the_limits_at_every_time_for_any_worker_count():
     assert np.array_equal(one.stroke.cos, two.stroke.cos)
     limits = Limits.for_swimmer(sw, (0.8,) * 3, (1.5,) * 3)
     assert continuous_scale(one.stroke, limits) >= 1 - 1e-12
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_least_power_matches_ipopt_on_random_swimmers(seed):
+    # the same problem solved by the interior point (default) and by IPOPT: no more power (1e-7), target reached
+    rng = np.random.default_rng(10 + seed)
+    n = 4 - seed
+    sw = Swimmer(tuple(rng.uniform(0.6, 1.4, n)), tuple(rng.uniform(0.8, 1.5, n - 1)))
+    given = {"objective": "power", "harmonics": 3, "amplitude": 0.7, "rate": 1.2, "starts": 3}
+    fast = optimise(sw, OptimiseSettings(**{**given, "objective": "velocity"}), workers=1)
+    target = 0.9 * fast.value  # limits active at 90 % of the fastest stroke
+    ours = optimise(sw, OptimiseSettings(**given, target_velocity=target), workers=1)
+    theirs = optimise(sw, OptimiseSettings(**given, target_velocity=target, method="ipopt"), workers=1)
+    assert ours.method == "ipm" and theirs.method == "ipopt"
+    assert ours.status.success and theirs.status.success
+    assert ours.value <= theirs.value * (1 + 1e-7)
+    assert ours.value >= theirs.value * (1 - 1e-3)  # the same problem: no power from outside its limits
+    assert ours.extra["velocity_reached"] >= target * (1 - 1e-8)
+    limits = Limits.for_swimmer(sw, (0.7,) * (n - 1), (1.2,) * (n - 1))
+    assert continuous_scale(ours.stroke, limits) >= 1 - 1e-9

@@ -16,7 +16,11 @@ CASES = {
     "power budget": ({"amplitude": 0.8, "power": 0.3}, ("ipopt",)),
     "phase-only": ({"amplitude": 0.8, "phase_only": True}, ("ipopt",)),
     "least power, no limit active": ({"objective": "power", "amplitude": 0.8, "target_velocity": 0.01}, ("eigen",)),
-    "least power, a limit active": ({"objective": "power", "amplitude": 0.8, "target_velocity": 0.25}, ("ipopt",)),
+    "least power, a limit active": ({"objective": "power", "amplitude": 0.8, "target_velocity": 0.25}, ("ipm",)),
+    "least power, ipopt": (
+        {"objective": "power", "amplitude": 0.8, "target_velocity": 0.25, "method": "ipopt"},
+        ("ipopt",),
+    ),
 }
 
 

@@ -135,19 +135,46 @@ class EfficiencyIPM:
         scale = float(np.min(bound[positive] / lhs[positive])) if np.any(positive) else 1.0
         return x * min(1.0, scale * (1.0 - margin))
 
+    def objective(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """What the IPM minimises, with its gradient and Hessian: ``-e`` here."""
+        value, grad, hess = self.derivatives(x)
+        return -value, -grad, -hess
+
+    def objective_value(self, x: np.ndarray) -> float:
+        """The value of :meth:`objective` alone (the line search's)."""
+        return -self.value(x)
+
+    def objective_scale(self, x: np.ndarray) -> float:
+        """``rho lam^2 p(x) >= e(x)``: the objective over it is of order 1 at a start, even near the saddle v = 0."""
+        return max(self.rho * self.lam**2 * float(x @ (self.qp @ x)), 1e-300)
+
+    def constraint(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray] | None:
+        """A nonlinear constraint ``sigma(x) > 0`` beside the rows: ``sigma``, its gradient and Hessian (none here)."""
+        return None
+
+    def correct(self, trial: np.ndarray, sigma: float) -> np.ndarray:
+        """A trial point corrected towards :meth:`constraint`'s predicted value ``sigma`` (unchanged here)."""
+        return trial
+
+    def prepare(self, x0: np.ndarray) -> np.ndarray | None:
+        """The start made strictly feasible (None when it cannot be): scaled inside every row here."""
+        return self.interior(np.asarray(x0, float))
+
     def ipm(self, x0: np.ndarray, mu0: float = MU_START) -> tuple[np.ndarray, Status, int]:
-        """The interior-point solve from ``x0`` (scaled strictly inside first): point, status, iterations.
+        """The interior-point solve from ``x0`` (made strictly feasible first): point, status, iterations.
 
         The rows are the grid's and the tracked peaks (:class:`PeakRows`), each peak row moved to its lobe's
         exact peak at every trial point, with the curvature of the peak value in the Newton matrix. Rows are
-        held arm by arm in one array (arms, rows, 2K).
+        held arm by arm in one array (arms, rows, 2K); :meth:`constraint` adds one nonlinear row.
         """
         w, na = self.width, self.n_arms
         tracked = self.peaks.size > 0
         m = self.h3.size + self.peaks.size
-        x = self.interior(np.asarray(x0, float))
-        # the objective is -e / scale, scale = rho lam^2 p >= e at the start: of order 1 even near the saddle v = 0
-        scale = max(self.rho * self.lam**2 * float(x @ (self.qp @ x)), 1e-300)
+        start = self.prepare(x0)
+        if start is None:
+            return np.asarray(x0, float), Status.INFEASIBLE, 0
+        x = start
+        scale = self.objective_scale(x)
         mu_floor = MU_FINAL / m
         mu = max(mu0 / m, mu_floor)
 
@@ -160,8 +187,13 @@ class EfficiencyIPM:
             state = self.peak_state(ya, taus)
             return np.concatenate([self.g3, state[1]], axis=1), np.concatenate([base, state[2]], axis=1), state
 
-        def merit(y: np.ndarray, sl: np.ndarray) -> float:
-            return -self.value(y) / scale - mu * float(np.sum(np.log(sl)))
+        def merit(y: np.ndarray, sl: np.ndarray, sigma: float) -> float:
+            barrier_terms = float(np.sum(np.log(sl))) + (float(np.log(sigma)) if sigma else 0.0)
+            return self.objective_value(y) / scale - mu * barrier_terms
+
+        def sigma_of(y: np.ndarray) -> float:
+            c = self.constraint(y)
+            return 0.0 if c is None else c[0]
 
         taus = self.peaks.tau.copy()
         g, s, state = rows_at(x, taus)
@@ -171,30 +203,38 @@ class EfficiencyIPM:
             x = x * (1.0 - 1e-6)
             g, s, state = rows_at(x, taus)
         z = mu / s
+        nonlinear = self.constraint(x)
+        sigma = 0.0 if nonlinear is None else nonlinear[0]
+        z_c = mu / sigma if sigma else 0.0
         delta_last = 0.0
         status = Status.NOT_CONVERGED
         iterations = stalled = 0
         last = -np.inf
         while iterations < MAX_ITERATIONS:
             iterations += 1
-            value, grad, hess = self.derivatives(x)
+            value, grad, hess = self.objective(x)
             at_floor = mu <= mu_floor * (1 + 1e-12)
             stalled = stalled + 1 if at_floor and abs(value - last) <= 1e-13 * abs(value) else 0
             last = value
-            grad, hess = -grad / scale, -hess / scale  # minimise F = -e / scale
-            dual = grad + transpose_apply(g, z)
+            grad, hess = grad / scale, hess / scale  # minimise F / scale
+            nonlinear = self.constraint(x)
+            if nonlinear is not None:  # sigma(x) > 0 with multiplier z_c: the Lagrangian has -z_c sigma
+                sigma, g_c, h_c = nonlinear
+                hess = hess - z_c * h_c + (z_c / sigma) * np.outer(g_c, g_c)
+            dual = grad + transpose_apply(g, z) - (z_c * g_c if nonlinear is not None else 0.0)
             gnorm = max(1.0, float(np.max(np.abs(grad))))
             stationarity = float(np.max(np.abs(dual))) / gnorm
-            error0 = max(stationarity, float(np.max(z * s)))
+            error0 = max(stationarity, float(np.max(z * s)), z_c * sigma)
             if at_floor and error0 <= TOLERANCE:
                 status = Status.OPTIMAL
                 break
             if stalled >= STALL and error0 <= ACCEPTABLE:
                 status = Status.OPTIMAL_INACCURATE
                 break
-            if max(stationarity, float(np.max(np.abs(z * s - mu)))) <= KAPPA_EPS * mu and mu > mu_floor:
+            centring = max(float(np.max(np.abs(z * s - mu))), abs(z_c * sigma - mu) if nonlinear is not None else 0.0)
+            if max(stationarity, centring) <= KAPPA_EPS * mu and mu > mu_floor:
                 mu = max(mu_floor, min(KAPPA_MU * mu, mu**1.5))
-            barrier = grad + transpose_apply(g, mu / s)
+            barrier = grad + transpose_apply(g, mu / s) - ((mu / sigma) * g_c if nonlinear is not None else 0.0)
             blocks = weighted_gram(g, z / s)
             if state is not None:  # z_j grad^2 c_j of each peak row: the peak moves with the stroke
                 count = state[4].shape[1]
@@ -209,15 +249,25 @@ class EfficiencyIPM:
             fraction = max(0.99, 1.0 - mu)
             alpha_p = min(1.0, boundary_step(s, ds, fraction))
             alpha_d = min(1.0, boundary_step(z, dz, fraction))
+            dz_c = 0.0
+            if nonlinear is not None:
+                d_sigma = float(g_c @ dx)
+                dz_c = (mu - z_c * sigma - z_c * d_sigma) / sigma
+                alpha_p = min(alpha_p, boundary_step(np.array([sigma]), np.array([d_sigma]), fraction))
+                alpha_d = min(alpha_d, boundary_step(np.array([z_c]), np.array([dz_c]), fraction))
             slope = float(barrier @ dx)
-            phi = merit(x, s)
+            phi = merit(x, s, sigma)
             accepted = False
             moved_taus = taus if state is None else state[0]
             for _ in range(40):
                 trial = x + alpha_p * dx
+                if nonlinear is not None:  # second-order correction of the nonlinear row (its linear prediction)
+                    trial = self.correct(trial, max(sigma + alpha_p * d_sigma, (1.0 - fraction) * sigma))
                 g_t, s_t, state_t = rows_at(trial, moved_taus)  # slacks recomputed, peaks relocated
-                if float(np.min(s_t)) > 0:
-                    if merit(trial, s_t) <= phi + 1e-4 * alpha_p * slope or abs(alpha_p * slope) < 1e-15 * abs(phi):
+                sigma_t = sigma_of(trial)
+                if float(np.min(s_t)) > 0 and (nonlinear is None or sigma_t > 0):
+                    armijo = merit(trial, s_t, sigma_t) <= phi + 1e-4 * alpha_p * slope
+                    if armijo or abs(alpha_p * slope) < 1e-15 * abs(phi):
                         accepted = True
                         break
                 alpha_p *= 0.5
@@ -229,6 +279,9 @@ class EfficiencyIPM:
                 break
             x, g, s, state = trial, g_t, s_t, state_t
             z = np.clip(z + alpha_d * dz, mu / (1e10 * s), 1e10 * mu / s)
+            if nonlinear is not None:
+                sigma = sigma_t
+                z_c = float(np.clip(z_c + alpha_d * dz_c, mu / (1e10 * sigma), 1e10 * mu / sigma))
         if state is not None:
             self.peaks.tau = state[0]
         return x, status, iterations

@@ -1,7 +1,8 @@
 """Least power for a target velocity (``objective = "power"``).
 
-Exact by the generalised eigenvector when no limit is active (``p = v / lambda_max``);
-otherwise IPOPT minimises ``p`` subject to ``v >= target`` and tightened collocation limits.
+Exact by the generalised eigenvector when no limit is active (``p = v / lambda_max``); otherwise the
+interior-point method of :mod:`optstroke.optimise.efficiency` (or IPOPT, ``method = "ipopt"``) minimises ``p``
+subject to ``v >= target`` and tightened collocation limits.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from optstroke.optimise.efficiency import EfficiencyIPM, apply
 from optstroke.optimise.eigen import min_power_stroke
 from optstroke.optimise.fourier import optimise_fourier
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
@@ -73,6 +75,79 @@ class PowerNLP:
         self.build_seconds = time.perf_counter() - t0
 
 
+class PowerIPM(EfficiencyIPM):
+    """``min p`` subject to ``v >= level`` and the collocation rows: the interior-point method of the efficiency.
+
+    ``p`` is a convex quadratic and ``sigma = v - level`` the one nonlinear row; a start is scaled to
+    ``v = level (1 + 1e-6)`` and must then lie strictly inside every row (else it is infeasible for this
+    method and reported so).
+    """
+
+    def __init__(self, swimmer: Forms, limits: Limits, harmonics: int, points: int, level: float) -> None:
+        super().__init__(swimmer, limits, harmonics, points)
+        self.level = level
+
+    def objective(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """``p``, its gradient and Hessian."""
+        gp = 2.0 * (self.qpd @ x)
+        return 0.5 * float(x @ gp), gp, 2.0 * self.qpd
+
+    def objective_value(self, x: np.ndarray) -> float:
+        """``p``."""
+        return float(x @ (self.qp @ x))
+
+    def objective_scale(self, x: np.ndarray) -> float:
+        """``p`` at the start."""
+        return max(self.objective_value(x), 1e-300)
+
+    def constraint(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """``sigma = v - level > 0``, its gradient and Hessian."""
+        gv = 2.0 * (self.qd @ x)
+        return 0.5 * float(x @ gv) - self.level, gv, 2.0 * self.qd
+
+    def correct(self, trial: np.ndarray, sigma: float) -> np.ndarray:
+        """The trial point scaled so that ``v - level`` is the Newton step's linear prediction ``sigma``.
+
+        ``v`` is quadratic, so a step along the constraint loses ``v`` at second order; ``v`` and ``p`` are
+        homogeneous of degree 2, so the scaling restores it exactly at a cost of the same order.
+        """
+        v = float(trial @ (self.q @ trial))
+        return trial * np.sqrt((self.level + sigma) / v) if v > 0 else trial
+
+    def prepare(self, x0: np.ndarray) -> np.ndarray | None:
+        """``x0`` scaled to ``v`` 1 % above the level, or half way to the rows if they come first (None: no room)."""
+        x0 = np.asarray(x0, float)
+        v = float(x0 @ (self.q @ x0))
+        if not v > 0:
+            return None
+        lhs = apply(self.g3, x0.reshape(self.n_arms, self.width))
+        positive = lhs > 0
+        largest = float(np.min(self.h3[positive] / lhs[positive])) if np.any(positive) else np.inf
+        v_cap = v * largest**2 * (1 - 1e-6)  # the most v that x0's direction reaches within the rows
+        if not v_cap > self.level:
+            return None
+        goal = min(1.01 * self.level, 0.5 * (self.level + v_cap))
+        return x0 * np.sqrt(goal / v)
+
+
+#: Weights of a start in its mix with the fastest stroke, tried in turn until the mix reaches the target.
+MIX_WEIGHTS = (1.0, 63 / 64, 15 / 16, 3 / 4, 1 / 2, 1 / 4, 1 / 8, 1 / 16, 1 / 32, 1 / 64)
+
+
+def reaching_start(ipm: PowerIPM, kind: str, x0: np.ndarray, reach: np.ndarray) -> tuple[str, np.ndarray]:
+    """``x0``, or its mix ``w x0 + (1 - w) reach`` with a stroke that reaches the target, that reaches the target.
+
+    A start whose direction cannot reach the target within the limits is mixed with ``reach`` (the fastest
+    stroke), by the largest weight ``w`` of :data:`MIX_WEIGHTS` that can (the kind says which).
+    """
+    x0 = np.asarray(x0, float)
+    for w in MIX_WEIGHTS:
+        mixed = w * x0 + (1 - w) * reach
+        if ipm.prepare(mixed) is not None:
+            return (kind, x0) if w == 1.0 else (f"{kind}, mixed {w:g} with the fastest stroke", mixed)
+    return kind, x0
+
+
 def optimise_min_power(
     swimmer: Forms,
     settings: OptimiseSettings,
@@ -121,12 +196,26 @@ def optimise_min_power(
         )
         result.extra["method"] = "generalised eigenvalue (exact; no limit is active)"
         return result
-    if nlp is None or nlp.key != (k, points, repr(limits.to_dict())):  # built for other limits: not this one
-        nlp = PowerNLP(swimmer, settings, limits)
-    solver, qv, qp, lbg, ubg, build = nlp.solver, nlp.qv, nlp.qp, nlp.lbg, nlp.ubg, nlp.build_seconds
-    nlp.build_seconds = 0.0  # counted once, by the first solve that builds it
-    level = target * (1 + 1e-7)  # above IPOPT's constraint tolerance, so that the stroke reaches the target
-    bounds = {"lbg": np.append(lbg, level), "ubg": np.append(ubg, np.inf)}
+    # above IPOPT's constraint tolerance, so that the stroke reaches the target; the IPM holds it strictly
+    level = target * (1 + (1e-9 if settings.method != "ipopt" else 1e-7))
+    use_ipm = settings.method != "ipopt"  # the interior-point method unless IPOPT is asked for
+    t_build = time.perf_counter()
+    if use_ipm:
+        ipm = PowerIPM(swimmer, limits, k, points, level)
+        qv, qp, build = ipm.qd, ipm.qpd, time.perf_counter() - t_build
+        solve = ipm.solve
+        described = "interior point (numpy): minimise p subject to v >= target and the limits"
+    else:
+        if nlp is None or nlp.key != (k, points, repr(limits.to_dict())):  # built for other limits: not this one
+            nlp = PowerNLP(swimmer, settings, limits)
+        solver, qv, qp, lbg, ubg, build = nlp.solver, nlp.qv, nlp.qp, nlp.lbg, nlp.ubg, nlp.build_seconds
+        nlp.build_seconds = 0.0  # counted once, by the first solve that builds it
+        bounds = {"lbg": np.append(lbg, level), "ubg": np.append(ubg, np.inf)}
+
+        def solve(x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
+            return run_ipopt(solver, x0, bounds)
+
+        described = "ipopt: minimise p subject to v >= target and the limits"
     scaled_eigen = to_vector(eigen.scaled(feasible_scale(swimmer, eigen, limits, fine)))
     reach_seconds = 0.0
     if reachable is None:
@@ -148,7 +237,7 @@ def optimise_min_power(
             0,
             stroke_found=False,
         )
-        result.extra["method"] = "ipopt: minimise p subject to v >= target and the limits"
+        result.extra["method"] = described
         result.extra["unconstrained_minimum_power"] = p_exact
         result.extra["largest_reachable_velocity"] = v_max
         result.extra["hint"] = out_of_reach_hint(target, k, v_max)
@@ -163,9 +252,11 @@ def optimise_min_power(
         s = FourierStroke(rng.normal(size=(swimmer.n_arms, k)), rng.normal(size=(swimmer.n_arms, k)))
         scale = 0.5 * feasible_scale(swimmer, s, limits, fine)
         starts.append(("random", to_vector(orient_forward(s, swimmer).scaled(scale))))
+    if use_ipm:  # the interior point needs a start that reaches the target within the limits
+        starts = [reaching_start(ipm, kind, x0, reach) for kind, x0 in starts]
     run = run_starts(
         starts,
-        lambda x0: run_ipopt(solver, x0, bounds),
+        solve,
         lambda kind, x0, xs: (xs, float(xs @ qp @ xs), None, 1.0),
         k,
         sense=-1.0,
@@ -184,8 +275,14 @@ def optimise_min_power(
         if over <= 1e-9:
             break
         shrink /= 1.0 + 1.2 * over
-        tight = {"lbg": np.append(lbg * shrink, level), "ubg": np.append(ubg * shrink, np.inf)}
-        xs, status, ret, iters, secs = run_ipopt(solver, best_x, tight)
+        if use_ipm:  # limits times shrink = the same problem at the level / shrink^2, times shrink (homogeneity)
+            raised = PowerIPM(swimmer, limits, k, points, level / shrink**2)
+            _, start = reaching_start(raised, "", best_x, x_fast)  # the best point, mixed with the fastest stroke
+            ys, status, ret, iters, secs = raised.solve(start)
+            xs = ys * shrink
+        else:
+            tight = {"lbg": np.append(lbg * shrink, level), "ubg": np.append(ubg * shrink, np.inf)}
+            xs, status, ret, iters, secs = run_ipopt(solver, best_x, tight)
         seconds += secs
         iterations += iters
         records.append(
@@ -219,8 +316,9 @@ def optimise_min_power(
         seconds,
         build,
         iterations,
+        method="ipm" if use_ipm else "ipopt",
     )
-    result.extra["method"] = "ipopt: minimise p subject to v >= target and the limits"
+    result.extra["method"] = described
     result.extra["unconstrained_minimum_power"] = p_exact
     result.extra["largest_reachable_velocity"] = v_max
     result.extra["reachability_seconds"] = reach_seconds

@@ -193,7 +193,7 @@ def power_frontier(swimmer: Swimmer, settings: OptimiseSettings, points: int = 2
             if interrupt.requested():
                 break
             power_settings = replace(settings, objective="power", target_velocity=float(target))
-            if nlp is None:
+            if nlp is None and power_settings.method == "ipopt":  # the interior point builds nothing to share
                 nlp = PowerNLP(swimmer, power_settings, Limits.for_swimmer(swimmer, settings.amplitude, settings.rate))
             res = optimise_min_power(swimmer, power_settings, initial=previous, reachable=reachable, nlp=nlp)
             stroke = res.stroke
