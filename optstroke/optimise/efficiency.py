@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 import scipy.linalg as la
 import scipy.sparse as sp
+from scipy.linalg.lapack import dpotrf as potrf
+from scipy.linalg.lapack import dpotrs as potrs
 
 from optstroke.optimise.limits import Limits, lobe_extrema, time_matrices
 from optstroke.optimise.slp import Ascent
@@ -103,14 +105,11 @@ class EfficiencyIPM:
         v, p = 0.5 * float(x @ gv), 0.5 * float(x @ gp)
         r = self.rho
         grad = r * (2.0 * v * gv / p - v * v * gp / p**2)
-        cross = np.outer(gv, gp)
-        hess = r * (
-            2.0 * np.outer(gv, gv) / p
-            + 4.0 * v * self.qd / p
-            - 2.0 * v * (cross + cross.T) / p**2
-            - 2.0 * v * v * self.qpd / p**2
-            + 2.0 * v * v * np.outer(gp, gp) / p**3
-        )
+        # the forms' part, then the rank-2 part u c u^T, u = [g_v, g_p]
+        hess = (4.0 * r * v / p) * self.qd - (2.0 * r * v * v / p**2) * self.qpd
+        u = np.stack([gv, gp], axis=1)
+        c = r * np.array([[2.0 / p, -2.0 * v / p**2], [-2.0 * v / p**2, 2.0 * v * v / p**3]])
+        hess += u @ (c @ u.T)
         return r * v * v / p, grad, hess
 
     def peak_state(self, y: np.ndarray, tau: np.ndarray) -> tuple[Any, ...]:
@@ -429,14 +428,18 @@ def boundary_step(v: np.ndarray, dv: np.ndarray, tau: float) -> float:
 
 def regularised_solve(matrix: np.ndarray, rhs: np.ndarray, delta_last: float) -> tuple[np.ndarray | None, float]:
     """Solve ``(M + delta I) d = rhs`` with the least ``delta`` (0 first) that makes it positive definite (Cholesky)."""
-    n = matrix.shape[0]
-    size = max(float(np.max(np.abs(np.diag(matrix)))), 1e-300)
+    diagonal = np.diag(matrix).copy()
+    size = max(float(np.max(np.abs(diagonal))), 1e-300)
     delta = 0.0
+    shifted = matrix
     for _ in range(60):
-        try:
-            factor = la.cho_factor(matrix + delta * np.eye(n) if delta else matrix, check_finite=False)
-        except la.LinAlgError:
+        if delta:
+            shifted = matrix.copy()
+            shifted.flat[:: matrix.shape[0] + 1] = diagonal + delta
+        factor, info = potrf(shifted, lower=False, clean=False, overwrite_a=False)  # LAPACK, no Python checks
+        if info != 0:
             delta = max(1e-10 * size, delta_last / 3.0) if delta == 0.0 else 8.0 * delta
             continue
-        return la.cho_solve(factor, rhs, check_finite=False), delta
+        solution, info = potrs(factor, rhs, lower=False)
+        return (solution, delta) if info == 0 else (None, delta)
     return None, delta
