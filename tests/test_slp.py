@@ -200,3 +200,31 @@ def test_arm_lps_in_threads_give_bitwise_the_same_solve(monkeypatch):
         assert np.array_equal(r.stroke.cos, serial.stroke.cos) and np.array_equal(r.stroke.sin, serial.stroke.sin)
         assert [x.iterations for x in r.starts] == [x.iterations for x in serial.starts]
         assert [g["peak_rows_added"] for g in r.ladder] == [g["peak_rows_added"] for g in serial.ladder]
+
+
+def test_the_top_rung_needs_one_agreeing_start_fewer_after_a_winning_continuation():
+    from optstroke.optimise.multistart import rung_agree
+    from optstroke.optimise.result import StartRecord
+
+    def outcome(kinds_values):
+        out = StartsOutcome()
+        for i, (kind, value) in enumerate(kinds_values):
+            out.records.append(StartRecord(3, i, kind, Status.OPTIMAL, "", value, 1, 0.0))
+            out.statuses.append(Status.OPTIMAL)
+            out.usable_values.append(value)
+            out.best_value = max(out.best_value, value)
+        return out
+
+    won = outcome([("warm", 2.0), ("random", 1.5), ("random", 2.0 * (1 - 1e-7))])
+    lost = outcome([("warm", 2.0), ("random", 2.0 * (1 + 1e-5))])
+    assert won.continuation_best() and not lost.continuation_best()
+    assert not outcome([("random", 2.0)]).continuation_best()  # the first rung has no warm start
+    assert rung_agree(3, True, True) == 2 and rung_agree(3, False, True) == 3 and rung_agree(3, True, False) == 3
+    assert rung_agree(2, True, True) == 2 and rung_agree(0, True, True) == 0
+    # in a solve: ten equal spheres, K = 7 (ladder 1, 3, 7) records the rule it applied per rung
+    r = optimise(Swimmer.equal(10), settings(9, harmonics=7))
+    assert [g["agree"] for g in r.ladder[:-1]] == [3, 3]
+    below = [x for x in r.starts if x.harmonics == 3]
+    best = max(x.value for x in below)
+    warm_won = any(x.kind == "warm" and x.value >= best * (1 - 1e-6) for x in below)
+    assert r.ladder[-1]["agree"] == (2 if warm_won else 3)

@@ -25,6 +25,7 @@ from optstroke.optimise.multistart import (
     ipopt_options,
     run_ipopt,
     run_starts,
+    rung_agree,
     scaled_assess,
 )
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, StartRecord, orient_forward
@@ -217,6 +218,7 @@ def optimise_fourier(
     final_value = 0.0
     solver: SequentialLP | FourierNLP | EfficiencyIPM | None = None
     method, method_check = "ipopt", None
+    won = False  # the warm start reached the best value of the rung below
     with interrupt.stoppable():
         for harmonics in ladder:
             points = settings.collocation_points_for(harmonics)
@@ -249,7 +251,9 @@ def optimise_fourier(
 
             value = objective_function(swimmer, settings.objective)
             assess = scaled_assess(swimmer, limits, points, value, keep_warm=True)
-            run = run_starts(starts, solver.solve, assess, harmonics, agree=settings.agree, workers=workers)
+            agree = rung_agree(settings.agree, harmonics == ladder[-1] and settings.objective == "velocity", won)
+            run = run_starts(starts, solver.solve, assess, harmonics, agree=agree, workers=workers)
+            won = run.continuation_best()  # before the refinement raises the rung's best
             records += run.records
             solve_seconds += run.seconds
             iterations += run.iterations
@@ -262,6 +266,7 @@ def optimise_fourier(
                 "starts": len(run.records),
                 "distinct_optima": run.distinct_optima,
                 "stopped_early": run.stopped_early,
+                "agree": agree,  # starts that had to agree: one fewer on the top rung after a winning continuation
             }
             rungs.append(rung)
             if isinstance(solver, SequentialLP | EfficiencyIPM) and run.best_raw is not None and run.best_x is not None:
@@ -486,8 +491,7 @@ def skipped_polish(
         "method": "none: the sequential LP's KKT residual (its duals, checked in numpy) stands for IPOPT",
         "skipped": f"{x.size} coefficients, above {POLISH_COEFFICIENTS}: IPOPT's capped iterations cost seconds there",
         "sequential_lp_collocation_value": value,
-        "status": str(confirm.status),
-        "kkt_residual": residual,
+        **{"status": str(confirm.status), "kkt_residual": residual},
         "kkt_point": bool(converged),  # the confirming LP returned the point and its duals satisfy KKT to 1e-6
         "confirming_lps": confirm.lps,
         **{"iterations": 0, "seconds": 0.0, "improves": False, "x": x, "x_raw": x, "build_seconds": 0.0},

@@ -90,6 +90,11 @@ class StartsOutcome:
         values = np.asarray(self.usable_values)
         return int(np.sum(np.abs(values - self.best_value) <= AGREE_TOLERANCE * max(abs(self.best_value), 1e-300)))
 
+    def continuation_best(self) -> bool:
+        """True when the warm start (from the lower K) reached the best value (within :data:`AGREE_TOLERANCE`)."""
+        warm = [r.value for r, st in zip(self.records, self.statuses, strict=True) if r.kind == "warm" and st.success]
+        return bool(warm) and max(warm) >= self.best_value - AGREE_TOLERANCE * max(abs(self.best_value), 1e-300)
+
     @property
     def distinct_optima(self) -> int:
         """Distinct values among the usable starts: values within :data:`AGREE_TOLERANCE` count as one."""
@@ -301,6 +306,13 @@ def run_starts(
                 break
     out.interrupted = out.interrupted or interrupt.requested()
     return out
+
+
+def rung_agree(agree: int, top: bool, continuation_won: bool) -> int:
+    """Starts that must agree to stop a rung: ``agree``, or one fewer on the top rung of a ladder where the warm
+    start reached the best value on the rung below (``continuation_won``: no random start beat the continuation
+    there; :meth:`StartsOutcome.continuation_best`; issue 17)."""
+    return agree - 1 if top and agree > 2 and continuation_won else agree
 
 
 def default_ladder(harmonics: int) -> list[int]:
