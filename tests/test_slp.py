@@ -191,8 +191,13 @@ def test_arm_lps_in_threads_give_bitwise_the_same_solve(monkeypatch):
 
     sw = Swimmer((1.0, 1.2, 0.9, 1.1, 1.0, 0.8, 1.3, 1.0, 0.9), (1.0, 1.1, 0.9, 1.2, 1.0, 1.0, 0.8, 1.1))
     s = settings(8, harmonics=3, starts=3)
+    import threading
+
     monkeypatch.setattr(arm_lp, "arm_threads", lambda: 2)
-    threaded, forked = optimise(sw, s, workers=1), optimise(sw, s, workers=2)
+    before = threading.active_count()
+    threaded = optimise(sw, s, workers=1)
+    assert threading.active_count() == before  # no thread outlives its LPs: the process may still fork
+    forked = optimise(sw, s, workers=2)
     monkeypatch.setattr(arm_lp, "THREAD_ARMS", 10**6)
     serial = optimise(sw, s, workers=1)
     for r in (threaded, forked):

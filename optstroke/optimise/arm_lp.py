@@ -120,22 +120,19 @@ class ArmLPs:
         self.status = "optimal"
         self.cut_rows = 0  # peak rows added by the solves since the last load
         self.duals: list[np.ndarray] = [np.zeros(0)] * self.n_arms
-        self._pool: tuple[int, ThreadPoolExecutor] | None = None  # (pid, pool): a forked worker makes its own
         self.load()
 
     def map(self, solve: Callable[[int], np.ndarray | None], arms: list[int]) -> list[np.ndarray | None]:
-        """``solve(alpha)`` for every arm in ``arms``, in threads when there are many arms."""
+        """``solve(alpha)`` for every arm in ``arms``, in threads when there are many arms.
+
+        The threads end with the call: a process with no thread left may fork its workers and cross-checks
+        (:func:`optstroke.optimise.multistart.fork_is_safe`).
+        """
         threads = arm_threads() if self.n_arms >= THREAD_ARMS else 1
         if threads == 1 or len(arms) < 2:
             return [solve(alpha) for alpha in arms]
-        if self._pool is None or self._pool[0] != os.getpid():
-            self._pool = (os.getpid(), ThreadPoolExecutor(threads))
-        return list(self._pool[1].map(solve, arms))
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = dict(self.__dict__)
-        state["_pool"] = None  # threads do not pickle
-        return state
+        with ThreadPoolExecutor(min(threads, len(arms))) as pool:
+            return list(pool.map(solve, arms))
 
     def arm_rows(self, alpha: int, temporary: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Rows, lower and upper bounds of one arm: base, then persistent extra rows, then this solve's cuts."""
