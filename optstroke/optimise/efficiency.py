@@ -48,6 +48,8 @@ class EfficiencyIPM:
         The problem (amplitude, rate and no-contact limits; no power budget).
     harmonics, points
         K and the collocation grid of the rows.
+    max_iterations
+        Iteration limit of one solve (``optimise.max_iter``, at most :data:`MAX_ITERATIONS`).
 
     Each iteration solves the Newton system of the barrier problem with the exact Hessian of ``e`` (regularised
     until positive definite, so that the step descends the barrier merit function) and takes a backtracking line
@@ -55,11 +57,14 @@ class EfficiencyIPM:
     problem is solved to its own accuracy. Every solve is a pure function of its start.
     """
 
-    def __init__(self, swimmer: Forms, limits: Limits, harmonics: int, points: int) -> None:
+    def __init__(
+        self, swimmer: Forms, limits: Limits, harmonics: int, points: int, max_iterations: int = MAX_ITERATIONS
+    ) -> None:
         if limits.power is not None:
             raise ValueError("the efficiency IPM handles linear limits only")
         t0 = time.perf_counter()
         self.swimmer, self.limits, self.harmonics, self.points = swimmer, limits, harmonics, points
+        self.max_iterations = max_iterations
         self.q = sp.csr_matrix(velocity_form(swimmer, harmonics))
         self.qp = sp.csr_matrix(power_form(swimmer, harmonics))
         self.qd, self.qpd = self.q.toarray(), self.qp.toarray()
@@ -209,7 +214,7 @@ class EfficiencyIPM:
         status = Status.NOT_CONVERGED
         iterations = stalled = 0
         last = -np.inf
-        while iterations < MAX_ITERATIONS:
+        while iterations < self.max_iterations:
             iterations += 1
             value, grad, hess = self.objective(x)
             at_floor = mu <= mu_floor * (1 + 1e-12)

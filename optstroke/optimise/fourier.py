@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from optstroke import interrupt
-from optstroke.optimise.efficiency import EfficiencyIPM
+from optstroke.optimise.efficiency import MAX_ITERATIONS, EfficiencyIPM
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
 from optstroke.optimise.multistart import (
     announce_best,
@@ -223,7 +223,7 @@ def optimise_fourier(
         for harmonics in ladder:
             points = settings.collocation_points_for(harmonics)
             if slp and settings.objective == "efficiency":  # the interior-point method of optimise.efficiency
-                solver = EfficiencyIPM(swimmer, limits, harmonics, points)
+                solver = EfficiencyIPM(swimmer, limits, harmonics, points, min(settings.max_iter, MAX_ITERATIONS))
             elif slp:
                 # a velocity ascent that zigzags on a face keeps its point (not converged), and the best point
                 # of the top rung is polished by IPOPT anyway

@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from optstroke.optimise.efficiency import EfficiencyIPM, apply
+from optstroke.optimise.efficiency import MAX_ITERATIONS, EfficiencyIPM, apply
 from optstroke.optimise.eigen import min_power_stroke
 from optstroke.optimise.fourier import optimise_fourier
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
@@ -83,8 +83,10 @@ class PowerIPM(EfficiencyIPM):
     method and reported so).
     """
 
-    def __init__(self, swimmer: Forms, limits: Limits, harmonics: int, points: int, level: float) -> None:
-        super().__init__(swimmer, limits, harmonics, points)
+    def __init__(
+        self, swimmer: Forms, limits: Limits, harmonics: int, points: int, level: float, max_iterations: int
+    ) -> None:
+        super().__init__(swimmer, limits, harmonics, points, max_iterations)
         self.level = level
 
     def objective(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
@@ -201,7 +203,8 @@ def optimise_min_power(
     use_ipm = settings.method != "ipopt"  # the interior-point method unless IPOPT is asked for
     t_build = time.perf_counter()
     if use_ipm:
-        ipm = PowerIPM(swimmer, limits, k, points, level)
+        iterations_limit = min(settings.max_iter, MAX_ITERATIONS)
+        ipm = PowerIPM(swimmer, limits, k, points, level, iterations_limit)
         qv, qp, build = ipm.qd, ipm.qpd, time.perf_counter() - t_build
         solve = ipm.solve
         described = "interior point (numpy): minimise p subject to v >= target and the limits"
@@ -276,7 +279,7 @@ def optimise_min_power(
             break
         shrink /= 1.0 + 1.2 * over
         if use_ipm:  # limits times shrink = the same problem at the level / shrink^2, times shrink (homogeneity)
-            raised = PowerIPM(swimmer, limits, k, points, level / shrink**2)
+            raised = PowerIPM(swimmer, limits, k, points, level / shrink**2, iterations_limit)
             _, start = reaching_start(raised, "", best_x, x_fast)  # the best point, mixed with the fastest stroke
             ys, status, ret, iters, secs = raised.solve(start)
             xs = ys * shrink
