@@ -233,3 +233,17 @@ def test_the_top_rung_needs_one_agreeing_start_fewer_after_a_winning_continuatio
     best = max(x.value for x in below)
     warm_won = any(x.kind == "warm" and x.value >= best * (1 - 1e-6) for x in below)
     assert r.ladder[-1]["agree"] == (2 if warm_won else 3)
+
+
+@pytest.mark.parametrize("n, k", [(3, 15), (6, 4)])
+def test_sparse_forms_are_the_dense_forms_entry_for_entry(n, k):
+    import scipy.sparse as sp
+
+    from optstroke.optimise.slp import csr_forms
+    from optstroke.physics.leading_order import power_form, velocity_form
+
+    sw = Swimmer(tuple(np.linspace(0.8, 1.3, n)), tuple(np.linspace(1.2, 0.9, n - 1)))
+    for built, dense in zip(csr_forms(sw, k), (velocity_form(sw, k), power_form(sw, k)), strict=True):
+        ref = sp.csr_matrix(dense)
+        assert np.array_equal(built.indptr, ref.indptr) and np.array_equal(built.indices, ref.indices)
+        assert np.array_equal(built.data, ref.data)  # bitwise: the solver's sums are unchanged

@@ -27,10 +27,26 @@ from optstroke.optimise.arm_lp import ArmLPs
 from optstroke.optimise.limits import Limits
 from optstroke.optimise.status import Status
 from optstroke.physics.forms import Forms
-from optstroke.physics.leading_order import power_form, velocity_form
 
 #: Relative Frank-Wolfe gap ``g^T (y - x) / |v|`` below which the ascent has converged.
 GAP_TOLERANCE = 1e-12
+
+
+def csr_forms(swimmer: Forms, harmonics: int) -> tuple[sp.csr_matrix, sp.csr_matrix]:
+    """``Q_v`` and ``Q_p`` (:func:`optstroke.physics.leading_order.velocity_form`, ``power_form``) built sparse.
+
+    The same entries as the dense forms, so the same sparse matrices: at N = 64, K = 32 the dense ``Q_v`` took 2 s.
+    """
+    k = sp.diags(np.arange(1.0, harmonics + 1))
+    e12 = sp.bmat([[None, k], [sp.csr_matrix((harmonics, harmonics)), None]], format="csr")
+    ws = swimmer.coupling_matrix - swimmer.coupling_matrix.T
+    q = (0.25 * (sp.kron(ws, e12) + sp.kron(ws.T, e12.T))).tocsr()
+    k2 = np.arange(1.0, harmonics + 1) ** 2
+    qp = (0.5 * sp.kron(swimmer.gram_matrix, sp.diags(np.concatenate([k2, k2])))).tocsr()
+    for m in (q, qp):
+        m.eliminate_zeros()
+        m.sort_indices()
+    return q, qp
 
 
 class Objective(Protocol):
@@ -119,8 +135,7 @@ class SequentialLP:
         self.fallback = fallback
         self.added_rows = 0
         self.objective = objective
-        self.q = sp.csr_matrix(velocity_form(swimmer, harmonics))
-        self.qp = sp.csr_matrix(power_form(swimmer, harmonics))
+        self.q, self.qp = csr_forms(swimmer, harmonics)
         self.rho = swimmer.rho
         self.n = 2 * swimmer.n_arms * harmonics
         self.lp = ArmLPs(limits, harmonics, points, cuts, cut_tolerance)
