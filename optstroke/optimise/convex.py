@@ -16,6 +16,7 @@ import numpy as np
 
 from optstroke.optimise.lazy_cvxpy import cvxpy
 from optstroke.optimise.limits import Limits, arm_matrices
+from optstroke.optimise.slp import csr_forms
 from optstroke.optimise.status import Status, from_cvxpy
 from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import from_vector, power_form, to_vector, velocity_form
@@ -61,9 +62,7 @@ class ArmSubproblem:
         self.sense = sense
         self.points = points
 
-    def load_arm(
-        self, limits: Limits, arm: int, sl: slice, qv: np.ndarray, qp: np.ndarray, x: np.ndarray
-    ) -> np.ndarray:
+    def load_arm(self, limits: Limits, arm: int, sl: slice, qv: Any, qp: Any, x: np.ndarray) -> np.ndarray:
         """Fix every arm but ``arm`` (coefficients ``x[sl]``) at ``x`` and load the free arm's data.
 
         Returns ``x`` with the free arm zeroed.
@@ -163,7 +162,7 @@ def block_ascent(
     """
     t0 = time.perf_counter()
     harmonics = start.harmonics
-    qv, qp = velocity_form(swimmer, harmonics), power_form(swimmer, harmonics)
+    qv, qp = csr_forms(swimmer, harmonics)  # sparse: at N = 64, K = 32 the dense forms cost seconds
     x = to_vector(start).copy()
     slices = _arm_slices(swimmer.n_arms, harmonics)
     sub = ArmSubproblem(harmonics, points, limits.power is not None)
