@@ -103,3 +103,28 @@ def test_least_power_matches_ipopt_on_random_swimmers(seed):
     assert ours.extra["velocity_reached"] >= target * (1 - 1e-8)
     limits = Limits.for_swimmer(sw, (0.7,) * (n - 1), (1.2,) * (n - 1))
     assert continuous_scale(ours.stroke, limits) >= 1 - 1e-9
+
+
+@pytest.mark.parametrize(
+    "radii, arms, amplitude, rate, harmonics",
+    [
+        (
+            (1.374, 0.861, 0.896, 0.976, 0.752),
+            (0.904, 1.181, 0.982, 1.336),
+            (0.916, 0.902, 0.694, 0.644),
+            (1.325, 1.799, 1.64, 1.175),
+            4,
+        ),  # amplitude and rate peaks at once; a zigzagging re-solve still gains
+        ((1.2, 0.7, 1.0), (1.1, 1.3), (0.8, 0.6), None, 5),
+    ],
+)
+def test_solve_is_at_least_ipopts_within_the_limits(radii, arms, amplitude, rate, harmonics):
+    # the whole solve (ladder, starts, semi-infinite refinement) against IPOPT's (the fine grid, scaled): at least
+    # as efficient (1e-7), within the limits at every time
+    sw = Swimmer(radii, arms)
+    given = {"objective": "efficiency", "harmonics": harmonics, "amplitude": amplitude, "rate": rate, "starts": 4}
+    ours, theirs = optimise(sw, OptimiseSettings(**given)), optimise(sw, OptimiseSettings(**given, method="ipopt"))
+    assert ours.method == "ipm" and theirs.method == "ipopt"
+    assert ours.value >= theirs.value * (1 - 1e-7)
+    assert ours.value <= theirs.value * (1 + 1e-2)
+    assert continuous_scale(ours.stroke, Limits.for_swimmer(sw, amplitude, rate)) >= 1 - 1e-12

@@ -30,6 +30,8 @@ MAX_ITERATIONS = 300
 MU_START, MU_FINAL = 1.0, 1e-11
 #: Barrier parameter of a warm re-solve (after peak rows were added at a near-optimal point).
 MU_WARM = 1e-3
+#: Iterations of one warm re-solve of the semi-infinite refinement.
+REFINE_ITERATIONS = 80
 #: Stationarity tolerance (relative to the gradient) of a converged solve.
 TOLERANCE = 1e-10
 #: The barrier problem counts as solved at an error below ``KAPPA_EPS mu``; then ``mu <- min(KAPPA_MU mu, mu^1.5)``.
@@ -164,7 +166,7 @@ class EfficiencyIPM:
         """The start made strictly feasible (None when it cannot be): scaled inside every row here."""
         return self.interior(np.asarray(x0, float))
 
-    def ipm(self, x0: np.ndarray, mu0: float = MU_START) -> tuple[np.ndarray, Status, int]:
+    def ipm(self, x0: np.ndarray, mu0: float = MU_START, limit: int | None = None) -> tuple[np.ndarray, Status, int]:
         """The interior-point solve from ``x0`` (made strictly feasible first): point, status, iterations.
 
         The rows are the grid's and the tracked peaks (:class:`PeakRows`), each peak row moved to its lobe's
@@ -214,7 +216,8 @@ class EfficiencyIPM:
         status = Status.NOT_CONVERGED
         iterations = stalled = 0
         last = -np.inf
-        while iterations < self.max_iterations:
+        limit = self.max_iterations if limit is None else min(limit, self.max_iterations)
+        while iterations < limit:
             iterations += 1
             value, grad, hess = self.objective(x)
             at_floor = mu <= mu_floor * (1 + 1e-12)
@@ -320,8 +323,10 @@ class EfficiencyIPM:
         Each round adds a tracked peak row (:class:`PeakRows`) for every lobe that breaks a limit by more than
         1e-12 (relative) and solves again from ``x`` scaled inside every row. ``scale(x)`` brings ``x`` within the
         limits; the value returned is never below that of the scaled ``x``. Stops when no peak breaks a limit,
-        when a round gains nothing, or after ``rounds``. ``raw`` stays None: the collocation optimum (the
-        cross-checks' start) is the grid's, not the semi-infinite point.
+        when a round gains nothing, or after ``rounds``; each re-solve has :data:`REFINE_ITERATIONS` (a warm
+        re-solve takes 15-40; one that zigzags keeps its last point scaled into the limits, if it gains).
+        ``raw`` stays None: the collocation optimum (the cross-checks' start) is the grid's, not the semi-infinite
+        point.
         """
         t0 = time.perf_counter()
         best = Ascent(x * scale(x), self.value(x * scale(x)), 0, 0.0, Status.OPTIMAL, 0.0)
@@ -329,11 +334,11 @@ class EfficiencyIPM:
         for _ in range(rounds):
             if self.add_violated_peaks(x, 1e-12) == 0:
                 break
-            x_new, status, iters = self.ipm(x, MU_WARM)
+            x_new, status, iters = self.ipm(x, MU_WARM, REFINE_ITERATIONS)
             iterations += iters
-            if status not in (Status.OPTIMAL, Status.OPTIMAL_INACCURATE):
+            if status in (Status.SOLVER_ERROR, Status.INFEASIBLE):
                 break
-            candidate = x_new * scale(x_new)
+            candidate = x_new * scale(x_new)  # within the limits whatever the status: kept if it gains
             value = self.value(candidate)
             if value <= best.value:
                 break
