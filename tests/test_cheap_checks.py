@@ -42,6 +42,8 @@ def test_a_polish_skipped_for_size_reports_the_kkt_residual_and_changes_no_value
     skipped = optimise(problem.swimmer, problem.require_optimise(), workers=1)
     assert full.method_check is not None and "skipped" not in full.method_check
     assert full.method_check["agrees"] and not full.method_check["improves"]
+    # IPOPT from the LP's vertex and duals, on the LP's own rows, stays within 1e-6 of it (within the limits)
+    assert abs(full.method_check["relative_difference"]) <= 1e-6 and full.method_check["iterations"] <= 5
     check = skipped.method_check
     assert check is not None and "18 coefficients, above 10" in check["skipped"]
     assert check["kkt_point"] is True and check["kkt_residual"] <= 1e-8 and check["iterations"] == 0

@@ -14,7 +14,6 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 
 from optstroke import interrupt
 from optstroke.optimise.efficiency import MAX_ITERATIONS, EfficiencyIPM
@@ -421,7 +420,7 @@ def polish_slp_optimum(
     Returns the IPOPT outcome: its point scaled into the limits (``x``) and as solved
     (``x_raw``), its value, status and iterations, the relative difference to the LP value (both
     scaled to hold the limits at every time), whether they agree (IPOPT finds no stroke better by
-    more than 1e-6: the LP solves the limits at every time, IPOPT on the collocation grid, so IPOPT's
+    more than 1e-6: IPOPT solves the LP's rows, which hold the limits at every time to 1e-6, so IPOPT's
     point scaled into the limits may be lower) and whether IPOPT improves on the LP (then its point is
     reported), and the KKT residual of the LP's multipliers.
     """
@@ -436,17 +435,10 @@ def polish_slp_optimum(
     if coefficients > POLISH_COEFFICIENTS:  # IPOPT's dense KKT: seconds an iteration, and no convergence in the cap
         return skipped_polish(slp, x_slp, confirm, residual, converged, time.perf_counter() - t0)
     capped = replace(settings, max_iter=min(settings.max_iter, POLISH_ITERATIONS))  # a cross-check, not the solve
-    # IPOPT solves the collocation problem (its grid and every row of the last LP, where the LP point is feasible);
-    # both points are scaled to hold the limits at every time: IPOPT must find no better stroke
-    grid = linear_constraints(limits, slp.harmonics, settings.collocation_points_for(slp.harmonics))
-    a_lp, lower_lp, upper_lp = slp.rows()
-    rows = (
-        sp.vstack([grid[0], a_lp], format="csc"),
-        np.concatenate([grid[1], lower_lp]),
-        np.concatenate([grid[2], upper_lp]),
-    )
-    lam = np.concatenate([np.zeros(grid[0].shape[0]), lam])
-    nlp = FourierNLP(swimmer, capped, limits, slp.harmonics, warm=converged, rows=rows)
+    # IPOPT solves the LP's own rows (its grid and the peak rows that hold the limits at every time, where the LP point
+    # is a vertex; with the collocation grid too it started infeasible and drifted, 4x slower); both points are scaled
+    # to hold the limits at every time: IPOPT must find no better stroke
+    nlp = FourierNLP(swimmer, capped, limits, slp.harmonics, warm=converged, rows=slp.rows())
     value = objective_function(swimmer, "velocity")
     fine = FINE_FACTOR * settings.collocation_points_for(slp.harmonics)
 

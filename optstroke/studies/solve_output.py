@@ -226,7 +226,7 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
         )
     elif check_method:
         lines.append(
-            f"  method {solver['method']}; ipopt cross-check (collocation grid, then scaled into the limits)"
+            f"  method {solver['method']}; ipopt cross-check (the LP's rows, then scaled into the limits)"
             f" {check_method['value']:.10g} against {check_method['sequential_lp_value']:.10g}:"
             f" finds nothing better = {check_method['agrees']}"
         )
