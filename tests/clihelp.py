@@ -65,3 +65,23 @@ def signal_when_ready(
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
+
+
+def run_here(*args: str) -> subprocess.CompletedProcess:
+    """``optimise-stroke ARGS`` in this process through ``cli.main``, its output captured like :func:`run_cli`'s.
+
+    The same code without an interpreter start (about 0.4 s each): for tables of bad inputs, beside a few
+    :func:`run_cli` runs of the real entry point.
+    """
+    import contextlib
+    import io
+
+    from optstroke import cli
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = cli.main(list(args))
+        except SystemExit as exc:  # argparse
+            code = int(exc.code or 0)
+    return subprocess.CompletedProcess(["optimise-stroke", *args], code, out.getvalue(), err.getvalue())

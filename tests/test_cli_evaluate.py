@@ -1,4 +1,5 @@
-"""``optimise-stroke evaluate`` through a subprocess, including every bad-input class."""
+"""``optimise-stroke evaluate`` through a subprocess, and every bad-input class (in this process through
+``cli.main``, the same code without twenty interpreter starts; two of them through a subprocess too)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import json
 import math
 
 import pytest
-from clihelp import ROOT, assert_refused, run_cli
+from clihelp import ROOT, assert_refused, run_cli, run_here
 
 GOOD = """
 [swimmer]
@@ -105,8 +106,15 @@ BAD = [
 @pytest.mark.parametrize(("name", "text", "fragments"), BAD, ids=[b[0] for b in BAD])
 def test_bad_input_is_refused_in_one_line(tmp_path, name, text, fragments):
     path = _write(tmp_path, text)
-    proc = run_cli("evaluate", str(path), "--json")
-    assert_refused(proc, *fragments)
+    assert_refused(run_here("evaluate", str(path), "--json"), *fragments)
+    assert list(tmp_path.iterdir()) == [path]
+
+
+@pytest.mark.parametrize("name", ["broken toml", "contact"])
+def test_bad_input_is_refused_in_one_line_by_the_real_entry_point(tmp_path, name):
+    _, text, fragments = next(b for b in BAD if b[0] == name)
+    path = _write(tmp_path, text)
+    assert_refused(run_cli("evaluate", str(path), "--json"), *fragments)
     assert list(tmp_path.iterdir()) == [path]
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
-from clihelp import assert_refused, run_cli
+from clihelp import assert_refused, run_cli, run_here
 
 from optstroke.io.output import is_optstroke_gif, write_marker
 
@@ -109,7 +109,7 @@ def test_force_replaces_output(tmp_path):
     out.mkdir()
     (out / "old.png").write_text("old")
     write_marker(out, ["old.png"])  # an earlier result folder that optstroke wrote
-    proc = run_cli("solve", str(path), "--out", str(out), "--force", "--no-cross-check")
+    proc = run_cli("solve", str(path), "--out", str(out), "--force", "--no-cross-check", "--no-figures")
     assert proc.returncode == 0, proc.stderr
     assert not (out / "old.png").exists() and (out / "result.json").exists()
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no staging debris
@@ -150,7 +150,7 @@ def test_missing_optimise_table_is_refused(tmp_path):
 def test_not_converged_exits_3_with_honest_result(tmp_path):
     path = _write(tmp_path, BASE + "max_iter = 2\ncontinuation = false\n")
     out = tmp_path / "out"
-    proc = run_cli("solve", str(path), "--out", str(out), "--no-cross-check")
+    proc = run_cli("solve", str(path), "--out", str(out), "--no-cross-check", "--no-figures")
     assert proc.returncode == 3
     data = json.loads((out / "result.json").read_text())
     assert data["status"] == "not_converged" and data["success"] is False
@@ -192,5 +192,5 @@ def test_animate_refuses_bad_result(tmp_path):
     bad.write_text(
         '{"version": "0.1", "swimmer": {"radii": [1, 1], "arms": [1]}, "stroke": {"cos": [[1]], "sin": [[0]]}}'
     )
-    assert_refused(run_cli("animate", str(bad), "--out", str(tmp_path / "a.gif")), "swimmer.radii")
+    assert_refused(run_here("animate", str(bad), "--out", str(tmp_path / "a.gif")), "swimmer.radii")
     assert not (tmp_path / "a.gif").exists()

@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from clihelp import ROOT, signal_when_ready
+from clihelp import ROOT, run_cli, run_here, signal_when_ready
 from test_fuzz import run_main
 
 from optstroke import Swimmer
@@ -217,15 +217,10 @@ def test_same_problem_and_seed_give_same_result(tmp_path, extra):
     path = tmp_path / "p.toml"
     path.write_text(PROBLEM.replace('objective = "velocity"\n', extra or 'objective = "velocity"\n'))
     results = []
-    for i in range(2):
-        proc = subprocess.run(
-            # figures off: result.json is what must repeat, and the figures cost a second a run
-            [sys.executable, "-m", "optstroke.cli", "solve", str(path), "--out", str(tmp_path / f"o{i}"), "--json"]
-            + ["--no-figures"],
-            cwd=ROOT,
-            capture_output=True,
-            text=True,
-        )
+    # once in this process and once in a fresh one (another hash seed, no warm caches); figures off:
+    # result.json is what must repeat, and the figures cost a second a run
+    for i, run in enumerate((run_here, run_cli)):
+        proc = run("solve", str(path), "--out", str(tmp_path / f"o{i}"), "--json", "--no-figures")
         assert proc.returncode == 0, proc.stderr
         results.append(_strip_timing(json.loads(proc.stdout)))
     assert results[0] == results[1]

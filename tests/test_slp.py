@@ -154,11 +154,21 @@ def _one_and_two_workers(objective: str) -> tuple[list, list, int]:
     return runs[0], runs[1], sum(pool is not None for pool in pools)
 
 
-@pytest.mark.parametrize("objective", ["velocity", "efficiency"])
-def test_results_do_not_depend_on_the_number_of_workers(objective):
+def _by_workers() -> dict[str, tuple[list, list, int]]:
+    return {objective: _one_and_two_workers(objective) for objective in ("velocity", "efficiency")}
+
+
+@pytest.fixture(scope="module")
+def by_workers():
+    """Both objectives solved in one single-threaded process (one interpreter start under xdist)."""
     from forkhelp import single_threaded
 
-    one, two, forked = single_threaded(_one_and_two_workers, objective)
+    return single_threaded(_by_workers)
+
+
+@pytest.mark.parametrize("objective", ["velocity", "efficiency"])
+def test_results_do_not_depend_on_the_number_of_workers(by_workers, objective):
+    one, two, forked = by_workers[objective]
     assert forked >= 1  # the two-worker solve did run its starts in forked workers
     assert one == two  # value, stroke, and every start's value and iterations, exactly
 
