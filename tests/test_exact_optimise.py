@@ -80,7 +80,7 @@ def test_cli_solve_model_rpy(tmp_path):
         "[optimise]\nobjective='efficiency'\nharmonics=2\nstarts=1\nsamples=32\n"
     )
     out = tmp_path / "out"
-    proc = run_cli("solve", str(path), "--out", str(out), "--model", "rpy", "--json")
+    proc = run_cli("solve", str(path), "--out", str(out), "--model", "rpy", "--json", "--no-figures")  # JSON tested
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert data["model"] == "rpy"

@@ -5,12 +5,11 @@ from __future__ import annotations
 import json
 import re
 import signal
-import subprocess
 import sys
 
 import numpy as np
 import pytest
-from clihelp import ROOT, run_cli, run_here, signal_when_ready
+from clihelp import run_cli, run_here, signal_when_ready
 from test_fuzz import run_main
 
 from optstroke import Swimmer
@@ -155,12 +154,12 @@ def test_interrupted_solve_stops_and_labels_partial(tmp_path, sig):
 
 LONG_SWEEP = """
 [swimmer]
-radii = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
-arms = [1.0, 1.0, 1.0, 1.0, 1.0]
+radii = [1.0, 1.2, 0.8, 1.0]
+arms = [1.0, 0.9, 1.1]
 [sweep]
-resolution = 16
-chunk = 16
-"""  # 65 536 chunks of 16 strokes: a second or two unslowed
+resolution = 64
+chunk = 4
+"""  # 1024 chunks of 4 strokes
 
 
 def test_interrupted_sweep_resumes(tmp_path):
@@ -173,13 +172,7 @@ def test_interrupted_sweep_resumes(tmp_path):
     assert not out.exists()
     info = json.loads((tmp_path / "out.partial" / "partial.json").read_text())
     assert info["partial"] is True and 0 < info["done_chunks"] < info["total_chunks"]
-    proc = subprocess.run(
-        [sys.executable, "-m", "optstroke.cli", "sweep", str(path), "--out", str(out), "--json"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    proc = run_here("sweep", str(path), "--out", str(out), "--json")  # the resumed run: here, the same code
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert data["resumed_chunks"] == info["done_chunks"]
