@@ -250,7 +250,8 @@ def optimise_fourier(
 
             value = objective_function(swimmer, settings.objective)
             assess = scaled_assess(swimmer, limits, points, value, keep_warm=True)
-            agree = rung_agree(settings.agree, harmonics == ladder[-1] and settings.objective == "velocity", won)
+            top_rung = harmonics == ladder[-1] and settings.objective in ("velocity", "efficiency")
+            agree = rung_agree(settings.agree, top_rung, won)
             run = run_starts(starts, solver.solve, assess, harmonics, agree=agree, workers=workers)
             won = run.continuation_best()  # before the refinement raises the rung's best
             records += run.records
