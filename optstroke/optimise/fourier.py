@@ -2,9 +2,9 @@
 
 The NLP is built once per K from the quadratic forms ``v = x^T Q_v x``, ``p = x^T Q_p x``
 (paper eqs. vel-self-prop-final+ and G; physics notes, "Structure") and the sparse
-collocation limits; each K is warm-started from the optimum at the lower K. The velocity
-under amplitude and rate limits alone is solved by the sequential LP of
-:mod:`optstroke.optimise.slp` and then polished by IPOPT, which also cross-checks it.
+collocation limits; each K is warm-started from the optimum at the lower K. Under amplitude and
+rate limits alone the velocity is solved by the sequential LP of :mod:`optstroke.optimise.slp` (polished
+by IPOPT, which also cross-checks it), the efficiency by the interior point of :mod:`optstroke.optimise.efficiency`.
 """
 
 from __future__ import annotations
@@ -140,31 +140,15 @@ def random_start(swimmer: Forms, limits: Limits, harmonics: int, points: int, rn
     return to_vector(stroke.scaled(0.9 * feasible_scale(swimmer, stroke, limits, 4 * points)))
 
 
-class LazyNLP:
-    """The IPOPT NLP of one K, built on first use (the sequential LP rarely needs it)."""
-
-    def __init__(self, swimmer: Forms, settings: OptimiseSettings, limits: Limits, harmonics: int) -> None:
-        self.args = (swimmer, settings, limits, harmonics)
-        self.nlp: FourierNLP | None = None
-
-    def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
-        """IPOPT from ``x0``; the build time counts as solve time."""
-        t0 = time.perf_counter()
-        if self.nlp is None:
-            self.nlp = FourierNLP(*self.args)
-        x, status, ret, iters, _ = self.nlp.solve(x0)
-        return x, status, ret, iters, time.perf_counter() - t0
-
-
-#: LPs per ascent: velocity optima are vertices (a few LPs); efficiency optima lie on faces, where
-#: the ascent zigzags and IPOPT finishes it (20 LPs were cheaper, but reached lower optima: N = 3, K = 5).
-MAX_LPS = {"velocity": 60, "efficiency": 60}
+#: LPs per velocity ascent: its optima are vertices (a few LPs); one that zigzags on a face keeps its point.
+MAX_LPS = {"velocity": 60}
 
 
 def uses_slp(settings: OptimiseSettings) -> bool:
-    """True when the sequential LP solves the problem: velocity or efficiency, no power budget, method auto or slp.
+    """True when the IPOPT NLP is not needed: velocity or efficiency, no power budget, method auto or slp.
 
-    For the efficiency every ascent is finished by IPOPT (its optima lie on faces of the polytope).
+    The velocity is solved by the sequential LP, the efficiency by the interior point of
+    :mod:`optstroke.optimise.efficiency` (its optima lie on faces of the polytope, where a Frank-Wolfe ascent zigzags).
     """
     return settings.method != "ipopt" and settings.objective in ("velocity", "efficiency") and settings.power is None
 
