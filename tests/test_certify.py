@@ -10,8 +10,6 @@ the upper bound has to come from the relaxation and not from the incumbent.
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import tomllib
 from dataclasses import replace
 
@@ -19,7 +17,7 @@ import numpy as np
 import pytest
 import scipy.optimize
 import scipy.sparse as sp
-from clihelp import ROOT
+from clihelp import run_here
 
 from optstroke.errors import ProblemError
 from optstroke.io.problem import problem_from_dict
@@ -211,24 +209,9 @@ def test_solve_certify_writes_the_certificate_block(tmp_path):
         '[optimise]\nobjective = "efficiency"\nharmonics = 1\namplitude = 1.0\nstarts = 1\n'
     )
     out = tmp_path / "out"
-    run = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "optstroke.cli",
-            "solve",
-            str(problem),
-            "--out",
-            str(out),
-            "--certify",
-            "--json",
-            "--no-cross-check",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        check=False,
-    )
+    run = run_here(
+        "solve", str(problem), "--out", str(out), "--certify", "--json", "--no-cross-check", "--no-figures"
+    )  # the certificate is what is tested
     assert run.returncode == 0, run.stderr
     data = json.loads(run.stdout)
     cert = data["certificate"]
@@ -265,13 +248,7 @@ def test_cli_certify_refuses_a_finite_amplitude_model(tmp_path):
         "[swimmer]\nradii = [1.0, 1.0, 1.0]\narms = [1.0, 1.0]\neps = 0.1\ndelta = 0.1\n"
         '[optimise]\nobjective = "efficiency"\nharmonics = 1\namplitude = 1.0\nmodel = "rpy"\n'
     )
-    run = subprocess.run(
-        [sys.executable, "-m", "optstroke.cli", "solve", str(problem), "--out", str(tmp_path / "o"), "--certify"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        check=False,
-    )
+    run = run_here("solve", str(problem), "--out", str(tmp_path / "o"), "--certify")
     assert run.returncode == 2
     # the flag was given on the command line, the model in the file: the line names each as the user wrote it
     assert "--certify" in run.stderr and "optimise.model" in run.stderr and "Traceback" not in run.stderr
@@ -285,14 +262,7 @@ def test_cli_model_flag_with_certify_flag_names_both_flags(tmp_path):
         "[swimmer]\nradii = [1.0, 1.0, 1.0]\narms = [1.0, 1.0]\neps = 0.1\ndelta = 0.1\n"
         '[optimise]\nobjective = "efficiency"\nharmonics = 1\namplitude = 1.0\n'
     )
-    run = subprocess.run(
-        [sys.executable, "-m", "optstroke.cli", "solve", str(problem), "--out", str(tmp_path / "o")]
-        + ["--model", "rpy", "--certify"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        check=False,
-    )
+    run = run_here("solve", str(problem), "--out", str(tmp_path / "o"), "--model", "rpy", "--certify")
     assert run.returncode == 2 and len(run.stderr.strip().splitlines()) == 1
     assert "--certify" in run.stderr and "--model" in run.stderr
     assert "optimise.certify" not in run.stderr and "optimise.model" not in run.stderr

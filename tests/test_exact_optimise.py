@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from clihelp import assert_refused, run_cli
+from clihelp import assert_refused, run_cli, run_here
 
 from optstroke import FourierStroke, Swimmer
 from optstroke.optimise.finite_amplitude import model_coefficient, optimise_exact, stroke_distance
@@ -92,5 +92,5 @@ def test_cli_solve_model_rpy(tmp_path):
 def test_cli_model_without_scales_is_refused(tmp_path):
     path = tmp_path / "p.toml"
     path.write_text("[swimmer]\nradii=[1.0,1.0,1.0]\narms=[1.0,1.0]\n[optimise]\nobjective='efficiency'\n")
-    assert_refused(run_cli("solve", str(path), "--out", str(tmp_path / "o"), "--model", "rpy"), "swimmer.eps")
+    assert_refused(run_here("solve", str(path), "--out", str(tmp_path / "o"), "--model", "rpy"), "swimmer.eps")
     assert not (tmp_path / "o").exists()
