@@ -120,6 +120,11 @@ def test_every_number_in_a_table_is_in_the_data(name):
                     assert ok, (name, header, row, token)
 
 
+#: The values of ``solver.method`` (docs/outputs.md): IPOPT, the sequential LP (alone or polished by IPOPT), and the
+#: interior-point method of the efficiency and the least power.
+SOLVER_METHODS = ("ipopt", "slp", "slp+ipopt", "ipm")
+
+
 @pytest.mark.parametrize("name", FOLDERS)
 def test_readme_names_the_methods_the_data_records(name):
     """A README that says which solver ran names every ``solver.method`` of its runs, and no other."""
@@ -127,20 +132,23 @@ def test_readme_names_the_methods_the_data_records(name):
     methods = {
         x["method"]
         for x in _nodes(data)
-        if isinstance(x, dict) and x.get("method") in ("ipopt", "slp", "slp+ipopt") and "seconds" in x
+        if isinstance(x, dict) and x.get("method") in SOLVER_METHODS and "seconds" in x
     }
     for row in data.get("rows", []) if isinstance(data.get("rows"), list) else []:
-        if isinstance(row, dict) and row.get("method") in ("ipopt", "slp", "slp+ipopt"):
+        if isinstance(row, dict) and row.get("method") in SOLVER_METHODS:
             methods.add(row["method"])
     says_ipopt = re.search(r"\bIPOPT\b|`ipopt`", text) is not None
     says_slp = re.search(r"sequential LP|`slp", text) is not None
-    if says_ipopt or says_slp:  # a README that names a solver names every one its runs used, and no other
+    says_ipm = re.search(r"interior-point|`ipm`", text) is not None
+    if says_ipopt or says_slp or says_ipm:  # a README that names a solver names every one its runs used, and no other
         for m in methods:
             assert f"`{m}`" in text, (name, "solver method not named", m)
     if methods and not any("ipopt" in m for m in methods):
         assert "IPOPT" not in text, (name, "says IPOPT where the data says", methods)
     if methods and not any("slp" in m for m in methods):
         assert "sequential LP" not in text, (name, "says sequential LP where the data says", methods)
+    if methods and "ipm" not in methods:
+        assert "interior-point" not in text, (name, "says interior-point where the data says", methods)
 
 
 # ---------------------------------------------------------------- two-over-pi
