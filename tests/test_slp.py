@@ -196,7 +196,7 @@ def test_peak_values_find_the_maxima_between_grid_points():
 
 
 def test_arm_lps_in_threads_give_bitwise_the_same_solve(monkeypatch):
-    """Nine spheres (8 arms: the threaded route) against the same solve with every arm LP in turn, and 2 workers."""
+    """Nine spheres (8 arms, threads with the threshold lowered) against every arm LP in turn, and 2 workers."""
     from optstroke.optimise import arm_lp
 
     sw = Swimmer((1.0, 1.2, 0.9, 1.1, 1.0, 0.8, 1.3, 1.0, 0.9), (1.0, 1.1, 0.9, 1.2, 1.0, 1.0, 0.8, 1.1))
@@ -204,6 +204,7 @@ def test_arm_lps_in_threads_give_bitwise_the_same_solve(monkeypatch):
     import threading
 
     monkeypatch.setattr(arm_lp, "arm_threads", lambda: 2)
+    monkeypatch.setattr(arm_lp, "THREAD_ARMS", 8)  # the threaded route at 8 arms
     before = threading.active_count()
     threaded = optimise(sw, s, workers=1)
     assert threading.active_count() == before  # no thread outlives its LPs: the process may still fork

@@ -52,9 +52,10 @@ CUT_TOLERANCE = 1e-6
 #: Rounds of peak rows per LP solve; what remains is scaled away by the caller.
 CUT_ROUNDS = 40
 #: Arms from which the arm LPs are solved in threads (HiGHS releases the GIL; each arm has its own instance, so the
-#: results do not depend on the thread count). Below it the dispatch costs more than it gives (two arms at K = 15:
-#: 0.5 ms an LP).
-THREAD_ARMS = 8
+#: results do not depend on the thread count). Below it the dispatch costs more than it gives: on the quiet 2-core
+#: machine N = 10, K = 32 (9 arms, about 1 ms an LP) took 4.7-4.8 s in threads against 4.3-4.6 s in turn, with 50 %
+#: more CPU; N = 64, K = 32 (63 arms) 29 s against 34 s (solver seconds, load 1-1.8).
+THREAD_ARMS = 32
 
 
 def arm_threads() -> int:
