@@ -128,3 +128,31 @@ def test_solve_is_at_least_ipopts_within_the_limits(radii, arms, amplitude, rate
     assert ours.value >= theirs.value * (1 - 1e-7)
     assert ours.value <= theirs.value * (1 + 1e-2)
     assert continuous_scale(ours.stroke, Limits.for_swimmer(sw, amplitude, rate)) >= 1 - 1e-12
+
+
+def test_ipopt_check_confirms_the_optimum_and_flags_a_worse_stroke():
+    # IPOPT re-solves from the reported optimum (method_check): it finds nothing better there, and from a stroke
+    # 10 % inside the limits (e scales like the square of the amplitude) it finds the better stroke, reported instead
+    from dataclasses import replace
+
+    from optstroke.optimise.fourier import objective_function
+    from optstroke.optimise.ipm_check import ipopt_check
+    from optstroke.physics.leading_order import to_vector
+
+    sw = Swimmer([1.0, 0.8, 1.2, 0.9], [1.0, 1.3, 0.9])
+    settings = OptimiseSettings(objective="efficiency", harmonics=3, amplitude=0.8, rate=1.5)
+    result = optimise(sw, settings, workers=1)
+    check = result.method_check
+    assert result.method in ("ipm", "ipm+ipopt") and check is not None and check["status"] == "optimal"
+    assert check["agrees"] and check["relative_difference"] <= 1e-6
+    assert check["interior_point_value"] == pytest.approx(result.value, rel=1e-9)
+    limits = result.limits  # in the problem's units, as the stroke
+    points = settings.collocation_points_for(3)
+    nlp = FourierNLP(sw, replace(settings, max_iter=60), limits, 3)
+    worse = to_vector(result.stroke) * 0.9
+    flagged = ipopt_check(sw, limits, nlp, worse, objective_function(sw, "efficiency"), 10 * points)
+    assert flagged["interior_point_value"] == pytest.approx(0.81 * result.value, rel=1e-9)
+    assert not flagged["agrees"] and flagged["improves"]
+    # IPOPT's grid optimum scaled into the limits at every time: near the reported optimum, and not above it
+    assert result.value * (1 - 1e-3) <= flagged["value"] <= result.value * (1 + 1e-6)
+    assert continuous_scale(from_vector(flagged["x"], 3), limits) >= 1 - 1e-12

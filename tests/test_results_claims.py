@@ -121,8 +121,8 @@ def test_every_number_in_a_table_is_in_the_data(name):
 
 
 #: The values of ``solver.method`` (docs/outputs.md): IPOPT, the sequential LP (alone or polished by IPOPT), and the
-#: interior-point method of the efficiency and the least power.
-SOLVER_METHODS = ("ipopt", "slp", "slp+ipopt", "ipm")
+#: interior-point method of the efficiency and the least power (alone or beaten by IPOPT's check).
+SOLVER_METHODS = ("ipopt", "slp", "slp+ipopt", "ipm", "ipm+ipopt")
 
 
 @pytest.mark.parametrize("name", FOLDERS)
@@ -147,7 +147,7 @@ def test_readme_names_the_methods_the_data_records(name):
         assert "IPOPT" not in text, (name, "says IPOPT where the data says", methods)
     if methods and not any("slp" in m for m in methods):
         assert "sequential LP" not in text, (name, "says sequential LP where the data says", methods)
-    if methods and "ipm" not in methods:
+    if methods and not any("ipm" in m for m in methods):
         assert "interior-point" not in text, (name, "says interior-point where the data says", methods)
 
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from optstroke import interrupt
 from optstroke.optimise.efficiency import MAX_ITERATIONS, EfficiencyIPM
+from optstroke.optimise.ipm_check import CHECK_ITERATIONS, ipopt_check
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
 from optstroke.optimise.multistart import (
     announce_best,
@@ -285,6 +286,19 @@ def optimise_fourier(
                     if method_check["improves"] and method_check["value"] > run.best_value:
                         method = "slp+ipopt"
                         run.best_x, run.best_value, run.best_raw = x_polished, method_check["value"], raw_polished
+                        rung["value"] = run.best_value
+                top_e = harmonics == ladder[-1] and settings.objective == "efficiency"
+                small = run.best_x.size <= POLISH_COEFFICIENTS  # IPOPT's dense KKT costs seconds above it
+                if top_e and usable and small and isinstance(solver, EfficiencyIPM) and not interrupt.requested():
+                    capped = replace(settings, max_iter=min(settings.max_iter, CHECK_ITERATIONS))
+                    nlp = FourierNLP(swimmer, capped, limits, harmonics)
+                    method_check = ipopt_check(swimmer, limits, nlp, run.best_x, value, FINE_FACTOR * points)
+                    solve_seconds += method_check.pop("seconds_total")
+                    build_seconds += method_check.pop("build_seconds")
+                    x_checked, raw_checked = method_check.pop("x"), method_check.pop("x_raw")
+                    if method_check["improves"] and method_check["value"] > run.best_value:
+                        method = "ipm+ipopt"
+                        run.best_x, run.best_value, run.best_raw = x_checked, method_check["value"], raw_checked
                         rung["value"] = run.best_value
             if run.best_x is not None:  # every rung's stroke holds its limits at every time, not only on a grid
                 at_rung = from_vector(run.best_x, swimmer.n_arms)

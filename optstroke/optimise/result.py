@@ -26,6 +26,7 @@ METHOD_NAMES = {
     "slp+ipopt": "sequential LP (highspy), polished by ipopt (casadi)",
     "eigen": "generalised eigenvalue problem (scipy): exact, no limit is active",
     "ipm": "primal-dual interior-point method (numpy), exact Hessian, tracked peak rows",
+    "ipm+ipopt": "primal-dual interior-point method (numpy), bettered by ipopt's check (casadi)",
 }
 
 FEASIBILITY_TOLERANCE = 1e-9

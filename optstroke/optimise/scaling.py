@@ -25,7 +25,13 @@ VALUE_KEYS = (
     "velocity_reached",
     "unconstrained_minimum_power",
 )
-METHOD_CHECK_VALUES = ("value", "collocation_value", "sequential_lp_value", "sequential_lp_collocation_value")
+METHOD_CHECK_VALUES = (
+    "value",
+    "collocation_value",
+    "sequential_lp_value",
+    "sequential_lp_collocation_value",
+    "interior_point_value",
+)
 
 
 def unit_of(swimmer: Any, settings: OptimiseSettings) -> float:

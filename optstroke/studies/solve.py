@@ -393,7 +393,7 @@ def disagreements(data: dict[str, Any]) -> list[str]:
         residual = mc.get("kkt_residual")
         kkt = "" if residual is None else f", KKT residual {residual:.2g}"
         out.append(
-            f"IPOPT from the sequential LP's optimum ends {mc['relative_difference']:.2g} (relative, beyond 1e-6) from"
+            f"IPOPT from the solver's optimum ends {mc['relative_difference']:.2g} (relative, beyond 1e-6) from"
             f" it{kkt}: the reported optimum is not confirmed as a local optimum to 1e-6; re-run with more"
             " optimise.starts, or method = 'ipopt' to compare"
         )

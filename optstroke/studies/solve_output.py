@@ -224,6 +224,12 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
             f"  method {solver['method']}; ipopt cross-check skipped ({check_method['skipped']}); KKT residual of"
             f" the LP's duals {check_method['kkt_residual']:.2g}: a KKT point = {check_method['kkt_point']}"
         )
+    elif check_method and "interior_point_value" in check_method:
+        lines.append(
+            f"  method {solver['method']}; ipopt cross-check (the collocation grid, then scaled into the limits)"
+            f" {check_method['value']:.10g} against {check_method['interior_point_value']:.10g}:"
+            f" finds nothing better = {check_method['agrees']}"
+        )
     elif check_method:
         lines.append(
             f"  method {solver['method']}; ipopt cross-check (the LP's rows, then scaled into the limits)"
