@@ -46,7 +46,8 @@ def test_every_target_up_to_the_velocity_optimum_is_reached_and_one_above_refuse
         assert r.extra["largest_reachable_velocity"] == pytest.approx(v, rel=1e-12)
         assert float(velocity_coefficient(problem.swimmer, r.stroke)) >= target * (1 - 1e-8)
         assert continuous_scale(r.stroke, r.limits) >= 1 - 1e-12  # the limits hold at every time
-        assert r.seconds >= fast.seconds * 0.5  # the reachability search is counted
+        reach = r.extra["reachability_seconds"]  # the reachability search is counted in solver.seconds (no timing race)
+        assert reach > 0 and r.seconds >= reach
     above = optimise(problem.swimmer, power(v * (1 + 1e-5)), workers=1)
     assert above.status == Status.INFEASIBLE and not above.stroke_found
     assert above.extra["largest_reachable_velocity"] == pytest.approx(v, rel=1e-12)
