@@ -16,6 +16,7 @@ from optstroke.optimise.result import OptimisationResult
 from optstroke.physics.stroke import sample_times
 from optstroke.physics.swimmer import Swimmer
 from optstroke.physics.tree.geometry import TreeSwimmer
+from optstroke.studies.forked import Forked
 from optstroke.studies.supremum import certificate_line, supremum_line
 
 
@@ -50,15 +51,24 @@ def draw_figures(problem: Problem, data: dict[str, Any], result: OptimisationRes
     Sets ``data["positions_model"]``, the model the positions are drawn on.
     """
     from optstroke.io.describe import solve_caption
-    from optstroke.io.figures import arms_figure, design_figure, display_model, loop_figure, positions_figure
+    from optstroke.io.figures import arms_figure, design_figure, display_model
 
     swimmer = result.extra.get("design_swimmer", problem.swimmer)
     caption = solve_caption(data, contact_is_active(result))
     data["positions_model"] = display_model(data["model"], swimmer.has_scales)
-    files = {name: io.BytesIO() for name in ("arms.png", "loop.png", "positions.png")}
-    arms_figure(result.stroke, files["arms.png"], caption, result.limits.amplitude, result.limits.rate)
-    loop_figure([("optimum", result.stroke)], files["loop.png"], caption)
-    positions_figure(swimmer, result.stroke, files["positions.png"], model=data["model"], caption=caption)
+    # the loop and the positions are drawn in forked children beside the arms (in turn without a safe fork)
+    children = [
+        Forked(loop_png, result.stroke, caption),
+        Forked(positions_png, swimmer, result.stroke, data["model"], caption),
+    ]
+    try:
+        files = {"arms.png": io.BytesIO()}
+        arms_figure(result.stroke, files["arms.png"], caption, result.limits.amplitude, result.limits.rate)
+        for name, child in zip(("loop.png", "positions.png"), children, strict=True):
+            files[name] = io.BytesIO(child.result())
+    finally:
+        for child in children:
+            child.cancel()
     if "design" in data:
         d = data["design"]
         homogeneous = Swimmer.equal(swimmer.n_spheres, swimmer.eps, swimmer.delta)
@@ -73,6 +83,24 @@ def draw_figures(problem: Problem, data: dict[str, Any], result: OptimisationRes
             "active: " + (", ".join(d["active_bounds"]) or "none"),
         )
     return DrawnFigures(caption, {name: buf.getvalue() for name, buf in files.items()}, data["positions_model"])
+
+
+def loop_png(stroke: Any, caption: list[str]) -> bytes:
+    """loop.png of :func:`draw_figures`, as PNG bytes."""
+    from optstroke.io.figures import loop_figure
+
+    buf = io.BytesIO()
+    loop_figure([("optimum", stroke)], buf, caption)
+    return buf.getvalue()
+
+
+def positions_png(swimmer: Swimmer, stroke: Any, model: str, caption: list[str]) -> bytes:
+    """positions.png of :func:`draw_figures`, as PNG bytes."""
+    from optstroke.io.figures import positions_figure
+
+    buf = io.BytesIO()
+    positions_figure(swimmer, stroke, buf, model=model, caption=caption)
+    return buf.getvalue()
 
 
 def write_solution(
