@@ -132,7 +132,8 @@ def tests() -> None:
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x"], cwd=ROOT, capture_output=True, text=True)
     wall = time.perf_counter() - t0
-    last = (proc.stdout.strip().splitlines() or ["?"])[-1]
+    lines = proc.stdout.strip().splitlines() or ["?"]
+    last = next((line for line in reversed(lines) if " passed" in line or " failed" in line), lines[-1])
     row("test suite (`python -m pytest`)", "<= 90 s", f"{wall:.1f} s ({verdict(wall <= 90)})", last.strip("= "))
 
 
