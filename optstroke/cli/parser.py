@@ -94,8 +94,10 @@ def build_parser() -> argparse.ArgumentParser:
     so = sub.add_parser(
         "solve",
         help="optimise the stroke of [optimise]",
-        description="Optimise the stroke under amplitude, rate, power and no-contact limits (CasADi/IPOPT with"
-        " multistart and continuation in K; cvxpy block ascent and the exact eigenvalue bound as cross-checks)."
+        description="Optimise the stroke under amplitude, rate, power and no-contact limits (a sequential LP for"
+        " the velocity, an interior point for the efficiency and least power, IPOPT (CasADi) where they do not"
+        " apply and as their check; multistart and continuation in K; cvxpy block ascent and the exact"
+        " eigenvalue bound as cross-checks)."
         " Objectives (optimise.objective): velocity (maximise v), efficiency (maximise e = rho v^2 / p), power"
         " (least p that reaches optimise.target_velocity, or a tree's optimise.target_twist); tree swimmers also"
         " translation (along optimise.direction) and rotation (about optimise.axis), see docs/tree-optimisation.md."

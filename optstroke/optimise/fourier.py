@@ -17,7 +17,7 @@ import numpy as np
 
 from optstroke import interrupt
 from optstroke.optimise.efficiency import MAX_ITERATIONS, EfficiencyIPM
-from optstroke.optimise.ipm_check import CHECK_ITERATIONS, ipopt_check
+from optstroke.optimise.ipm_check import CHECK_ITERATIONS, ipopt_check, ipopt_verdict
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
 from optstroke.optimise.multistart import (
     announce_best,
@@ -447,23 +447,17 @@ def polish_slp_optimum(
 
     slp_value = value(x_slp * into(x_slp))
     # CasADi minimises f = -v with the Lagrangian f + lam^T g: stationarity is A^T lam = 2 Q_v x
-    x_raw, status, ret, iters, secs = nlp.polish(x_slp, lam) if converged else nlp.solve(x_slp)
+    solved = nlp.polish(x_slp, lam) if converged else nlp.solve(x_slp)
+    x_raw = solved[0]
     x = x_raw * into(x_raw)
-    polished = value(x)
-    difference = (polished - slp_value) / max(abs(slp_value), 1e-300)  # both hold the limits at every time
+    polished = value(x)  # both points hold the limits at every time
     return {
         "method": "ipopt (casadi), from the sequential-LP optimum" + (" and its multipliers" if converged else ""),
         "value": polished,
         "collocation_value": value(x_raw),
         "sequential_lp_value": slp_value,
         "sequential_lp_collocation_value": value(x_slp),
-        "status": str(status),
-        "return_status": ret,
-        "iterations": iters,
-        "seconds": secs,
-        "relative_difference": difference,  # of the values within the limits at every time
-        "agrees": bool(difference <= 1e-6),  # IPOPT finds no better stroke within the limits
-        "improves": bool(status.success and polished > slp_value * (1 + POLISH_GAIN)),
+        **ipopt_verdict(polished, slp_value, solved, POLISH_GAIN),
         "kkt_residual": residual,
         "confirming_lps": confirm.lps,
         "x": x,

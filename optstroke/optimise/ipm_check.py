@@ -59,21 +59,36 @@ def ipopt_check(
         x_raw = x_ipm
     x = x_raw * into(x_raw)
     checked = value(x)
-    difference = (checked - ipm_value) / max(abs(ipm_value), 1e-300)
     return {
         "method": "ipopt (casadi) on the collocation grid, from the interior point's optimum",
         "value": checked,
         "collocation_value": value(x_raw),
         "interior_point_value": ipm_value,
+        **ipopt_verdict(checked, ipm_value, (x_raw, status, ret, iters, secs), CHECK_GAIN),
+        "x": x,
+        "x_raw": x_raw,
+        "build_seconds": nlp.build_seconds,
+        "seconds_total": time.perf_counter() - t0,
+    }
+
+
+def ipopt_verdict(
+    checked: float, reference: float, solve: tuple[np.ndarray, Status, str, int, float], gain: float
+) -> dict[str, Any]:
+    """What an IPOPT check says of the solver's value ``reference`` (both within the limits at every time).
+
+    ``solve`` is IPOPT's outcome (point, status, return status, iterations, seconds) and ``checked`` the value of
+    its point. ``agrees``: IPOPT finds no stroke better by more than 1e-6; ``improves``: IPOPT converged to a
+    stroke better by more than ``gain`` (relative).
+    """
+    _, status, ret, iters, secs = solve
+    difference = (checked - reference) / max(abs(reference), 1e-300)
+    return {
         "status": str(status),
         "return_status": ret,
         "iterations": iters,
         "seconds": secs,
         "relative_difference": difference,  # of the values within the limits at every time
         "agrees": bool(difference <= 1e-6),  # IPOPT finds no better stroke within the limits
-        "improves": bool(status.success and checked > ipm_value * (1 + CHECK_GAIN)),
-        "x": x,
-        "x_raw": x_raw,
-        "build_seconds": nlp.build_seconds,
-        "seconds_total": time.perf_counter() - t0,
+        "improves": bool(status.success and checked > reference * (1 + gain)),
     }
