@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from optstroke.io.describe import model_text
 from optstroke.io.output import markdown_table, staged_output_dir, write_summary, write_text_atomic
 from optstroke.io.problem import load_problem
 from optstroke.optimise.eigen import velocity_per_power_bound
@@ -173,11 +174,12 @@ def co_design_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         write_summary(stage, summary, md)
         for key, swimmers in groups.items():
             objective, rung, model = key.split("-")
+            scales = {"eps": swimmers[0][1].eps, "delta": swimmers[0][1].delta}
             design_figure(
                 swimmers,
                 stage / f"{key}.png",
-                f"co-designed swimmers to scale: {objective}, {rung.replace('K', 'K = ')}, {model} model;"
-                " label: gain over the homogeneous swimmer",
+                f"co-designed swimmers to scale: {objective}, {rung.replace('K', 'K = ')}, {model_text(model, scales)}"
+                "\nlabel: gain over the homogeneous swimmer",
                 "radii in [0.5, 2] with mean 1, arms in [0.5, 1.5] with mean 1, amplitude 1",
             )
     return summary
