@@ -73,6 +73,34 @@ def _reply(pid: int, fd: int) -> Any:
     raise ChildError(value)
 
 
+def _fork(close_in_child: tuple[int, ...], body: Callable[[], None], ignore_sigint: bool = False) -> int:
+    """Fork a child that closes ``close_in_child``, dies with this process and runs ``body``; returns its pid.
+
+    The child leaves by ``os._exit`` (status 1 when ``body`` raised), without running this process's clean-up;
+    with ``ignore_sigint`` it ignores SIGINT (its parent decides and stops it).
+    """
+    sys.stdout.flush()
+    sys.stderr.flush()
+    parent = os.getpid()
+    pid = os.fork()
+    if pid == 0:
+        code = 0
+        try:
+            for fd in close_in_child:
+                os.close(fd)
+            if ignore_sigint:
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
+            _die_with_parent()
+            if os.getppid() != parent:
+                os._exit(1)
+            body()
+        except BaseException:
+            code = 1
+        finally:
+            os._exit(code)
+    return pid
+
+
 class Forked:
     """``fn(*args)`` in a forked child, started at once; :meth:`result` waits for it.
 
@@ -85,24 +113,13 @@ class Forked:
         self.fd: int | None = None
         if not fork_is_safe():
             return
-        sys.stdout.flush()
-        sys.stderr.flush()
         read, write = os.pipe()
-        parent = os.getpid()
-        pid = os.fork()
-        if pid == 0:  # the child: compute, send, leave without running the parent's clean-up
-            code = 0
-            try:
-                os.close(read)
-                _die_with_parent()
-                if os.getppid() != parent:
-                    os._exit(1)
-                with os.fdopen(write, "wb") as out:
-                    out.write(_outcome(fn, args))
-            except BaseException:
-                code = 1
-            finally:
-                os._exit(code)
+
+        def child() -> None:  # compute and send
+            with os.fdopen(write, "wb") as out:
+                out.write(_outcome(fn, args))
+
+        pid = _fork((read,), child)
         os.close(write)
         self.pid, self.fd = pid, read
 
@@ -140,34 +157,21 @@ class Prepared:
         self.call: tuple[Callable[..., Any], tuple[Any, ...]] | None = None
         if not fork_is_safe():
             return
-        sys.stdout.flush()
-        sys.stderr.flush()
         req_read, req_write = os.pipe()
         rep_read, rep_write = os.pipe()
-        parent = os.getpid()
-        pid = os.fork()
-        if pid == 0:
-            code = 0
+
+        def child() -> None:  # prepare, then wait for the call, compute and send
             try:
-                os.close(req_write)
-                os.close(rep_read)
-                signal.signal(signal.SIGINT, signal.SIG_IGN)
-                _die_with_parent()
-                if os.getppid() != parent:
-                    os._exit(1)
-                try:
-                    prepare()
-                except Exception:  # the call itself will fail and say why
-                    pass
-                with os.fdopen(req_read, "rb") as requests:
-                    size = int.from_bytes(requests.read(8), "little")
-                    fn, args = pickle.loads(requests.read(size))
-                with os.fdopen(rep_write, "wb") as out:
-                    out.write(_outcome(fn, args))
-            except BaseException:
-                code = 1
-            finally:
-                os._exit(code)
+                prepare()
+            except Exception:  # the call itself will fail and say why
+                pass
+            with os.fdopen(req_read, "rb") as requests:
+                size = int.from_bytes(requests.read(8), "little")
+                fn, args = pickle.loads(requests.read(size))
+            with os.fdopen(rep_write, "wb") as out:
+                out.write(_outcome(fn, args))
+
+        pid = _fork((req_write, rep_read), child, ignore_sigint=True)
         os.close(req_read)
         os.close(rep_write)
         self.pid, self.requests, self.replies = pid, req_write, rep_read
