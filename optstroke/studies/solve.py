@@ -151,17 +151,12 @@ def cross_checks_beside(
     from optstroke.studies.forked import Forked
 
     job = Forked(cross_checks, problem, result) if checker is None else checker.submit(_cross_checks, problem, result)
-    if alongside is None:
-        alongside = _nothing
     try:
-        alongside()
+        if alongside is not None:
+            alongside()
         return job.result()
     finally:
         job.cancel()  # nothing left to stop once the result is in
-
-
-def _nothing() -> None:
-    return None
 
 
 def _cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]:
