@@ -77,6 +77,15 @@ class StartsOutcome:
     interrupted: bool = False
     stopped_early: bool = False  # enough starts agreed with the best before the list ran out
     usable_values: list[float] = field(default_factory=list)
+    by_solver_value: bool = False  # starts agree when the solver's values agree (run_starts' ``agree_by_solver_value``)
+    solver_values: list[float] = field(default_factory=list)  # the solver's values of the usable starts
+    best_solver_value: float = -np.inf  # the solver's value of the best start
+
+    def identities(self) -> tuple[list[float], float]:
+        """The values that say which local optimum each usable start reached, and that of the best start."""
+        if self.by_solver_value:
+            return self.solver_values, self.best_solver_value
+        return self.usable_values, self.best_value
 
     @property
     def status(self) -> Status:
@@ -84,21 +93,27 @@ class StartsOutcome:
         return Status.INTERRUPTED if self.interrupted else best(self.statuses)
 
     def agreeing(self) -> int:
-        """Usable starts whose value lies within :data:`AGREE_TOLERANCE` (relative) of the best."""
-        if not self.usable_values:
+        """Usable starts whose value lies within :data:`AGREE_TOLERANCE` (relative) of the best start's."""
+        ranks, top = self.identities()
+        if not ranks:
             return 0
-        values = np.asarray(self.usable_values)
-        return int(np.sum(np.abs(values - self.best_value) <= AGREE_TOLERANCE * max(abs(self.best_value), 1e-300)))
+        values = np.asarray(ranks)
+        return int(np.sum(np.abs(values - top) <= AGREE_TOLERANCE * max(abs(top), 1e-300)))
 
     def continuation_best(self) -> bool:
         """True when the warm start (from the lower K) reached the best value (within :data:`AGREE_TOLERANCE`)."""
-        warm = [r.value for r, st in zip(self.records, self.statuses, strict=True) if r.kind == "warm" and st.success]
-        return bool(warm) and max(warm) >= self.best_value - AGREE_TOLERANCE * max(abs(self.best_value), 1e-300)
+        warm = [
+            (r.collocation_value if self.by_solver_value and r.collocation_value is not None else r.value)
+            for r, st in zip(self.records, self.statuses, strict=True)
+            if r.kind == "warm" and st.success
+        ]
+        _, top = self.identities()
+        return bool(warm) and max(warm) >= top - AGREE_TOLERANCE * max(abs(top), 1e-300)
 
     @property
     def distinct_optima(self) -> int:
         """Distinct values among the usable starts: values within :data:`AGREE_TOLERANCE` count as one."""
-        values = np.sort(np.asarray(self.usable_values))
+        values = np.sort(np.asarray(self.identities()[0]))
         if values.size == 0:
             return 0
         steps = np.diff(values) > AGREE_TOLERANCE * np.maximum(np.abs(values[1:]), 1e-300)
@@ -232,6 +247,7 @@ def run_starts(
     usable: Callable[[Status], bool] = lambda s: s.success or s == Status.NOT_CONVERGED,
     agree: int = 0,
     workers: int = 1,
+    agree_by_solver_value: bool = False,
 ) -> StartsOutcome:
     """Solve from every start and keep the best, stopping quietly on SIGINT/SIGTERM.
 
@@ -256,10 +272,17 @@ def run_starts(
         any number of workers.
     workers
         Worker processes; starts are solved in batches of this size.
+    agree_by_solver_value
+        Starts agree (and count as one optimum) when the values of the solver's own points
+        (``assess``'s collocation values) agree, while the best start is still the one with the best
+        assessed value. For the sequential LP on its coarse grid: starts that reach the same collocation
+        optimum, shifted in time, are scaled into the limits by factors that depend on where the grid
+        falls, so their assessed values differ by more than the tolerance although the optimum is one
+        (issue 17).
     """
-    out = StartsOutcome()
+    out = StartsOutcome(by_solver_value=agree_by_solver_value)
     if sense < 0:
-        out.best_value = out.fallback_value = np.inf
+        out.best_value = out.fallback_value = out.best_solver_value = np.inf
     with interrupt.stoppable(), start_pool(solve, workers, len(starts)) as pool:
         batch = 1 if pool is None else workers
         for first in range(0, len(starts), batch):
@@ -290,8 +313,10 @@ def run_starts(
                     out.fallback_x, out.fallback_value = x, value
                 if usable(status):
                     out.usable_values.append(value)
+                    out.solver_values.append(value if raw_value is None else raw_value)
                     if sense * value > sense * out.best_value:
                         out.best_x, out.best_value, out.best_raw = x, value, x_raw
+                        out.best_solver_value = out.solver_values[-1]
                 notify = _observer.get()
                 if notify is not None:
                     found = float(out.best_value) if out.best_x is not None else None
