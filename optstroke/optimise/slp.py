@@ -277,22 +277,24 @@ class SequentialLP:
     def refine(self, x: np.ndarray, scale: Callable[[np.ndarray], float], rounds: int = 4, max_lps: int = 60) -> Ascent:
         """Semi-infinite from ``x``: the step LPs hold the limits at every time, then peak rows at 1e-12.
 
-        From here on every step LP adds a row at the peak of each lobe that breaks a limit
-        (:class:`optstroke.optimise.arm_lp.ArmLPs`, to its cut tolerance) and the ascent continues
-        from ``x``; then each round adds, for good, a row at every peak the point still breaks by
-        more than 1e-12 and ascends again from the point scaled into the limits. ``scale(x)`` is
-        the factor that brings ``x`` within the limits; the value never falls below that of the
-        scaled ``x``. Stops when no peak breaks a limit, when a round gains nothing, or after ``rounds``.
+        Every round first adds, for good, a row at the exact peak of every lobe that the point breaks
+        by more than 1e-12, then ascends from the point scaled into the limits, every step LP adding a
+        row at the peak of each lobe that breaks a limit (:class:`optstroke.optimise.arm_lp.ArmLPs`, to
+        its cut tolerance). The first round starts from ``x`` scaled into the limits: from ``x`` itself,
+        a collocation optimum outside them, the ascent would stop at once (no LP vertex inside the
+        limits is better), after the most expensive LP of the refinement. ``scale(x)`` is the factor
+        that brings ``x`` within the limits; the value never falls below that of the scaled ``x``.
+        Stops when no peak breaks a limit, when a round gains nothing, or after ``rounds``.
         """
         t0 = time.perf_counter()
         self.lp.cuts = True
         limit, self.max_lps = self.max_lps, max(self.max_lps, max_lps)
         best = Ascent(x * scale(x), self.value(x * scale(x)), 0, 0.0, Status.OPTIMAL, 0.0)
         lps = 0
-        start = x
+        start = best.x
         try:
-            for round_ in range(rounds + 1):
-                if round_ and self.add_peak_rows(x) == 0:
+            for round_ in range(rounds):
+                if self.add_peak_rows(x) == 0 and round_:
                     break
                 r = self.ascend(start)
                 lps += r.lps
