@@ -238,7 +238,9 @@ def optimise_fourier(
             top_rung = harmonics == ladder[-1] and settings.objective in ("velocity", "efficiency")
             agree = rung_agree(settings.agree, top_rung, won)
             by_lp = isinstance(solver, SequentialLP)  # its starts agree by their collocation values (run_starts)
-            run = run_starts(starts, solver.solve, assess, harmonics, agree=agree, workers=workers, agree_by_solver_value=by_lp)
+            run = run_starts(
+                starts, solver.solve, assess, harmonics, agree=agree, workers=workers, agree_by_solver_value=by_lp
+            )
             won = run.continuation_best()  # before the refinement raises the rung's best
             records += run.records
             solve_seconds += run.seconds

@@ -81,43 +81,47 @@ class StartsOutcome:
     solver_values: list[float] = field(default_factory=list)  # the solver's values of the usable starts
     best_solver_value: float = -np.inf  # the solver's value of the best start
 
-    def identities(self) -> tuple[list[float], float]:
-        """The values that say which local optimum each usable start reached, and that of the best start."""
-        if self.by_solver_value:
-            return self.solver_values, self.best_solver_value
-        return self.usable_values, self.best_value
-
     @property
     def status(self) -> Status:
         """The combined status: interrupted, or the best start's."""
         return Status.INTERRUPTED if self.interrupted else best(self.statuses)
 
     def agreeing(self) -> int:
-        """Usable starts whose value lies within :data:`AGREE_TOLERANCE` (relative) of the best start's."""
-        ranks, top = self.identities()
-        if not ranks:
+        """Usable starts that reached the best start's optimum: their value within :data:`AGREE_TOLERANCE` (relative)
+        of the best value, or, with ``by_solver_value``, their solver's value within it of the best start's."""
+        if not self.usable_values:
             return 0
-        values = np.asarray(ranks)
-        return int(np.sum(np.abs(values - top) <= AGREE_TOLERANCE * max(abs(top), 1e-300)))
+        same = _near(np.asarray(self.usable_values), self.best_value)
+        if self.by_solver_value:
+            same |= _near(np.asarray(self.solver_values), self.best_solver_value)
+        return int(np.sum(same))
 
     def continuation_best(self) -> bool:
-        """True when the warm start (from the lower K) reached the best value (within :data:`AGREE_TOLERANCE`)."""
-        warm = [
-            (r.collocation_value if self.by_solver_value and r.collocation_value is not None else r.value)
-            for r, st in zip(self.records, self.statuses, strict=True)
-            if r.kind == "warm" and st.success
-        ]
-        _, top = self.identities()
-        return bool(warm) and max(warm) >= top - AGREE_TOLERANCE * max(abs(top), 1e-300)
+        """True when the warm start (from the lower K) reached the best start's optimum (as in :meth:`agreeing`)."""
+        for r, st in zip(self.records, self.statuses, strict=True):
+            if r.kind != "warm" or not st.success:
+                continue
+            if r.value >= self.best_value - AGREE_TOLERANCE * max(abs(self.best_value), 1e-300):
+                return True
+            if self.by_solver_value and r.collocation_value is not None:
+                if _near(np.asarray([r.collocation_value]), self.best_solver_value)[0]:
+                    return True
+        return False
 
     @property
     def distinct_optima(self) -> int:
-        """Distinct values among the usable starts: values within :data:`AGREE_TOLERANCE` count as one."""
-        values = np.sort(np.asarray(self.identities()[0]))
+        """Distinct values among the usable starts (the solver's with ``by_solver_value``): values within
+        :data:`AGREE_TOLERANCE` count as one."""
+        values = np.sort(np.asarray(self.solver_values if self.by_solver_value else self.usable_values))
         if values.size == 0:
             return 0
         steps = np.diff(values) > AGREE_TOLERANCE * np.maximum(np.abs(values[1:]), 1e-300)
         return 1 + int(np.sum(steps))
+
+
+def _near(values: np.ndarray, top: float) -> np.ndarray:
+    """Which ``values`` lie within :data:`AGREE_TOLERANCE` (relative) of ``top``."""
+    return np.abs(values - top) <= AGREE_TOLERANCE * max(abs(top), 1e-300)
 
 
 def available_cores() -> int:
@@ -273,8 +277,8 @@ def run_starts(
     workers
         Worker processes; starts are solved in batches of this size.
     agree_by_solver_value
-        Starts agree (and count as one optimum) when the values of the solver's own points
-        (``assess``'s collocation values) agree, while the best start is still the one with the best
+        Starts also agree when the values of the solver's own points (``assess``'s collocation values)
+        agree, and count as one optimum then, while the best start is still the one with the best
         assessed value. For the sequential LP on its coarse grid: starts that reach the same collocation
         optimum, shifted in time, are scaled into the limits by factors that depend on where the grid
         falls, so their assessed values differ by more than the tolerance although the optimum is one
