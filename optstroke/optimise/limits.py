@@ -15,7 +15,7 @@ import scipy.sparse as sp
 
 from optstroke.physics.forms import Forms
 from optstroke.physics.leading_order import power_coefficient
-from optstroke.physics.stroke import FourierStroke, sample_times
+from optstroke.physics.stroke import FourierStroke, grid_trig, sample_times
 
 
 @dataclass(frozen=True)
@@ -142,7 +142,7 @@ class LimitCheck:
 
 def check_limits(swimmer: Forms, stroke: FourierStroke, limits: Limits, points: int) -> LimitCheck:
     """Evaluate every limit of ``stroke`` on ``points`` equally spaced times."""
-    lt, dlt = stroke.evaluate(sample_times(points))
+    lt, dlt = stroke.evaluate_on_grid(points)
     amp = float(np.max(np.abs(lt) / limits.amplitude[:, None]))
     rate = None if limits.rate is None else float(np.max(np.abs(dlt) / limits.rate[:, None]))
     power = None
@@ -167,7 +167,7 @@ def feasible_scale(swimmer: Forms, stroke: FourierStroke, limits: Limits, points
     Returns 0 when the no-contact bound excludes every zero-mean stroke (spheres within the
     contact margin at rest).
     """
-    lt, dlt = stroke.evaluate(sample_times(points))
+    lt, dlt = stroke.evaluate_on_grid(points)
     scale = 1.0
     scale = min(scale, 1.0 / max(float(np.max(np.abs(lt) / limits.amplitude[:, None])), 1e-300))
     if limits.rate is not None:
@@ -190,32 +190,49 @@ def feasible_scale(swimmer: Forms, stroke: FourierStroke, limits: Limits, points
 def peak_values(stroke: FourierStroke, points: int = 4096) -> tuple[np.ndarray, np.ndarray]:
     """Largest ``|lt_alpha|`` and ``|d lt_alpha/d tau|`` over all times, per arm (N-1,), to rounding.
 
-    The grid maxima on ``points`` times are refined by Newton steps on the derivative, from every
-    grid point within 1e-3 of its arm's grid maximum, so the peaks between grid points count too.
+    Every discrete local maximum of ``|f|`` on ``points`` times that comes within 1e-3 of its arm's grid
+    maximum is refined by Newton steps on the derivative, so the peaks between grid points count too.
     """
     k = np.arange(1, stroke.harmonics + 1, dtype=float)
     tau = sample_times(points)
+    c, s = grid_trig(stroke.harmonics, points)
     out = []
     for order in (0, 1):  # lt, then dlt: the coefficients of the derivative are (k b, -k a)
         a, b = (stroke.cos, stroke.sin) if order == 0 else (stroke.sin * k, -stroke.cos * k)
-        phase = np.outer(tau, k)
-        values = np.cos(phase) @ a.T + np.sin(phase) @ b.T  # (points, N-1)
-        peaks = np.max(np.abs(values), axis=0)
-        for alpha in range(a.shape[0]):
-            near = np.flatnonzero(np.abs(values[:, alpha]) >= peaks[alpha] * (1 - 1e-3))[:256]
-            t = tau[near].copy()
-            for _ in range(8):  # Newton on f'(t) = 0
-                ph = np.outer(t, k)
-                c, s = np.cos(ph), np.sin(ph)
-                d1 = (-s * k) @ a[alpha] + (c * k) @ b[alpha]
-                d2 = (-c * k**2) @ a[alpha] + (-s * k**2) @ b[alpha]
-                step = np.where(np.abs(d2) > 1e-300, d1 / np.where(np.abs(d2) > 1e-300, d2, 1.0), 0.0)
-                t = t - np.clip(step, -np.pi / points, np.pi / points)
-            ph = np.outer(t, k)
-            refined = np.abs(np.cos(ph) @ a[alpha] + np.sin(ph) @ b[alpha])
-            peaks[alpha] = max(peaks[alpha], float(np.max(refined)) if refined.size else 0.0)
+        values = np.abs(c.T @ a.T + s.T @ b.T)  # (points, N-1)
+        peaks = np.max(values, axis=0)
+        top = (values >= np.roll(values, 1, axis=0)) & (values >= np.roll(values, -1, axis=0))
+        j, arm = np.nonzero(top & (values >= peaks[None, :] * (1 - 1e-3)))
+        refined = np.abs(newton_extrema(tau[j], a[arm] - 1j * b[arm], k, np.pi / points)[1])
+        np.maximum.at(peaks, arm, refined)
         out.append(peaks)
     return out[0], out[1]
+
+
+def newton_extrema(
+    t: np.ndarray, coefficients: np.ndarray, k: np.ndarray, step: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Newton steps on ``f' = 0`` from the times ``t``: the nearby extrema of ``f_i = Re sum_k c_ik e^{i k t}``.
+
+    ``coefficients`` is (n, K) complex, ``c = a - i b`` for ``f = sum a cos + b sin``; each step is kept
+    within ``step``, at most 8 steps, fewer once no step changes a value by more than 1e-16 of its
+    function's size (``sum_k |c_ik|``; near an extremum a step ``s`` changes the value by about ``f' s / 2``).
+    Returns the times and values.
+    """
+    t = np.asarray(t, float).copy()
+    if t.size == 0:
+        return t, np.zeros(0)
+    ik, k2 = 1j * k, -(k**2)
+    size = np.sum(np.abs(coefficients), axis=1)
+    for _ in range(8):
+        w = coefficients * np.exp(1j * np.outer(t, k))
+        d1, d2 = (w @ ik).real, (w @ k2).real
+        move = np.where(np.abs(d2) > 1e-300, d1 / np.where(np.abs(d2) > 1e-300, d2, 1.0), 0.0)
+        move = np.clip(move, -step, step)
+        t -= move
+        if np.all(np.abs(d1 * move) <= 1e-16 * size):
+            break
+    return t, np.sum(coefficients * np.exp(1j * np.outer(t, k)), axis=1).real
 
 
 def continuous_scale(stroke: FourierStroke, limits: Limits) -> float:
@@ -248,8 +265,8 @@ def lobe_extrema(
         a, b = b * k, -a * k
     points = points or max(16 * harmonics, 32)
     tau = sample_times(points)
-    phase = np.outer(tau, k)
-    f = np.cos(phase) @ a.T + np.sin(phase) @ b.T  # (points, arms)
+    cos_grid, sin_grid = grid_trig(harmonics, points)
+    f = cos_grid.T @ a.T + sin_grid.T @ b.T  # (points, arms)
     size = np.max(np.abs(f), axis=0)
     margin = (2 * np.pi / points * harmonics) ** 2 / 8 * size
     before, after = np.roll(f, 1, axis=0), np.roll(f, -1, axis=0)
@@ -258,18 +275,7 @@ def lobe_extrema(
     j, arm = np.nonzero(peak | dip)
     if arm.size == 0:
         return arm, np.zeros(0), np.zeros(0)
-    t = tau[j]
-    ca, cb = a[arm], b[arm]
-    h = np.pi / points
-    for _ in range(8):  # Newton on f'(t) = 0, each step within half a grid spacing
-        ph = np.outer(t, k)
-        cs, sn = np.cos(ph), np.sin(ph)
-        d1 = np.sum((-sn * ca + cs * cb) * k, axis=1)
-        d2 = np.sum((-cs * ca - sn * cb) * k**2, axis=1)
-        step = np.where(np.abs(d2) > 1e-300, d1 / np.where(np.abs(d2) > 1e-300, d2, 1.0), 0.0)
-        t = t - np.clip(step, -h, h)
-    ph = np.outer(t, k)
-    value = np.sum(np.cos(ph) * ca + np.sin(ph) * cb, axis=1)
+    t, value = newton_extrema(tau[j], a[arm] - 1j * b[arm], k, np.pi / points)  # within half a grid spacing
     grid = f[j, arm]
     worse = np.abs(value) < np.abs(grid)  # Newton went astray: keep the grid point
     t, value = np.where(worse, tau[j], t) % (2 * np.pi), np.where(worse, grid, value)

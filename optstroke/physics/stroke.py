@@ -8,6 +8,7 @@ with ``a = A cos(phi)``, ``b = -A sin(phi)``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -91,7 +92,14 @@ class FourierStroke:
         """
         t = np.atleast_1d(np.asarray(tau, dtype=float))
         phase = np.outer(self.wavenumbers, t)  # (K, M)
-        c, s = np.cos(phase), np.sin(phase)
+        return self._combine(np.cos(phase), np.sin(phase))
+
+    def evaluate_on_grid(self, points: int) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`evaluate` at :func:`sample_times` ``(points)``, with the grid's cosines and sines cached."""
+        c, s = grid_trig(self.harmonics, points)
+        return self._combine(c, s)
+
+    def _combine(self, c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         k = self.wavenumbers[:, None]
         lt = self.cos @ c + self.sin @ s
         dlt = self.sin @ (k * c) - self.cos @ (k * s)
@@ -150,3 +158,16 @@ def phases_from_differences(differences: ArrayLike) -> np.ndarray:
 def sample_times(count: int) -> np.ndarray:
     """``count`` equally spaced times on [0, 2 pi); averages over them are exact for degree < count / 2."""
     return 2.0 * np.pi * np.arange(count) / count
+
+
+@lru_cache(maxsize=32)
+def grid_trig(harmonics: int, points: int) -> tuple[np.ndarray, np.ndarray]:
+    """``cos(k tau_j)`` and ``sin(k tau_j)``, shape (K, M), at ``tau = sample_times(points)``; cached, read-only.
+
+    The grids of the limit checks and peak searches are the same few at every step of a solve.
+    """
+    phase = np.outer(np.arange(1, harmonics + 1, dtype=float), sample_times(points))
+    c, s = np.cos(phase), np.sin(phase)
+    c.setflags(write=False)
+    s.setflags(write=False)
+    return c, s
