@@ -69,6 +69,9 @@ def arm_threads() -> int:
 
 #: HiGHS simplex strategy of the arm LPs: primal (4), 5-20 % faster than dual (1) here (N = 10, K = 32).
 SIMPLEX_STRATEGY = 4
+#: Strategy of a re-solve after peak rows were added: dual (1), since the basis stays dual feasible; a third fewer
+#: simplex iterations than primal in the 2/pi K = 15 refinement (577 against 878).
+CUT_SIMPLEX_STRATEGY = 1
 
 
 class ArmLPs:
@@ -115,6 +118,7 @@ class ArmLPs:
         for h in self.highs:
             h.setOptionValue("presolve", "off")  # presolve would discard the basis carried between steps
             h.setOptionValue("simplex_strategy", SIMPLEX_STRATEGY)
+        self._strategy = [SIMPLEX_STRATEGY] * self.n_arms
         self._columns = np.arange(self.width, dtype=np.int32)
         self._optimal = highspy.HighsModelStatus.kOptimal
         self._infeasible = highspy.HighsModelStatus.kInfeasible
@@ -172,8 +176,11 @@ class ArmLPs:
         index = np.tile(np.arange(self.width, dtype=np.int32), m)
         self.highs[alpha].addRows(m, lower, upper, m * self.width, starts, index, np.ascontiguousarray(rows).ravel())
 
-    def _run(self, alpha: int) -> np.ndarray | None:
+    def _run(self, alpha: int, strategy: int = SIMPLEX_STRATEGY) -> np.ndarray | None:
         h = self.highs[alpha]
+        if strategy != self._strategy[alpha]:
+            h.setOptionValue("simplex_strategy", strategy)
+            self._strategy[alpha] = strategy
         h.run()
         status = h.getModelStatus()
         if status != self._optimal:
@@ -206,7 +213,7 @@ class ArmLPs:
             def again(alpha: int, bad: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = bad) -> np.ndarray | None:
                 rows, lower, upper = bad[alpha]
                 self.add_rows(alpha, rows, lower, upper, persistent=False)
-                return self._run(alpha)
+                return self._run(alpha, CUT_SIMPLEX_STRATEGY)
 
             arms = list(bad)
             solved = self.map(again, arms)
@@ -221,23 +228,26 @@ class ArmLPs:
     ) -> dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """Per arm, one row at the exact peak of every lobe of ``lt`` or ``dlt/dtau`` that breaks its limit."""
         out: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        scale = np.maximum(np.abs(self.low), np.abs(self.high))
-        kinds = [(0, self.low, self.high, scale)]
-        if self.limits.rate is not None:
-            kinds.append((1, -self.limits.rate, self.limits.rate, self.limits.rate))
+        n, k = self.n_arms, np.arange(1.0, self.harmonics + 1)
+        low, high = self.low, self.high
+        size = np.maximum(np.abs(self.low), np.abs(self.high))
+        coefficients = ys
+        if self.limits.rate is not None:  # the rate's lobes as n more rows: the derivative's coefficients (k b, -k a)
+            a, b = ys[:, : self.harmonics], ys[:, self.harmonics :]
+            coefficients = np.vstack([ys, np.hstack([b * k, -a * k])])
+            low, high = np.concatenate([low, -self.limits.rate]), np.concatenate([high, self.limits.rate])
+            size = np.concatenate([size, self.limits.rate])
+        row, t, value = lobe_extrema(coefficients, 0, low, high)  # one search for both kinds of lobe
+        over = (value > high[row] + tolerance * size[row]) | (value < low[row] - tolerance * size[row])
         found: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
-        for order, lo, hi, size in kinds:
-            arm, t, value = lobe_extrema(ys, order, lo, hi)
-            over = (value > hi[arm] + tolerance * size[arm]) | (value < lo[arm] - tolerance * size[arm])
-            if not np.any(over):
-                continue
-            arm, t = arm[over], t[over]
+        if np.any(over):
+            row, t = row[over], t[over]
             e, d = time_matrices(self.harmonics, t)
-            rows = e if order == 0 else d
-            for alpha in np.unique(arm):
-                sel = arm == alpha
-                found.setdefault(int(alpha), []).append(
-                    (rows[sel], np.full(int(sel.sum()), lo[alpha]), np.full(int(sel.sum()), hi[alpha]))
+            for r in np.unique(row):
+                sel = row == r
+                alpha, rows = (int(r), e[sel]) if r < n else (int(r) - n, d[sel])
+                found.setdefault(alpha, []).append(
+                    (rows, np.full(int(sel.sum()), low[r]), np.full(int(sel.sum()), high[r]))
                 )
         for alpha, blocks in found.items():
             out[alpha] = (
