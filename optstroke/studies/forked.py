@@ -27,6 +27,20 @@ def _die_with_parent() -> None:
             pass
 
 
+#: Niceness a :class:`Prepared` child adds to its own: it prepares while the parent solves, and on two cores a
+#: child at the parent's priority took a third of the machine from the solve (the 2/pi K = 15 solver took 0.40-0.49 s
+#: beside the figure and cross-check children against 0.21-0.23 s without them).
+PREPARED_NICENESS = 10
+
+
+def _yield_to_parent() -> None:
+    """Lower this process's priority by :data:`PREPARED_NICENESS` (where the platform allows)."""
+    try:
+        os.nice(PREPARED_NICENESS)
+    except (OSError, AttributeError):  # pragma: no cover - no nice
+        pass
+
+
 class ChildError(RuntimeError):
     """The forked call raised something that does not pickle; the message carries its traceback."""
 
@@ -161,6 +175,7 @@ class Prepared:
         rep_read, rep_write = os.pipe()
 
         def child() -> None:  # prepare, then wait for the call, compute and send
+            _yield_to_parent()
             try:
                 prepare()
             except Exception:  # the call itself will fail and say why
