@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -85,6 +86,10 @@ def test_figures_drawn_beside_the_check_are_redrawn_when_the_caption_changed(tmp
         assert (tmp_path / "out" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def _niceness() -> int:
+    return os.nice(0)
+
+
 def _ready() -> None:
     import json  # noqa: F401 - a stand-in for the imports a child prepares
 
@@ -102,6 +107,10 @@ def _prepared_calls() -> None:
     unused = Prepared(_ready)
     unused.cancel()  # never sent anything: stopped and reaped
     assert unused.pid is None
+    # the child prepares at a lower priority than its parent, which solves meanwhile
+    from optstroke.studies.forked import PREPARED_NICENESS
+
+    assert Prepared(_ready).submit(_niceness).result() == min(19, os.nice(0) + PREPARED_NICENESS)
 
 
 def test_prepared_child_runs_the_call_sent_later_and_raises_its_exception():

@@ -122,6 +122,42 @@ def test_rung_stops_once_starts_agree_and_counts_distinct_optima():
     assert out.distinct_optima == 3 and out.agreeing() == 2
 
 
+def test_starts_that_reach_one_collocation_optimum_agree_though_their_scaled_values_differ():
+    from optstroke.optimise.result import StartRecord
+
+    def outcome(starts, by_solver_value=True):  # (kind, scaled value, collocation value), in order
+        out = StartsOutcome(by_solver_value=by_solver_value)
+        for i, (kind, value, raw) in enumerate(starts):
+            out.records.append(StartRecord(3, i, kind, Status.OPTIMAL, "", value, 1, 0.0, raw))
+            out.statuses.append(Status.OPTIMAL)
+            out.usable_values.append(value)
+            out.solver_values.append(raw)
+            if value > out.best_value:
+                out.best_value, out.best_solver_value = value, raw
+        return out
+
+    # time-shifted copies of one collocation optimum (0.2454), scaled by factors that depend on the grid
+    shifted = [("warm", 0.2382, 0.2454), ("random", 0.2337, 0.2454), ("random", 0.2396, 0.24526)]
+    out = outcome(shifted)
+    assert out.best_value == 0.2396 and out.best_solver_value == 0.24526  # the best start is the best scaled one
+    assert out.agreeing() == 1 and out.distinct_optima == 2 and not out.continuation_best()
+    out = outcome(shifted[:2])
+    assert out.agreeing() == 2 and out.distinct_optima == 1 and out.continuation_best()
+    assert outcome(shifted[:2], by_solver_value=False).agreeing() == 1  # by the scaled values alone: no agreement
+    # equal scaled values agree as before, whatever their collocation values
+    assert outcome([("random", 0.19444, 0.19444), ("random", 0.19444, 0.20214)]).agreeing() == 2
+
+
+def test_the_2_over_pi_rungs_stop_early_without_losing_the_optimum():
+    """With 8 starts per rung (the default), the K = 7 and K = 15 rungs stopped only when their list ran out."""
+    sw = Swimmer.equal(3)
+    early = optimise(sw, settings(2, harmonics=15), workers=1)
+    assert [r["starts"] for r in early.ladder][2:] == [5, 2] and all(r["stopped_early"] for r in early.ladder)
+    every = optimise(sw, settings(2, harmonics=15, agree=0), workers=1)
+    assert [r["starts"] for r in every.ladder] == [8, 8, 8, 8]
+    assert early.value >= every.value * (1 - 1e-9)
+
+
 def _one_and_two_workers(objective: str) -> tuple[list, list, int]:
     """Solve with one worker and with two (forked), in a process that may fork; the pools really started."""
     from contextlib import contextmanager
