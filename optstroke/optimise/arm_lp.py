@@ -119,6 +119,7 @@ class ArmLPs:
             h.setOptionValue("presolve", "off")  # presolve would discard the basis carried between steps
             h.setOptionValue("simplex_strategy", SIMPLEX_STRATEGY)
         self._strategy = [SIMPLEX_STRATEGY] * self.n_arms
+        self._models: list[Any] = [None] * self.n_arms  # each arm's HighsLp as :meth:`load` passes it
         self._columns = np.arange(self.width, dtype=np.int32)
         self._optimal = highspy.HighsModelStatus.kOptimal
         self._infeasible = highspy.HighsModelStatus.kInfeasible
@@ -150,27 +151,35 @@ class ArmLPs:
 
     def load(self) -> None:
         """Pass every arm's LP afresh (base and persistent rows), discarding bases and this ascent's cuts."""
-        import highspy
-
         self.temporary = [[] for _ in range(self.n_arms)]
         self.cut_rows = 0
         for alpha, h in enumerate(self.highs):
-            a, lower, upper = self.arm_rows(alpha)
-            a = sp.csc_matrix(a)
-            lp = highspy.HighsLp()
-            lp.num_col_, lp.num_row_ = self.width, a.shape[0]
-            lp.col_cost_ = np.zeros(self.width)
-            lp.col_lower_ = np.full(self.width, -highspy.kHighsInf)
-            lp.col_upper_ = np.full(self.width, highspy.kHighsInf)
-            lp.row_lower_, lp.row_upper_ = lower, upper
-            lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-            lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = a.indptr, a.indices, a.data
-            lp.sense_ = highspy.ObjSense.kMaximize
-            h.passModel(lp)
+            if self._models[alpha] is None:  # built again only after persistent rows were added
+                self._models[alpha] = self._model(alpha)
+            h.passModel(self._models[alpha])
+
+    def _model(self, alpha: int) -> Any:
+        """One arm's LP, its base and persistent rows, as a ``highspy.HighsLp`` (zero cost, maximise)."""
+        import highspy
+
+        a, lower, upper = self.arm_rows(alpha, temporary=False)
+        a = sp.csc_matrix(a)
+        lp = highspy.HighsLp()
+        lp.num_col_, lp.num_row_ = self.width, a.shape[0]
+        lp.col_cost_ = np.zeros(self.width)
+        lp.col_lower_ = np.full(self.width, -highspy.kHighsInf)
+        lp.col_upper_ = np.full(self.width, highspy.kHighsInf)
+        lp.row_lower_, lp.row_upper_ = lower, upper
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = a.indptr, a.indices, a.data
+        lp.sense_ = highspy.ObjSense.kMaximize
+        return lp
 
     def add_rows(self, alpha: int, rows: np.ndarray, lower: np.ndarray, upper: np.ndarray, persistent: bool) -> None:
         """Append rows to one arm's LP (kept by :meth:`load` when ``persistent``)."""
         (self.extra if persistent else self.temporary)[alpha].append((rows, lower, upper))
+        if persistent:
+            self._models[alpha] = None
         m = rows.shape[0]  # dense rows: CSR by hand
         starts = np.arange(m, dtype=np.int32) * self.width
         index = np.tile(np.arange(self.width, dtype=np.int32), m)

@@ -14,7 +14,7 @@ import numpy as np
 from optstroke.optimise.design_settings import DesignSettings
 from optstroke.optimise.force_balance import model_sample_function
 from optstroke.optimise.limits import Limits, linear_constraints, time_matrices
-from optstroke.optimise.multistart import ipopt_options, run_ipopt
+from optstroke.optimise.multistart import casadi_sparse, ipopt_options, run_ipopt
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
 from optstroke.optimise.validity import constrained, pivot_function
@@ -127,7 +127,7 @@ class DesignNLP:
         rate = None if settings.rate is None else np.asarray(settings.rate, float)
         # amplitude and rate rows; the no-contact rows depend on the geometry and follow below
         a_mat, lbg, ubg = linear_constraints(Limits(np.asarray(settings.amplitude, float), rate), k, self.points)
-        g = [ca.mtimes(ca.DM(a_mat), x)]
+        g = [ca.mtimes(casadi_sparse(a_mat), x)]
         lb: list[Any] = [lbg]
         ub: list[Any] = [ubg]
         if swimmer.has_scales:

@@ -33,6 +33,7 @@ from optstroke.optimise.multistart import (
     StartsOutcome,
     announce_best,
     available_cores,
+    casadi_sparse,
     ipopt_options,
     run_ipopt,
     run_starts,
@@ -103,7 +104,7 @@ class ExactNLP:
         self.objective_function = ca.Function("objective", [x], [objective])
         self.gradient_function = ca.Function("gradient", [x], [ca.gradient(objective, x)])
         a, self.lbg, self.ubg = linear_constraints(limits, k, self.points)
-        g = [ca.mtimes(ca.DM(a), x)]
+        g = [ca.mtimes(casadi_sparse(a), x)]
         if limits.power is not None:
             g.append(p_mean / eps**2)
             self.lbg = np.append(self.lbg, -np.inf)

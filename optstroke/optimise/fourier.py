@@ -21,6 +21,7 @@ from optstroke.optimise.ipm_check import CHECK_ITERATIONS, ipopt_check, ipopt_ve
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
 from optstroke.optimise.multistart import (
     announce_best,
+    casadi_sparse,
     default_ladder,
     ipopt_options,
     run_ipopt,
@@ -79,9 +80,9 @@ class FourierNLP:
         self.qp = power_form(swimmer, harmonics)
         a, self.lbg, self.ubg = rows if rows is not None else linear_constraints(limits, harmonics, self.points)
         x = ca.MX.sym("x", n)
-        v = ca.bilin(ca.sparsify(ca.DM(self.qv)), x, x)
-        p = ca.bilin(ca.sparsify(ca.DM(self.qp)), x, x)
-        g = [ca.mtimes(ca.sparsify(ca.DM(a)), x)]
+        v = ca.bilin(casadi_sparse(self.qv), x, x)
+        p = ca.bilin(casadi_sparse(self.qp), x, x)
+        g = [ca.mtimes(casadi_sparse(a), x)]
         if limits.power is not None:
             g.append(p)
             self.lbg = np.append(self.lbg, -np.inf)

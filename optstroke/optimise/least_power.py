@@ -16,7 +16,7 @@ from optstroke.optimise.efficiency import MAX_ITERATIONS, EfficiencyIPM, apply
 from optstroke.optimise.eigen import min_power_stroke
 from optstroke.optimise.fourier import optimise_fourier
 from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
-from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts
+from optstroke.optimise.multistart import casadi_sparse, ipopt_options, run_ipopt, run_starts
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, StartRecord, orient_forward
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
@@ -69,8 +69,8 @@ class PowerNLP:
         self.qv, self.qp = velocity_form(swimmer, k), power_form(swimmer, k)
         a, self.lbg, self.ubg = linear_constraints(limits, k, points)
         x = ca.MX.sym("x", self.qv.shape[0])
-        g = ca.vertcat(ca.mtimes(ca.sparsify(ca.DM(a)), x), ca.bilin(ca.sparsify(ca.DM(self.qv)), x, x))
-        f = ca.bilin(ca.sparsify(ca.DM(self.qp)), x, x)
+        g = ca.vertcat(ca.mtimes(casadi_sparse(a), x), ca.bilin(casadi_sparse(self.qv), x, x))
+        f = ca.bilin(casadi_sparse(self.qp), x, x)
         self.solver = ca.nlpsol("power", "ipopt", {"x": x, "f": f, "g": g}, ipopt_options(settings, False))
         self.build_seconds = time.perf_counter() - t0
 

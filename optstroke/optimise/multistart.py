@@ -45,6 +45,22 @@ def ipopt_options(settings: OptimiseSettings, constant: bool) -> dict[str, Any]:
     return opts
 
 
+def casadi_sparse(matrix: Any) -> Any:
+    """A dense or scipy-sparse matrix as a sparse CasADi ``DM`` (its zeros left out, like ``casadi.sparsify``).
+
+    Built from the CSC arrays: ``casadi.DM`` of a scipy matrix goes through a dense copy, 9 ms for the 368 x 60
+    rows of the 2/pi K = 15 polish.
+    """
+    import casadi as ca
+    import scipy.sparse as sp
+
+    m = sp.csc_matrix(matrix, dtype=float)
+    m.eliminate_zeros()
+    m.sort_indices()
+    sparsity = ca.Sparsity(m.shape[0], m.shape[1], m.indptr.tolist(), m.indices.tolist())
+    return ca.DM(sparsity, m.data)
+
+
 def run_ipopt(solver: Any, x0: np.ndarray, bounds: dict[str, Any]) -> tuple[np.ndarray, Status, str, int, float]:
     """Call a CasADi ``nlpsol`` once; a CasADi exception becomes ``solver_error`` at the start point.
 

@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from optstroke.optimise.limits import Limits, check_limits, linear_constraints
-from optstroke.optimise.multistart import ipopt_options, run_ipopt, run_starts
+from optstroke.optimise.multistart import casadi_sparse, ipopt_options, run_ipopt, run_starts
 from optstroke.optimise.result import FINE_FACTOR, OptimisationResult, StartRecord
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.status import Status
@@ -141,8 +141,8 @@ def _ipopt_twist_power(
     level = basis.T @ target
     a, lbg, ubg = linear_constraints(limits, k, points)
     x = ca.MX.sym("x", qp.shape[0])
-    eqs = [ca.bilin(ca.sparsify(ca.DM(qb[r])), x, x) for r in range(reach.rank)]
-    g = ca.vertcat(ca.mtimes(ca.DM(a), x), *eqs)
+    eqs = [ca.bilin(casadi_sparse(qb[r]), x, x) for r in range(reach.rank)]
+    g = ca.vertcat(ca.mtimes(casadi_sparse(a), x), *eqs)
     f = ca.bilin(ca.sparsify(ca.DM(qp)), x, x)
     solver = ca.nlpsol("twist_power", "ipopt", {"x": x, "f": f, "g": g}, ipopt_options(settings, False))
     build = time.perf_counter() - t0
