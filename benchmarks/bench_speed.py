@@ -3,7 +3,8 @@
 Run from the project root:  python benchmarks/bench_speed.py [--big] [--repeats 3] [--no-tests]
 
 The overhead rows are measured here: the main command (whole process, figures and cross-checks on), the
-2/pi K = 15 solver beside a naive single IPOPT start (one start, no continuation), `animate`, the
+2/pi K = 15 solver beside a naive single IPOPT start (one start, no continuation; both timed alike, in this
+process, by their `solver.seconds` and by the wall time of the whole `optimise` call), `animate`, the
 N = 6, 64^4 sweep against its own grid time, and the test suite. The solver rows (N = 10/64 K = 32,
 efficiency, least power, frontier) are printed by benchmarks/bench_solver_speed.py, run from here when it
 exists. Each row carries the 1-minute load: timings on a busy machine are inflated.
@@ -50,16 +51,31 @@ def solve(problem: str, *flags: str) -> tuple[dict[str, Any], float]:
     return json.loads(proc.stdout), wall
 
 
-def naive(problem: str) -> tuple[float, float]:
-    """Seconds and value of one IPOPT start without continuation, in this process (the issue's baseline)."""
+def solver_runs(problem: str, repeats: int) -> dict[str, dict[str, list[float]]]:
+    """The default solver and a naive single IPOPT start (one start, no continuation), in this process.
+
+    Each is called once to warm up (imports, CasADi's IPOPT plugin), then ``repeats`` times, alternating. Returns per
+    solver the ``solver.seconds`` (the solver's own time, builds excluded), the wall time of the whole ``optimise``
+    call (builds included) and the value.
+    """
     from optstroke.io.problem import load_problem
     from optstroke.optimise.dispatch import optimise
 
     p = load_problem(ROOT / problem)
-    settings = dataclasses.replace(p.require_optimise(), method="ipopt", starts=1, continuation=False, ladder=None)
-    t0 = time.perf_counter()
-    result = optimise(p.swimmer, settings, workers=1)
-    return time.perf_counter() - t0, float(result.value)
+    default = p.require_optimise()
+    naive = dataclasses.replace(default, method="ipopt", starts=1, continuation=False, ladder=None)
+    runs: dict[str, dict[str, list[float]]] = {}
+    for name, settings in (("solver", default), ("naive", naive)):
+        optimise(p.swimmer, settings, workers=1)
+        runs[name] = {"seconds": [], "wall": [], "value": []}
+    for _ in range(repeats):
+        for name, settings in (("solver", default), ("naive", naive)):
+            t0 = time.perf_counter()
+            result = optimise(p.swimmer, settings, workers=1)
+            runs[name]["wall"].append(time.perf_counter() - t0)
+            runs[name]["seconds"].append(result.seconds)
+            runs[name]["value"].append(float(result.value))
+    return runs
 
 
 def verdict(ok: bool) -> str:
@@ -85,13 +101,18 @@ def main_command(repeats: int) -> None:
         f"solver {solver:.2f} s; without figures and cross-check {bare:.2f} s; block ascent agrees ="
         f" {check.get('agrees')}",
     )
-    base, value = naive(MAIN)
-    ratio = solver / base
+    runs = solver_runs(MAIN, max(repeats, 5))
+    med = {name: {key: statistics.median(v) for key, v in run.items()} for name, run in runs.items()}
+    ratio = med["solver"]["seconds"] / med["naive"]["seconds"]
     row(
         "2/pi K = 15, solver, against a naive single IPOPT start",
         "<= 0.3x",
         f"{ratio:.2f}x ({verdict(ratio <= 0.3)})",
-        f"solver {solver:.2f} s, v = {on[0][0]['value']:.10g}; naive IPOPT {base:.2f} s, v = {value:.10g}",
+        f"solver.seconds {med['solver']['seconds']:.3f} s, v = {med['solver']['value']:.10g}; naive IPOPT"
+        f" {med['naive']['seconds']:.3f} s, v = {med['naive']['value']:.10g} (both in this process, medians of"
+        f" {len(runs['naive']['wall'])}); whole optimise() calls, builds included:"
+        f" {med['solver']['wall']:.3f} s against {med['naive']['wall']:.3f} s"
+        f" = {med['solver']['wall'] / med['naive']['wall']:.2f}x; the main command's solver.seconds {solver:.3f} s",
     )
 
 
