@@ -78,7 +78,10 @@ def drawn(monkeypatch):
     return out
 
 
-def test_a_ratio_sweep_draws_every_ratio(tmp_path, drawn):
+def test_a_ratio_sweep_draws_every_ratio(tmp_path, drawn, monkeypatch):
+    from optstroke.studies import forked
+
+    monkeypatch.setattr(forked, "fork_is_safe", lambda: False)  # drawn here, where `drawn` sees the figures
     ratios = [0.5, 1.0, 1.5, 2.0]
     problem, data, result = sweep(3, 32, ratio_arm=2, ratios=ratios)
     write_sweep(problem, data, result, tmp_path / "n3", force=False)
@@ -95,3 +98,35 @@ def test_a_ratio_sweep_draws_every_ratio(tmp_path, drawn):
         line = ax.get_lines()[0]
         np.testing.assert_array_equal(line.get_xdata(), ratios)
         np.testing.assert_allclose(line.get_ydata(), getattr(result, name).max(axis=(0, 1)), rtol=0, atol=0)
+
+
+def _draw_with_prepared_children(folder: str) -> list[bool]:
+    """In a single-threaded process: a 3-D sweep drawn by children prepared before it, and a 2-D one beside."""
+    from pathlib import Path
+
+    from optstroke.studies.forked import Prepared
+    from optstroke.studies.solve_output import prepare_figures
+    from optstroke.studies.sweep_figures import objective_figure
+
+    out = []
+    for n in (5, 4):  # three phase differences, then two
+        problem, data, result = sweep(n, 6)
+        artists = [Prepared(prepare_figures) for _ in range(2)]
+        assert all(a.pid is not None for a in artists)
+        write_sweep(problem, data, result, Path(folder) / f"n{n}", force=False, artists=artists)
+        out.append(all(a.pid is None for a in artists))  # used (or stopped) and reaped either way
+        here = Path(folder) / f"here{n}"
+        here.mkdir()
+        for objective in ("velocity", "efficiency"):  # the same figure drawn in this process
+            objective_figure(result, here, data, objective)
+            out.append(
+                (here / f"{objective}.png").read_bytes() == (Path(folder) / f"n{n}" / f"{objective}.png").read_bytes()
+            )
+    return out
+
+
+def test_children_prepared_before_the_sweep_draw_its_figures(tmp_path):
+    """optimise-stroke sweep forks two children that import matplotlib during the sweep (issue 17, item 7)."""
+    from forkhelp import single_threaded
+
+    assert single_threaded(_draw_with_prepared_children, str(tmp_path)) == [True] * 6

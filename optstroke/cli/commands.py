@@ -151,23 +151,31 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     out = Path(args.out)
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
 
+    from optstroke.studies.forked import Prepared
+    from optstroke.studies.solve_output import prepare_figures
     from optstroke.studies.sweep_report import sweep_problem, write_sweep
 
     checkpoint = partial / "checkpoint.npz"
     if checkpoint.exists():
         print(f"resuming from {partial}", file=sys.stderr)
-    data, result = sweep_problem(problem, args.workers, args.dask, sys.stderr.isatty(), checkpoint)
-    _note_units(problem)
-    write_sweep(
-        problem,
-        data,
-        result,
-        out,
-        args.force,
-        csv_file=True if args.csv else None,
-        float64=True if args.float64 else None,
-        progress=sys.stderr if sys.stderr.isatty() else None,
-    )
+    artists = [Prepared(prepare_figures) for _ in range(2)]  # import matplotlib while the sweep runs (niced)
+    try:
+        data, result = sweep_problem(problem, args.workers, args.dask, sys.stderr.isatty(), checkpoint)
+        _note_units(problem)
+        write_sweep(
+            problem,
+            data,
+            result,
+            out,
+            args.force,
+            csv_file=True if args.csv else None,
+            float64=True if args.float64 else None,
+            progress=sys.stderr if sys.stderr.isatty() else None,
+            artists=artists,
+        )
+    finally:
+        for artist in artists:
+            artist.cancel()
     remove_owned(partial)  # only a folder that optstroke wrote, holding nothing else
     if args.json:
         print(to_json(data))

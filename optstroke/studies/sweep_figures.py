@@ -50,24 +50,71 @@ def figures(result: SweepResult, folder: Path, data: dict[str, Any]) -> list[str
 
 def objective_figure(result: SweepResult, folder: Path, data: dict[str, Any], objective: str) -> str:
     """Write ``OBJECTIVE.png`` of :func:`figures` (one objective) into ``folder``; returns its name."""
-    plt = pyplot()
+    return draw_objective(objective_panels(result, data, objective), folder)
+
+
+def objective_panels(result: SweepResult, data: dict[str, Any], objective: str) -> dict[str, Any]:
+    """What ``OBJECTIVE.png`` shows, as numbers: its curves, heat map, or slices and projections (above 2-D).
+
+    Above two phase differences these are a few 2-D panels, small beside the sweep itself, so that a child
+    forked before the sweep (:class:`optstroke.studies.forked.Prepared`) can draw them (:func:`draw_objective`).
+    """
     dims = len(result.axes)
-    labels = [difference_label(j) for j in range(dims)]
-    names = [difference_name(j) for j in range(dims)]
     values = _field(result, objective, objective)
     best = result.maxima[objective]
-    caption = sweep_caption(data, objective)
+    panels: dict[str, Any] = {
+        "objective": objective,
+        "dims": dims,
+        "axes": [np.asarray(a) for a in result.axes],
+        "best": {"phase_differences": list(best["phase_differences"]), "value": best["value"]},
+        "caption": sweep_caption(data, objective),
+    }
     if dims == 1:
-        fig, ax = plt.subplots(figsize=(7, 4.6))
         if result.ratios is not None:  # every ratio's curve, the maximum's drawn thicker
             field = getattr(result, objective)
-            for k, (ratio, colour) in enumerate(zip(result.ratios, colours(len(result.ratios)), strict=True)):
-                thick = bool(np.isclose(ratio, best["ratio"]))
-                width = 2.2 if thick else 1.0
-                ax.plot(result.axes[0], field[:, k], color=colour, lw=width, label=f"ratio {ratio:g}")
-            ax.legend(fontsize=7, title=f"arm {data['sweep']['ratio_arm']} amplitude", title_fontsize=7)
+            panels["curves"] = [
+                (field[:, k], colour, bool(np.isclose(ratio, best["ratio"])), f"ratio {ratio:g}")
+                for k, (ratio, colour) in enumerate(zip(result.ratios, colours(len(result.ratios)), strict=True))
+            ]
+            panels["ratio_arm"] = data["sweep"]["ratio_arm"]
         else:
-            ax.plot(result.axes[0], values)
+            panels["values"] = values
+    elif dims == 2:
+        panels["values"] = values
+        panels["zero"] = _field(result, "velocity", objective)
+    else:
+        names = [difference_name(j) for j in range(dims)]
+        idx_best = [
+            int(np.argmin(np.abs(ax - x))) for ax, x in zip(result.axes, best["phase_differences"], strict=True)
+        ]
+        pairs = []
+        for i, j in itertools.combinations(range(dims), 2):
+            others = tuple(k for k in range(dims) if k not in (i, j))
+            sl = [idx_best[k] if k not in (i, j) else slice(None) for k in range(dims)]
+            slab = values[tuple(sl)]
+            if i > j:
+                slab = slab.T
+            fixed = ", ".join(f"{names[k]} = {result.axes[k][idx_best[k]]:.2f}" for k in others)
+            rest = ", ".join(names[k] for k in others)
+            pairs.append((i, j, np.array(slab), values.max(axis=others), fixed, rest))
+        panels["pairs"] = pairs
+    return panels
+
+
+def draw_objective(panels: dict[str, Any], folder: Path) -> str:
+    """Draw :func:`objective_panels` as ``OBJECTIVE.png`` in ``folder``; returns its name."""
+    plt = pyplot()
+    objective, dims, axes, best = panels["objective"], panels["dims"], panels["axes"], panels["best"]
+    labels = [difference_label(j) for j in range(dims)]
+    caption = panels["caption"]
+    if dims == 1:
+        fig, ax = plt.subplots(figsize=(7, 4.6))
+        if "curves" in panels:
+            for y, colour, thick, label in panels["curves"]:
+                ax.plot(axes[0], y, color=colour, lw=2.2 if thick else 1.0, label=label)
+            ax.legend(fontsize=7, title=f"arm {panels['ratio_arm']} amplitude", title_fontsize=7)
+        else:
+            ax.plot(axes[0], panels["values"])
         ax.plot(best["phase_differences"][0], best["value"], "r*", ms=12)
         ax.axhline(0, color="k", lw=0.5)
         ax.set_xlabel(labels[0])
@@ -75,33 +122,20 @@ def objective_figure(result: SweepResult, folder: Path, data: dict[str, Any], ob
         ax.grid(alpha=0.3)
     elif dims == 2:
         fig, ax = plt.subplots(figsize=(7, 6.2))
-        mesh = _image(ax, result.axes[0], result.axes[1], values, objective)
+        mesh = _image(ax, axes[0], axes[1], panels["values"], objective)
         fig.colorbar(mesh, ax=ax, label=LABELS[objective])
-        ax.contour(
-            result.axes[0], result.axes[1], _field(result, "velocity", objective).T, [0.0], colors="k", linewidths=1
-        )
+        ax.contour(axes[0], axes[1], panels["zero"].T, [0.0], colors="k", linewidths=1)
         ax.plot(*best["phase_differences"], "r*", ms=14)
         ax.set_xlabel(labels[0])
         ax.set_ylabel(labels[1])
         ax.set_title(f"{LABELS[objective]}; black lines: v = 0", fontsize=9)
     else:
-        pairs = list(itertools.combinations(range(dims), 2))
+        pairs = panels["pairs"]
         fig, axs = plt.subplots(2, len(pairs), figsize=(4.4 * len(pairs), 8.6), squeeze=False)
-        idx_best = [
-            int(np.argmin(np.abs(ax - x))) for ax, x in zip(result.axes, best["phase_differences"], strict=True)
-        ]
-        for col, (i, j) in enumerate(pairs):
-            others = tuple(k for k in range(dims) if k not in (i, j))
-            sl = [idx_best[k] if k not in (i, j) else slice(None) for k in range(dims)]
-            slab = values[tuple(sl)]
-            if i > j:
-                slab = slab.T
-            proj = values.max(axis=others)
-            fixed = ", ".join(f"{names[k]} = {result.axes[k][idx_best[k]]:.2f}" for k in others)
-            rest = ", ".join(names[k] for k in others)
+        for col, (i, j, slab, proj, fixed, rest) in enumerate(pairs):
             for row, (img, what) in enumerate(((slab, f"slice at {fixed}"), (proj, f"maximum over {rest}"))):
                 ax = axs[row, col]
-                mesh = _image(ax, result.axes[i], result.axes[j], img, objective)
+                mesh = _image(ax, axes[i], axes[j], img, objective)
                 fig.colorbar(mesh, ax=ax)
                 ax.plot(best["phase_differences"][i], best["phase_differences"][j], "r*", ms=12)
                 ax.set_xlabel(labels[i], fontsize=8)

@@ -21,10 +21,18 @@ from optstroke.io.describe import (
 from optstroke.io.figures import pyplot
 from optstroke.io.output import markdown_table, staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
-from optstroke.studies.forked import Forked
+from optstroke.studies.forked import Forked, Prepared
 from optstroke.studies.paper import PRINTED_MAXIMA, explain_difference
 from optstroke.studies.sweep import SweepResult, run_sweep
-from optstroke.studies.sweep_figures import LABELS, figures, objective_figure, ratio_caption, ratio_figure
+from optstroke.studies.sweep_figures import (
+    LABELS,
+    draw_objective,
+    figures,
+    objective_figure,
+    objective_panels,
+    ratio_caption,
+    ratio_figure,
+)
 from optstroke.version import __version__
 
 
@@ -186,12 +194,16 @@ def write_sweep(
     float64: bool | None = None,
     progress: TextIO | None = None,
     readme: str | None = None,
+    artists: list[Prepared] | None = None,
 ) -> None:
     """Write sweep.npz, sweep.csv (up to 2-D and a size), figures, report.md, report.html and result.json.
 
     ``csv_file``, ``float64``: see :func:`output_plan` (recorded in ``data["output"]``); ``progress``: a stream
     that gets a line for each file written (a terminal); ``readme``: the command that regenerates the folder,
-    with it README.md too (the report, and that line).
+    with it README.md too (the report, and that line); ``artists``: two children forked before the sweep with
+    matplotlib imported (:func:`optstroke.studies.solve_output.prepare_figures`), which draw the velocity and
+    efficiency figures of a sweep over three or more phase differences from their panels (small, unlike the
+    sweep); this call stops them either way.
     """
     if "paper" in data:
         data["explanations"] = _explanations(problem, data)
@@ -204,10 +216,20 @@ def write_sweep(
             progress.flush()
 
     with staged_output_dir(out, force) as stage:
-        # the two figures are drawn in forked children while this process writes the arrays (in turn
-        # without a safe fork)
-        pyplot()
-        drawing = [Forked(objective_figure, result, stage, data, name) for name in ("velocity", "efficiency")]
+        # the two figures are drawn in children while this process writes the arrays (in turn without a safe fork):
+        # above two phase differences by the children prepared before the sweep, from the panels; else forked now
+        objectives = ("velocity", "efficiency")
+        drawing: list[Forked | Prepared]
+        if artists is not None and len(artists) == len(objectives) and len(result.axes) >= 3:
+            drawing = [
+                artist.submit(draw_objective, objective_panels(result, data, name), stage)
+                for artist, name in zip(artists, objectives, strict=True)
+            ]
+        else:
+            for artist in artists or []:
+                artist.cancel()
+            pyplot()
+            drawing = [Forked(objective_figure, result, stage, data, name) for name in objectives]
         arrays: dict[str, Any] = {f"axis_{n}": a for n, a in zip(result.names, result.axes, strict=True)}
         if result.ratios is not None:
             arrays["axis_ratio"] = result.ratios
