@@ -151,7 +151,7 @@ def sweep(repeats: int) -> None:
 def tests() -> None:
     """The whole test suite, as the README runs it."""
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x"], cwd=ROOT, capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-x"], cwd=ROOT, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     lines = proc.stdout.strip().splitlines() or ["?"]
     last = next((line for line in reversed(lines) if " passed" in line or " failed" in line), lines[-1])
