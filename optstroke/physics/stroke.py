@@ -160,11 +160,12 @@ def sample_times(count: int) -> np.ndarray:
     return 2.0 * np.pi * np.arange(count) / count
 
 
-@lru_cache(maxsize=32)
+@lru_cache(maxsize=16)
 def grid_trig(harmonics: int, points: int) -> tuple[np.ndarray, np.ndarray]:
     """``cos(k tau_j)`` and ``sin(k tau_j)``, shape (K, M), at ``tau = sample_times(points)``; cached, read-only.
 
-    The grids of the limit checks and peak searches are the same few at every step of a solve.
+    The grids of the limit checks and peak searches are the same few at every step of a solve (a ladder of five
+    rungs uses 15); the 16 kept cost at most 16 x 10 MB (K = 64 on the 10 240-point check grid).
     """
     phase = np.outer(np.arange(1, harmonics + 1, dtype=float), sample_times(points))
     c, s = np.cos(phase), np.sin(phase)
