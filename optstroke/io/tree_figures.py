@@ -17,6 +17,10 @@ from optstroke.optimise.limits import Limits
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.geometry import TreeSwimmer
 
+#: Turn per period (degrees) below which a path figure says 0: the integrated rotation of a stroke that does not
+#: turn the body comes out at 1e-18 deg, rounding.
+ROUNDING_TURN = 1e-10
+
 
 def tree_swimmer_text(swimmer: Mapping[str, Any]) -> str:
     """``tree of 4 spheres and 1 hub on 4 arms, eps = 0.05, delta = 0.05``."""
@@ -148,9 +152,10 @@ def path_figure(tree: TreeSwimmer, stroke: FourierStroke, model: str, path: Path
     ax.set_zlabel("z")
     drift = float(np.linalg.norm(one[-1, :3, 3]))
     rot = float(np.degrees(np.linalg.norm(_rotvec(one[-1, :3, :3]))))
+    turn = f"{rot:.3g} deg" if rot >= ROUNDING_TURN else f"0 deg (below {ROUNDING_TURN:g} deg: rounding)"
     ax.set_title(
         f"{MODEL_NAMES.get(model, model)}: path of the reference point o (start: black dot); body axes x, y, z (red,"
-        f" green, purple)\nat 9 period ends; per period o moves {drift:.3g} L and the body turns {rot:.3g} deg",
+        f" green, purple)\nat 9 period ends; per period o moves {drift:.3g} L and the body turns {turn}",
         fontsize=8.5,
     )
     caption_block(fig, caption)

@@ -161,7 +161,7 @@ def certificates(problems: Path, out: Path, force: bool) -> dict[str, Any]:
             lower = row["lower_bound"]
             nodes = [max(h[0], 1) for h in hist]
             gaps = [max((h[1] - lower) / lower, 1e-5) for h in hist]
-            ax.plot(nodes, gaps, "o-", ms=3, label=f"{row['target']} ({100 * row['gap']:.2g} %)")
+            ax.plot(nodes, gaps, "o-", ms=3, label=f"{row['target']} ({100 * row['gap']:.3g} %)")
         ax.axhline(TARGET_GAP, color="k", ls="--", lw=1, label="1 % target")
         ax.set_xscale("log")
         ax.set_yscale("log")
