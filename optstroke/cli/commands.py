@@ -45,7 +45,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
 
     from optstroke.optimise.settings import check_well_posed
-    from optstroke.studies.forked import Prepared
+    from optstroke.studies.forked import prepared_children
     from optstroke.studies.solve import check_certify_request, prepare_cross_checks, prepare_figures
 
     if args.model is not None:
@@ -60,14 +60,10 @@ def cmd_solve(args: argparse.Namespace) -> int:
         )
     # two children forked now import matplotlib and cvxpy while the solve runs; once the optimum is known, one
     # draws the figures while the other runs the cross-checks
-    artist = None if args.no_figures or problem.is_tree else Prepared(prepare_figures)
-    checker = None if args.no_cross_check or problem.is_tree else Prepared(prepare_cross_checks)
-    try:
+    figures = None if args.no_figures or problem.is_tree else prepare_figures
+    checks = None if args.no_cross_check or problem.is_tree else prepare_cross_checks
+    with prepared_children(figures, checks) as (artist, checker):
         return _solve_and_write(args, problem, settings, out, partial, artist, checker)
-    finally:
-        for child in (artist, checker):
-            if child is not None:
-                child.cancel()
 
 
 def _solve_and_write(
@@ -151,15 +147,14 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     out = Path(args.out)
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
 
-    from optstroke.studies.forked import Prepared
+    from optstroke.studies.forked import prepared_children
     from optstroke.studies.solve_output import prepare_figures
     from optstroke.studies.sweep_report import sweep_problem, write_sweep
 
     checkpoint = partial / "checkpoint.npz"
     if checkpoint.exists():
         print(f"resuming from {partial}", file=sys.stderr)
-    artists = [Prepared(prepare_figures) for _ in range(2)]  # import matplotlib while the sweep runs (niced)
-    try:
+    with prepared_children(prepare_figures, prepare_figures) as artists:  # matplotlib imported during the sweep
         data, result = sweep_problem(problem, args.workers, args.dask, sys.stderr.isatty(), checkpoint)
         _note_units(problem)
         write_sweep(
@@ -171,11 +166,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             csv_file=True if args.csv else None,
             float64=True if args.float64 else None,
             progress=sys.stderr if sys.stderr.isatty() else None,
-            artists=artists,
+            artists=[a for a in artists if a is not None],
         )
-    finally:
-        for artist in artists:
-            artist.cancel()
     remove_owned(partial)  # only a folder that optstroke wrote, holding nothing else
     if args.json:
         print(to_json(data))

@@ -120,7 +120,7 @@ class StartsOutcome:
             if r.value >= self.best_value - AGREE_TOLERANCE * max(abs(self.best_value), 1e-300):
                 return True
             if self.by_solver_value and r.collocation_value is not None:
-                if _near(np.asarray([r.collocation_value]), self.best_solver_value)[0]:
+                if _near(r.collocation_value, self.best_solver_value):
                     return True
         return False
 
@@ -135,8 +135,8 @@ class StartsOutcome:
         return 1 + int(np.sum(steps))
 
 
-def _near(values: np.ndarray, top: float) -> np.ndarray:
-    """Which ``values`` lie within :data:`AGREE_TOLERANCE` (relative) of ``top``."""
+def _near(values: Any, top: float) -> Any:
+    """Whether ``values`` (a number or an array) lie within :data:`AGREE_TOLERANCE` (relative) of ``top``."""
     return np.abs(values - top) <= AGREE_TOLERANCE * max(abs(top), 1e-300)
 
 

@@ -10,7 +10,8 @@ import pickle
 import signal
 import sys
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 from optstroke.optimise.multistart import fork_is_safe
@@ -222,3 +223,15 @@ class Prepared:
         if self.pid is not None:
             _kill(self.pid)
             self.pid = None
+
+
+@contextmanager
+def prepared_children(*prepares: Callable[[], None] | None) -> Iterator[list[Prepared | None]]:
+    """A :class:`Prepared` child for each ``prepare`` (None where it is None), each stopped and reaped on leaving."""
+    children = [None if prepare is None else Prepared(prepare) for prepare in prepares]
+    try:
+        yield children
+    finally:
+        for child in children:
+            if child is not None:
+                child.cancel()
