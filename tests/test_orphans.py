@@ -61,7 +61,7 @@ def test_workers_die_when_the_parent_is_killed(tmp_path, mode, workers):
         assert len(children) >= workers, pids
         os.kill(parent.pid, signal.SIGKILL)
         parent.wait(10)
-        deadline = time.monotonic() + 5
+        deadline = time.monotonic() + 30  # a wait, not a timing: the kernel ends them at once (PDEATHSIG)
         while time.monotonic() < deadline and not all(_dead(p) for p in children):
             time.sleep(0.05)
         alive = [p for p in children if not _dead(p)]

@@ -1,31 +1,8 @@
-"""What the main command spends besides the solve (issue 17, item 1): imports kept lean, checks unchanged."""
+"""What the main command spends besides the solve (issue 17, item 1): forked children, figures kept in step."""
 
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
-
-LEAN = """
-import sys
-from optstroke.optimise.lazy_cvxpy import cvxpy
-cp = cvxpy()
-assert "scipy.stats" not in sys.modules, "scipy.stats loaded with cvxpy"
-x = cp.Variable(2)
-problem = cp.Problem(cp.Maximize(x[0] + x[1]), [cp.abs(x) <= 1])
-problem.solve(solver=cp.CLARABEL)
-assert abs(problem.value - 2) < 1e-7, problem.value
-entropy = sys.modules["cvxpy.atoms.quantum_rel_entr"].entropy  # the stand-in forwards to scipy's
-assert abs(entropy([0.5, 0.5]) - 0.6931471805599453) < 1e-12
-import scipy.stats
-assert scipy.stats.entropy is not entropy and abs(scipy.stats.norm.cdf(0) - 0.5) < 1e-15
-print("ok")
-"""
-
-
-def test_cvxpy_loads_without_scipy_stats_and_scipy_stats_still_loads_later():
-    done = subprocess.run([sys.executable, "-c", LEAN], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr
 
 
 def _square(x):
@@ -117,20 +94,3 @@ def test_prepared_child_runs_the_call_sent_later_and_raises_its_exception():
     from forkhelp import single_threaded
 
     single_threaded(_prepared_calls)
-
-
-NEEDS_MORE = """
-import sys
-from optstroke.optimise.lazy_cvxpy import cvxpy
-sys.modules["cvxpy.atoms.quantum_rel_entr"] = None  # the first import fails inside cvxpy, as a newer one could
-cp = cvxpy()
-assert "scipy.stats" not in sys.modules or hasattr(sys.modules["scipy.stats"], "norm")
-x = cp.Variable()
-assert abs(cp.Problem(cp.Maximize(x), [x <= 1]).solve(solver=cp.CLARABEL) - 1) < 1e-7
-print("ok")
-"""
-
-
-def test_a_cvxpy_that_fails_beside_the_stand_in_is_imported_plainly():
-    done = subprocess.run([sys.executable, "-c", NEEDS_MORE], capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr

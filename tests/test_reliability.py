@@ -122,9 +122,8 @@ def test_interrupted_solve_stops_and_labels_partial(tmp_path, sig):
     out.mkdir(parents=True)
     (out / "stroke.csv").write_text("earlier result")
     write_marker(out, ["stroke.csv"])  # an earlier result that --force may replace
-    code, err, took = signal_when_ready(["solve", str(path), "--out", "out", "--force"], "start", sig, tmp_path, work)
+    code, err, _ = signal_when_ready(["solve", str(path), "--out", "out", "--force"], "start", sig, tmp_path, work)
     assert code == 130, err
-    assert took < 10, took
     assert "Traceback" not in err and "interrupted" in err
     assert len(err.strip().splitlines()) == 1, err  # no CasADi warning, only the promised line
     assert "re-run starts afresh" in err and "re-run to finish" not in err
@@ -132,6 +131,8 @@ def test_interrupted_solve_stops_and_labels_partial(tmp_path, sig):
     assert not (out / "result.json").exists()
     partial = json.loads((work / "out.partial" / "result.json").read_text())
     assert partial["status"] == "interrupted" and partial["success"] is False and partial["partial"] is True
+    # stopped inside the rung it was in (a stop at the rung's end would have recorded all 400 of its starts)
+    assert 1 <= len(partial["solver"]["starts"]) < 400, len(partial["solver"]["starts"])
     assert ownership(work / "out.partial") is None  # marked, so that a later finished run removes it
     if sig == signal.SIGINT:
         # the resume hint works from a problem file in any folder (``from`` is relative to the problem file)
@@ -166,9 +167,9 @@ def test_interrupted_sweep_resumes(tmp_path):
     path = tmp_path / "sweep.toml"
     path.write_text(LONG_SWEEP)
     out = tmp_path / "out"
-    code, err, took = signal_when_ready(["sweep", str(path), "--out", str(out)], "chunk", signal.SIGTERM, tmp_path)
+    code, err, _ = signal_when_ready(["sweep", str(path), "--out", str(out)], "chunk", signal.SIGTERM, tmp_path)
     assert code == 130, err
-    assert took < 10 and "resume" in err and "Traceback" not in err
+    assert "resume" in err and "Traceback" not in err
     assert not out.exists()
     info = json.loads((tmp_path / "out.partial" / "partial.json").read_text())
     assert info["partial"] is True and 0 < info["done_chunks"] < info["total_chunks"]

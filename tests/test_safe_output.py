@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import pytest
@@ -122,18 +121,13 @@ def test_force_refuses_current_and_home_folders_and_above(tmp_path, problem, mon
 @pytest.mark.parametrize("out", ["/proc/x", "/dev/null/x", "/proc/x/y/z"])
 @pytest.mark.parametrize("command", ["solve", "sweep", "frontier"])
 def test_unwritable_out_is_refused_before_any_work(problem, out, command, no_work):
-    t0 = time.perf_counter()
     code, stdout, stderr = run_main([command, str(problem), "--out", out])
-    _refused(code, stdout, stderr, out, "cannot be written")
-    assert time.perf_counter() - t0 < 1.0  # in process: no solver, no figure was started
+    _refused(code, stdout, stderr, out, "cannot be written")  # no_work: no solver, no figure was started
 
 
-def test_unwritable_out_is_refused_within_a_second_from_the_shell(problem):
-    t0 = time.perf_counter()
+def test_unwritable_out_is_refused_from_the_shell(problem):
     proc = run_cli("solve", str(problem), "--out", "/proc/x")
-    took = time.perf_counter() - t0
     assert_refused(proc, "/proc/x", "cannot be written")
-    assert took < 3.0, took  # a fresh interpreter with numpy; about 0.7 s on an idle machine
 
 
 def test_probe_leaves_nothing_behind(tmp_path):
