@@ -14,10 +14,10 @@ import math
 import statistics
 import time
 
-from optstroke.optimise.certify import certify
+from optstroke.optimise.certify.branch_and_bound import certify
+from optstroke.optimise.core.settings import OptimiseSettings
 from optstroke.optimise.dispatch import optimise
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.physics.swimmer import Swimmer
+from optstroke.physics.line.swimmer import Swimmer
 
 CASES = [
     ("velocity", 1, (4 / math.pi,) * 2),

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from optstroke import FourierStroke, Swimmer
-from optstroke.physics.finite_amplitude import MODELS, exact
+from optstroke.physics.line.exact import MODELS, exact
 
 
 def main() -> None:

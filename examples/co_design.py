@@ -15,11 +15,11 @@ Parameters
 Run from the project root: ``python examples/co_design.py``.
 """
 
-from optstroke.optimise.design import optimise_design
-from optstroke.optimise.design_settings import DesignSettings
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.physics.swimmer import Swimmer
-from optstroke.studies.frontier import power_frontier
+from optstroke.app.frontier import power_frontier
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.optimise.design.codesign import optimise_design
+from optstroke.optimise.design.settings import DesignSettings
+from optstroke.physics.line.swimmer import Swimmer
 
 
 def main() -> None:

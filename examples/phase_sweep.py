@@ -13,8 +13,8 @@ Parameters
 Run from the project root: ``python examples/phase_sweep.py``.
 """
 
-from optstroke.studies.problems import paper_sweep
-from optstroke.studies.sweep import run_sweep
+from optstroke.app.problems import paper_sweep
+from optstroke.app.sweep import run_sweep
 
 
 def main() -> None:

@@ -17,9 +17,9 @@ Run from the project root: ``python examples/two_over_pi.py``.
 
 import math
 
+from optstroke.app.problems import two_over_pi
 from optstroke.optimise import optimise
-from optstroke.physics.leading_order import correlation_matrix
-from optstroke.studies.problems import two_over_pi
+from optstroke.physics.line.leading_order import correlation_matrix
 
 
 def main() -> None:

@@ -18,7 +18,7 @@ from dataclasses import replace
 
 from optstroke.io.problem import load_problem
 from optstroke.optimise import optimise
-from optstroke.physics.finite_amplitude import exact
+from optstroke.physics.line.exact import exact
 
 
 def main() -> None:

@@ -21,34 +21,34 @@ from optstroke.errors import (
     ProblemError,
     SolverError,
 )
+from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke, harmonic_stroke
-from optstroke.physics.swimmer import Swimmer
 from optstroke.version import __version__
 
 #: public name -> module that defines it (imported on first use)
 _LAZY = {
-    "leading_order": "optstroke.physics.leading_order",
-    "velocity_coefficient": "optstroke.physics.leading_order",
-    "velocity_coefficient_triplet": "optstroke.physics.leading_order",
-    "velocity_coefficient_matrix": "optstroke.physics.leading_order",
-    "power_coefficient": "optstroke.physics.leading_order",
-    "efficiency_coefficient": "optstroke.physics.leading_order",
-    "exact": "optstroke.physics.finite_amplitude",
-    "trajectories": "optstroke.physics.finite_amplitude",
-    "Limits": "optstroke.optimise.limits",
-    "Status": "optstroke.optimise.status",
-    "OptimiseSettings": "optstroke.optimise.settings",
-    "OptimisationResult": "optstroke.optimise.result",
-    "velocity_per_power_bound": "optstroke.optimise.eigen",
-    "block_ascent": "optstroke.optimise.convex",
+    "leading_order": "optstroke.physics.line.leading_order",
+    "velocity_coefficient": "optstroke.physics.line.leading_order",
+    "velocity_coefficient_triplet": "optstroke.physics.line.leading_order",
+    "velocity_coefficient_matrix": "optstroke.physics.line.leading_order",
+    "power_coefficient": "optstroke.physics.line.leading_order",
+    "efficiency_coefficient": "optstroke.physics.line.leading_order",
+    "exact": "optstroke.physics.line.exact",
+    "trajectories": "optstroke.physics.line.exact",
+    "Limits": "optstroke.optimise.core.limits",
+    "Status": "optstroke.optimise.core.status",
+    "OptimiseSettings": "optstroke.optimise.core.settings",
+    "OptimisationResult": "optstroke.optimise.core.result",
+    "velocity_per_power_bound": "optstroke.optimise.leading.eigen",
+    "block_ascent": "optstroke.optimise.leading.convex",
     "Problem": "optstroke.io.problem",
     "load_problem": "optstroke.io.problem",
-    "evaluate_problem": "optstroke.studies.evaluation",
-    "solve_problem": "optstroke.studies.solve",
-    "write_solution": "optstroke.studies.solve",
-    "run_sweep": "optstroke.studies.sweep",
-    "sweep_problem": "optstroke.studies.sweep_report",
-    "reproduce": "optstroke.studies.reproduce",
+    "evaluate_problem": "optstroke.app.evaluation",
+    "solve_problem": "optstroke.app.solve",
+    "write_solution": "optstroke.app.solve",
+    "run_sweep": "optstroke.app.sweep",
+    "sweep_problem": "optstroke.app.sweep_report",
+    "reproduce": "optstroke.reproductions.registry",
 }
 
 __all__ = [

@@ -28,12 +28,12 @@ def main() -> int:
     from optstroke import cli
 
     if when == "start":
-        from optstroke.optimise.multistart import observe_starts
+        from optstroke.optimise.core.multistart import observe_starts
 
         with observe_starts(lambda event: _ready(ready)):
             return cli.main(args)
     if when == "row":
-        from optstroke.studies import frontier
+        from optstroke.app import frontier
 
         solve_row = frontier.optimise_min_power
 
@@ -45,7 +45,7 @@ def main() -> int:
         frontier.optimise_min_power = announcing
         return cli.main(args)
     if when == "chunk":
-        from optstroke.studies import sweep
+        from optstroke.app import sweep
 
         run_chunks = sweep.run_chunks
 

@@ -29,7 +29,7 @@ def single_threaded(fn: Callable[..., Any], *args: Any) -> Any:
     ``fn`` must be a module-level function of a test module; an exception in the child fails the test here with
     the child's traceback.
     """
-    from optstroke.optimise.multistart import fork_is_safe
+    from optstroke.optimise.core.multistart import fork_is_safe
 
     if fork_is_safe():
         return fn(*args)

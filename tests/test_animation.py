@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from optstroke.io.animation import drift_magnification, magnified
 from optstroke.io.output import to_json
+from optstroke.io.plots.animation import drift_magnification, magnified
+from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
 
 
 @pytest.mark.parametrize("drift", [3e-5, 4.6e-3, 0.02, 0.4, 2.0])
@@ -30,7 +30,7 @@ def test_drift_magnification_makes_the_drift_a_fraction_of_the_swimmer(drift):
 def test_animation_frames_move_and_the_caption_says_the_magnification(tmp_path):
     from PIL import Image
 
-    from optstroke.io.animation import animate
+    from optstroke.io.plots.animation import animate
 
     stroke = FourierStroke(np.array([[1.0], [0.0]]), np.array([[0.0], [-1.0]]))
     swimmer = Swimmer.equal(3)

@@ -14,7 +14,7 @@ from test_fuzz import run_main
 import optstroke
 from optstroke import OptimiseSettings, ProblemError, Swimmer, harmonic_stroke, velocity_coefficient
 from optstroke.io.problem import problem_from_dict
-from optstroke.physics.leading_order import power_coefficient
+from optstroke.physics.line.leading_order import power_coefficient
 
 # three unequal swimmers, none in the engine's units (radii and arms of mean != 1)
 SWIMMERS = [

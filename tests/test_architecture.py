@@ -1,6 +1,6 @@
 """The package's layering holds, read from the code's own imports.
 
-Layers, lowest first: base (errors, interrupt, version) < physics < optimise < io < studies < cli.
+Layers, lowest first: base (errors, interrupt, version) < physics < optimise < io < app < reproductions < cli.
 A module may import its own layer or any lower one; there are no import cycles between
 modules, and no private (``_name``) is imported from another module. Every module opens
 with a short docstring.
@@ -16,7 +16,7 @@ import pytest
 from clihelp import ROOT
 
 PACKAGE = ROOT / "optstroke"
-LAYERS = {"base": 0, "physics": 1, "optimise": 2, "io": 3, "studies": 4, "cli": 5}
+LAYERS = {"base": 0, "physics": 1, "optimise": 2, "io": 3, "app": 4, "reproductions": 5, "cli": 6}
 BASE_MODULES = {"optstroke.blas_threads", "optstroke.errors", "optstroke.interrupt", "optstroke.version"}
 
 
@@ -172,3 +172,13 @@ def test_top_level_reexports_resolve():
 
     for name in optstroke.__all__:
         assert getattr(optstroke, name) is not None
+
+
+def test_no_folder_holds_more_than_15_modules():
+    """Rooms by job: a folder of more than about 15 modules wants sub-rooms (``__init__.py`` not counted)."""
+    crowded = {}
+    for folder in [PACKAGE, *[p for p in PACKAGE.rglob("*") if p.is_dir() and p.name != "__pycache__"]]:
+        modules = [p for p in folder.glob("*.py") if p.name != "__init__.py"]
+        if len(modules) > 15:
+            crowded[str(folder.relative_to(ROOT))] = len(modules)
+    assert not crowded, crowded

@@ -1,4 +1,4 @@
-"""The certified upper bound (optstroke.optimise.certify) against closed forms and brute force.
+"""The certified upper bound (optstroke.optimise.certify.branch_and_bound) against closed forms and brute force.
 
 Every check compares the certificate with a value found by a different method: the K = 1 closed
 form, a fine grid over harmonic strokes, random search polished by Nelder-Mead, and a dense grid
@@ -21,11 +21,11 @@ from clihelp import run_here
 
 from optstroke.errors import ProblemError
 from optstroke.io.problem import problem_from_dict
-from optstroke.optimise.certify import certify, efficiency_from_lines, verified_max
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.physics.leading_order import power_coefficient_sampled, velocity_coefficient_triplet
+from optstroke.optimise.certify.branch_and_bound import certify, efficiency_from_lines, verified_max
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.physics.line.leading_order import power_coefficient_sampled, velocity_coefficient_triplet
+from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke, sample_times
-from optstroke.physics.swimmer import Swimmer
 
 V_HARMONIC = 7.0 / 36.0  # three equal spheres, |lt| <= 1, K = 1: v = W_12 / 2 with W_12 = 7/18 (physics notes)
 
@@ -270,7 +270,7 @@ def test_cli_model_flag_with_certify_flag_names_both_flags(tmp_path):
 
 
 def test_history_is_thinned_keeping_first_and_last():
-    from optstroke.optimise.certify import thinned
+    from optstroke.optimise.certify.branch_and_bound import thinned
 
     history = [(i + 1, 1.0 / (i + 1), 0.01 * i) for i in range(5000)]
     short = thinned(history)

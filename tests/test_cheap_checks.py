@@ -12,13 +12,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from optstroke.app import solve as solve_module
 from optstroke.io.problem import problem_from_dict
-from optstroke.optimise import convex, fourier
+from optstroke.optimise.core.limits import continuous_scale, feasible_scale
 from optstroke.optimise.dispatch import optimise
-from optstroke.optimise.limits import continuous_scale, feasible_scale
-from optstroke.physics.leading_order import velocity_coefficient
+from optstroke.optimise.leading import convex, fourier
+from optstroke.physics.line.leading_order import velocity_coefficient
 from optstroke.physics.stroke import FourierStroke
-from optstroke.studies import solve as solve_module
 
 RAW = {
     "swimmer": {"radii": [1.0, 1.3, 0.8, 1.1], "arms": [1.0, 1.2, 0.9]},

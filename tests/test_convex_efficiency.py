@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from optstroke import Swimmer
+from optstroke.app.solve import solve_problem
 from optstroke.io.problem import problem_from_dict
-from optstroke.optimise.convex import EfficiencySubproblem, block_efficiency_ascent, velocity_per_root_power
-from optstroke.optimise.limits import Limits, arm_matrices, feasible_scale
-from optstroke.physics.leading_order import efficiency_coefficient, power_form, to_vector, velocity_form
+from optstroke.optimise.core.limits import Limits, arm_matrices, feasible_scale
+from optstroke.optimise.leading.convex import EfficiencySubproblem, block_efficiency_ascent, velocity_per_root_power
+from optstroke.physics.line.leading_order import efficiency_coefficient, power_form, to_vector, velocity_form
 from optstroke.physics.stroke import FourierStroke
-from optstroke.studies.solve import solve_problem
 
 
 @pytest.mark.parametrize("rate", [None, 0.8])

@@ -6,10 +6,10 @@ from __future__ import annotations
 import pytest
 
 from optstroke import OptimiseSettings, Swimmer
+from optstroke.app import solve as solve_module
 from optstroke.io.problem import problem_from_dict
-from optstroke.optimise.design import objective_value, optimise_design
-from optstroke.optimise.design_settings import DesignSettings
-from optstroke.studies import solve as solve_module
+from optstroke.optimise.design.codesign import objective_value, optimise_design
+from optstroke.optimise.design.settings import DesignSettings
 
 RAW = {
     "swimmer": {"radii": [1.0, 1.4, 0.8, 1.1], "arms": [1.0, 1.2, 0.9]},
@@ -54,7 +54,7 @@ def test_co_design_reports_at_least_the_fixed_geometry_optimum(monkeypatch):
     from dataclasses import replace
 
     from optstroke.optimise import dispatch
-    from optstroke.optimise.status import Status
+    from optstroke.optimise.core.status import Status
 
     real, calls = dispatch.optimise, []
 

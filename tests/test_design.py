@@ -20,18 +20,18 @@ from clihelp import assert_refused, run_cli
 
 from optstroke.errors import IllPosedError, ProblemError
 from optstroke.io.problem import problem_from_dict
-from optstroke.optimise.design import (
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.optimise.design.codesign import (
     leading_order_symbolic,
     model_sample_function,
     optimise_design,
 )
-from optstroke.optimise.design_settings import DesignSettings
-from optstroke.optimise.eigen import velocity_per_power_bound
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.physics.finite_amplitude import mean_velocity_and_power
-from optstroke.physics.leading_order import power_coefficient, velocity_coefficient
+from optstroke.optimise.design.settings import DesignSettings
+from optstroke.optimise.leading.eigen import velocity_per_power_bound
+from optstroke.physics.line.exact import mean_velocity_and_power
+from optstroke.physics.line.leading_order import power_coefficient, velocity_coefficient
+from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
 
 N3 = DesignSettings(radii=((0.5, 2.0),) * 3, arms=((0.5, 1.5),) * 2, starts=2)
 
@@ -52,7 +52,7 @@ def test_symbolic_leading_order_matches_numpy() -> None:
     x, rs, ls = ca.SX.sym("x", 2 * (n - 1) * k), ca.SX.sym("r", n), ca.SX.sym("l", n - 1)
     v, p, _ = leading_order_symbolic(x, rs, ls, k)
     f = ca.Function("f", [x, rs, ls], [v, p])
-    from optstroke.physics.leading_order import to_vector
+    from optstroke.physics.line.leading_order import to_vector
 
     v_s, p_s = f(to_vector(stroke), r, arms)
     sw = Swimmer(tuple(r), tuple(arms), units="as_given")  # the symbolic form takes these numbers as they are

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from optstroke.studies.design_reports import GAIN_K, gain_verdict
+from optstroke.reproductions.design_reports import GAIN_K, gain_verdict
 
 
 def _rows(objective: str, gains_by_n: dict[int, float], accuracy: float = 1e-6) -> list[dict]:

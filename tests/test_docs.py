@@ -14,7 +14,7 @@ from clihelp import ROOT
 from test_fuzz import run_main
 
 from optstroke.io import problem as problem_module
-from optstroke.optimise.settings import MODELS, OBJECTIVES
+from optstroke.optimise.core.settings import MODELS, OBJECTIVES
 
 README = ROOT / "README.md"
 DOCS = ROOT / "docs"
@@ -109,8 +109,8 @@ def test_worked_example_shows_the_shipped_problem():
 
 def test_worked_example_prints_what_the_readme_shows():
     """The console lines of the README are the ones the main command prints now, digit for digit."""
+    from optstroke.app.solve import format_solution, solve_problem
     from optstroke.io.problem import load_problem
-    from optstroke.studies.solve import format_solution, solve_problem
 
     data, _ = solve_problem(load_problem(ROOT / "problems" / "two-over-pi-K15.toml"), cross_check=False, workers=1)
     printed = format_solution(data, Path("runs/two-over-pi-K15")).splitlines()
@@ -151,7 +151,7 @@ def test_solve_help_lists_every_objective_and_model():
 
 def test_reproduce_help_names_every_reproduction():
     from optstroke.cli import REPRODUCTION_NAMES
-    from optstroke.studies.reproduce import REPRODUCTIONS
+    from optstroke.reproductions.registry import REPRODUCTIONS
 
     assert REPRODUCTION_NAMES == tuple(REPRODUCTIONS)
     text = " ".join(_help("reproduce").split())
@@ -218,8 +218,8 @@ def _field_table() -> dict[str, str]:
 
 def test_result_json_fields_are_documented_both_ways(tmp_path):
     """A cheap solve writes only documented fields, and every documented field is one the code writes."""
+    from optstroke.app.solve import solve_problem
     from optstroke.io.problem import load_problem
-    from optstroke.studies.solve import solve_problem
 
     fields = _field_table()
     assert len(fields) >= 25
@@ -236,10 +236,10 @@ def test_result_json_fields_are_documented_both_ways(tmp_path):
     source = "".join(
         (ROOT / "optstroke" / name).read_text()
         for name in (
-            "studies/solve.py",
-            "studies/solve_output.py",
-            "studies/evaluation.py",
-            "studies/result_blocks.py",
+            "app/solve.py",
+            "app/solve_output.py",
+            "app/evaluation.py",
+            "app/result_blocks.py",
             "cli/commands.py",
         )
     )
@@ -261,3 +261,34 @@ def test_python_api_example_runs():
             exec(compile(block, "docs/python-api.md", "exec"), {})
     finally:
         os.chdir(cwd)
+
+
+def architecture_tree() -> set[str]:
+    """The module paths (relative to optstroke/) that docs/architecture.md lists in its package tree."""
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    block = text.split("\noptstroke/\n", 1)[1].split("```", 1)[0]
+    found, folders = set(), []
+    for line in block.splitlines():
+        if not line.strip():
+            continue
+        depth = (len(line) - len(line.lstrip(" "))) // 2 - 1
+        name = line.split()[0]
+        folders = folders[:depth]
+        if name.endswith("/"):
+            folders.append(name.rstrip("/"))
+        elif name.endswith(".py"):
+            found.add("/".join([*folders, name]))
+    return found
+
+
+def test_architecture_names_every_module_and_only_modules_that_exist():
+    actual = {
+        str(p.relative_to(ROOT / "optstroke"))
+        for p in (ROOT / "optstroke").rglob("*.py")
+        if not (p.name == "__init__.py" and p.parent != ROOT / "optstroke" and p.parent.name != "problem")
+        and p.name != "__main__.py"
+        or p.parent.name == "cli"
+    }
+    listed = architecture_tree()
+    assert not actual - listed, f"modules missing from docs/architecture.md: {sorted(actual - listed)}"
+    assert not listed - actual, f"docs/architecture.md names modules that do not exist: {sorted(listed - actual)}"

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from optstroke import OptimiseSettings, Swimmer, optimise
-from optstroke.optimise.efficiency import EfficiencyIPM, PeakRows
-from optstroke.optimise.fourier import FourierNLP, random_start, scale_into
-from optstroke.optimise.limits import Limits, continuous_scale, lobe_extrema
-from optstroke.physics.leading_order import efficiency_coefficient, from_vector
+from optstroke.optimise.core.limits import Limits, continuous_scale, lobe_extrema
+from optstroke.optimise.leading.fourier import FourierNLP, random_start, scale_into
+from optstroke.optimise.leading.interior_point import EfficiencyIPM, PeakRows
+from optstroke.physics.line.leading_order import efficiency_coefficient, from_vector
 
 
 def test_three_spheres_k1_reach_the_closed_form_at_every_time():
@@ -135,9 +135,9 @@ def test_ipopt_check_confirms_the_optimum_and_flags_a_worse_stroke():
     # 10 % inside the limits (e scales like the square of the amplitude) it finds the better stroke, reported instead
     from dataclasses import replace
 
-    from optstroke.optimise.fourier import objective_function
-    from optstroke.optimise.ipm_check import ipopt_check
-    from optstroke.physics.leading_order import to_vector
+    from optstroke.optimise.leading.fourier import objective_function
+    from optstroke.optimise.leading.ipm_check import ipopt_check
+    from optstroke.physics.line.leading_order import to_vector
 
     sw = Swimmer([1.0, 0.8, 1.2, 0.9], [1.0, 1.3, 0.9])
     settings = OptimiseSettings(objective="efficiency", harmonics=3, amplitude=0.8, rate=1.5)

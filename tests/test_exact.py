@@ -7,8 +7,8 @@ import pytest
 from reference import random_stroke
 
 from optstroke import ContactError, Swimmer, harmonic_stroke
-from optstroke.physics.finite_amplitude import MODELS, exact, trajectories
-from optstroke.physics.leading_order import leading_order
+from optstroke.physics.line.exact import MODELS, exact, trajectories
+from optstroke.physics.line.leading_order import leading_order
 
 UNEQUAL = ((1.0, 2.0, 0.7, 1.3), (1.0, 1.4, 0.8))
 
@@ -86,7 +86,7 @@ def test_contact_is_refused_naming_arm():
 
 @pytest.mark.parametrize("model", MODELS)
 def test_batched_parameters_equal_one_by_one(model):
-    from optstroke.physics.finite_amplitude import mean_velocity_and_power
+    from optstroke.physics.line.exact import mean_velocity_and_power
 
     stroke = random_stroke(np.random.default_rng(9), 3, 2).scaled(0.4)
     eps = np.array([0.01, 0.1, 0.2])

@@ -9,10 +9,10 @@ import pytest
 from clihelp import assert_refused, run_cli, run_here
 
 from optstroke import FourierStroke, Swimmer
-from optstroke.optimise.finite_amplitude import model_coefficient, optimise_exact, stroke_distance
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.optimise.status import Status
-from optstroke.physics.finite_amplitude import exact
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.optimise.core.status import Status
+from optstroke.optimise.finite.line import model_coefficient, optimise_exact, stroke_distance
+from optstroke.physics.line.exact import exact
 from optstroke.physics.stroke import sample_times
 
 

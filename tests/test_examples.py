@@ -14,10 +14,10 @@ import pytest
 from clihelp import ROOT
 
 from optstroke import Swimmer
+from optstroke.app.problems import paper_example, paper_sweep, two_over_pi
 from optstroke.io.problem import load_problem
-from optstroke.physics.leading_order import efficiency_coefficient, velocity_coefficient
+from optstroke.physics.line.leading_order import efficiency_coefficient, velocity_coefficient
 from optstroke.physics.stroke import harmonic_stroke, phases_from_differences
-from optstroke.studies.problems import paper_example, paper_sweep, two_over_pi
 
 
 def _floats(line: str) -> list[float]:

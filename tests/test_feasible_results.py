@@ -13,13 +13,13 @@ from clihelp import ROOT
 from test_fuzz import run_main
 
 from optstroke import ProblemError, Swimmer
+from optstroke.app.solve import solve_problem
 from optstroke.io.problem import load_problem, problem_from_dict
-from optstroke.optimise.phase_only import optimise_phases
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.physics.leading_order import power_coefficient
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.optimise.leading.phase_only import optimise_phases
+from optstroke.physics.line.leading_order import power_coefficient
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.geometry import TreeSwimmer
-from optstroke.studies.solve import solve_problem
 
 PROBLEMS = sorted(p for p in (ROOT / "problems").glob("*.toml") if "[optimise]" in p.read_text())
 
@@ -139,7 +139,7 @@ def test_phase_only_amplitude_that_makes_spheres_touch_is_refused():
 def test_solve_never_reports_a_limit_breaking_stroke(monkeypatch, factor, written):
     # defence in depth: whatever an optimiser returns, and whatever its own check says, solve re-checks the
     # stroke it writes and writes none that breaks a limit
-    import optstroke.studies.solve as solve_module
+    import optstroke.app.solve as solve_module
 
     real = solve_module.optimise
 

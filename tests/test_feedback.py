@@ -8,9 +8,9 @@ from pathlib import Path
 import pytest
 from test_fuzz import run_main
 
-from optstroke.physics.leading_order import velocity_coefficient
+from optstroke.physics.line.leading_order import velocity_coefficient
+from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
 
 SWIMMER = """
 [swimmer]
@@ -32,9 +32,9 @@ starts = 2
 @pytest.fixture(scope="module")
 def solved(tmp_path_factory) -> tuple[Path, dict]:
     """A solve's result.json, written as solve writes it (the CLI path is tested in test_cli_solve.py)."""
+    from optstroke.app.solve import solve_problem
     from optstroke.io.output import to_json
     from optstroke.io.problem import load_problem
-    from optstroke.studies.solve import solve_problem
 
     tmp = tmp_path_factory.mktemp("feedback")
     path = tmp / "p.toml"
@@ -87,8 +87,8 @@ def test_stroke_from_result_evaluates_and_restarts_a_solve(solved):
         + OPTIMISE.replace("starts = 2", "starts = 1")
         + "continuation = false\n"
     )
+    from optstroke.app.solve import solve_problem
     from optstroke.io.problem import load_problem
-    from optstroke.studies.solve import solve_problem
 
     again, _ = solve_problem(load_problem(warm), cross_check=False)
     starts = again["solver"]["starts"]
@@ -98,8 +98,8 @@ def test_stroke_from_result_evaluates_and_restarts_a_solve(solved):
 
 @pytest.mark.parametrize("objective", ["phase_only", "power", "model"])
 def test_stored_stroke_starts_every_formulation(solved, objective):
+    from optstroke.app.solve import solve_problem
     from optstroke.io.problem import load_problem
-    from optstroke.studies.solve import solve_problem
 
     tmp, _ = solved
     table = {

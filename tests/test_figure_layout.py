@@ -13,10 +13,10 @@ from matplotlib.figure import Figure
 from matplotlib.legend import Legend
 from matplotlib.text import Text
 
-from optstroke.io import figures
+from optstroke.app.solve import design_title
+from optstroke.io.plots import figures
+from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
-from optstroke.studies.solve import design_title
 
 CAPTION = [
     "N = 4 spheres, radii 1.2, 0.8, 0.8, 1.2, arms 1, 0.8, 1.2",
@@ -140,8 +140,8 @@ def test_design_figure_is_inside_and_says_model_k_and_limits(saved, tmp_path):
 
 def test_frontier_marks_the_velocity_optimum_alike_in_both_panels(saved, tmp_path):
     """The top point (the velocity optimum) is an open square in the power and the efficiency panel alike."""
-    from optstroke.optimise.settings import OptimiseSettings
-    from optstroke.studies.frontier import frontier_figure, power_frontier
+    from optstroke.app.frontier import frontier_figure, power_frontier
+    from optstroke.optimise.core.settings import OptimiseSettings
 
     settings = OptimiseSettings(objective="velocity", harmonics=1, amplitude=(1.0, 1.0), starts=1)
     swimmer = Swimmer.equal(3)
@@ -162,9 +162,9 @@ def test_frontier_marks_the_velocity_optimum_alike_in_both_panels(saved, tmp_pat
 @pytest.mark.parametrize("n", [6])  # the widest of the shipped cases: six columns of panels and colour bars
 def test_sweep_panels_stay_inside(saved, tmp_path, n):
     """The slices and projections of a sweep over three or more phase differences (placed without a layout pass)."""
+    from optstroke.app.sweep_report import figures as sweep_figures
+    from optstroke.app.sweep_report import sweep_problem
     from optstroke.io.problem import problem_from_dict
-    from optstroke.studies.sweep_report import figures as sweep_figures
-    from optstroke.studies.sweep_report import sweep_problem
 
     problem = problem_from_dict({"swimmer": {"radii": [1.0] * n, "arms": [1.0] * (n - 1)}, "sweep": {"resolution": 6}})
     data, result = sweep_problem(problem)

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from optstroke import Swimmer
+from optstroke.optimise.core.limits import Limits
+from optstroke.optimise.core.settings import OptimiseSettings
 from optstroke.optimise.dispatch import optimise
-from optstroke.optimise.eigen import velocity_per_power_bound
-from optstroke.optimise.limits import Limits
-from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.leading.eigen import velocity_per_power_bound
 from optstroke.physics.forms import StrokeForms
-from optstroke.physics.leading_order import power_coefficient, velocity_coefficient
+from optstroke.physics.line.leading_order import power_coefficient, velocity_coefficient
 
 RATE = 4 / math.pi
 

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 from clihelp import run_cli
 
+from optstroke.app.frontier import check_frontier, power_frontier
 from optstroke.errors import IllPosedError
 from optstroke.io.problem import problem_from_dict
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.physics.swimmer import Swimmer
-from optstroke.studies.frontier import check_frontier, power_frontier
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.physics.line.swimmer import Swimmer
 
 LAMBDA = 7 * np.sqrt(3) / 36
 V_LIMIT = 7 * np.sqrt(3) / 72

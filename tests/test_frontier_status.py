@@ -12,10 +12,10 @@ import signal
 import numpy as np
 from clihelp import signal_when_ready
 
+from optstroke.app import frontier as fr
 from optstroke.io.problem import problem_from_dict
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.physics.swimmer import Swimmer
-from optstroke.studies import frontier as fr
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.physics.line.swimmer import Swimmer
 
 LONG = """
 [swimmer]

@@ -8,8 +8,8 @@ import pytest
 from test_fuzz import run_main
 
 from optstroke import IgnoredSettingWarning, OptimiseSettings, ProblemError, Swimmer
+from optstroke.app.solve import solve_problem
 from optstroke.io.problem import problem_from_dict
-from optstroke.studies.solve import solve_problem
 
 EVALUATE = "[swimmer]\nradii = [1.0, 1.2, 0.9]\narms = [1.0, 1.1]\n{scale}\n[stroke]\nphases = [1.2, 0.0]\n"
 

@@ -9,12 +9,12 @@ import time
 import numpy as np
 import pytest
 
+from optstroke.app.parallel.local_workers import MIN_PARALLEL_SECONDS, plan_helpers, run_chunks, shared_array
+from optstroke.app.sweep import evaluate_chunk, grid_axes, grid_values, sweep_task
 from optstroke.io.problem import problem_from_dict
-from optstroke.physics.leading_order import harmonic_coefficients
+from optstroke.physics.line.leading_order import harmonic_coefficients
+from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import phases_from_differences
-from optstroke.physics.swimmer import Swimmer
-from optstroke.studies.local_workers import MIN_PARALLEL_SECONDS, plan_helpers, run_chunks, shared_array
-from optstroke.studies.sweep import evaluate_chunk, grid_axes, grid_values, sweep_task
 
 
 @pytest.mark.parametrize(
@@ -97,7 +97,7 @@ def test_starts_do_not_fork_from_a_multithreaded_process():
     """A fork while another thread holds a lock can hang the child: the multistart then runs in-process."""
     import threading
 
-    from optstroke.optimise.multistart import fork_is_safe, start_pool
+    from optstroke.optimise.core.multistart import fork_is_safe, start_pool
 
     stop = threading.Event()
     helper = threading.Thread(target=stop.wait)

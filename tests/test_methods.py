@@ -6,7 +6,7 @@ import pytest
 from clihelp import ROOT
 
 from optstroke import IgnoredSettingWarning, OptimiseSettings, Swimmer, optimise
-from optstroke.studies.solve import format_solution
+from optstroke.app.solve import format_solution
 
 SW = Swimmer((1.0, 1.3, 0.8, 1.1), (1.0, 0.9, 1.2))
 CASES = {

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from optstroke import Swimmer
-from optstroke.physics.finite_amplitude import exact
+from optstroke.physics.line.exact import exact
 from optstroke.physics.stroke import FourierStroke, sample_times
 
 # dimensional scales of the reference: any positive values must give the same dimensionless result
@@ -139,10 +139,10 @@ def test_optimiser_objective_matches_the_3d_tensors(model):
     # the finite-amplitude NLP builds its own CasADi copy of the models: check its objective too
     import dataclasses
 
-    from optstroke.optimise.finite_amplitude import ExactNLP
-    from optstroke.optimise.limits import Limits
-    from optstroke.optimise.settings import OptimiseSettings
-    from optstroke.physics.leading_order import to_vector
+    from optstroke.optimise.core.limits import Limits
+    from optstroke.optimise.core.settings import OptimiseSettings
+    from optstroke.optimise.finite.line import ExactNLP
+    from optstroke.physics.line.leading_order import to_vector
 
     radii, arms = SWIMMERS["unequal"]
     h = 0.25

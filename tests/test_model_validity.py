@@ -9,16 +9,16 @@ import pytest
 from test_mobility_3d import mobility_3d
 
 from optstroke import ProblemError, Swimmer
-from optstroke.optimise.finite_amplitude import optimise_exact
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.physics.finite_amplitude import (
+from optstroke.app.evaluation import evaluation_block
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.optimise.finite.line import optimise_exact
+from optstroke.physics.line.exact import (
     VALIDITY_THRESHOLD,
     friction_matrices,
     model_validity,
     normalised_matrices,
 )
 from optstroke.physics.stroke import FourierStroke, harmonic_stroke, sample_times
-from optstroke.studies.evaluation import evaluation_block
 
 
 def test_rpy_is_positive_definite_for_spheres_that_do_not_overlap():
@@ -95,8 +95,8 @@ def test_finite_amplitude_solve_refuses_a_model_invalid_at_rest():
 def test_codesign_on_a_model_stays_inside_the_valid_region():
     # free radii and arms: bigger spheres on shorter arms raise the friction form's velocity without
     # limit as its resistance matrix approaches singular; the co-design must stop at the threshold
-    from optstroke.optimise.design import optimise_design
-    from optstroke.optimise.design_settings import DesignSettings
+    from optstroke.optimise.design.codesign import optimise_design
+    from optstroke.optimise.design.settings import DesignSettings
 
     design = DesignSettings(radii=((0.5, 2.0),) * 3, arms=((0.5, 1.5),) * 2, starts=2)
     settings = OptimiseSettings(

@@ -12,11 +12,11 @@ import scipy.sparse as sp
 from scipy.optimize import linprog
 
 from optstroke import OptimiseSettings, Swimmer, optimise
-from optstroke.optimise.certify import verified_max
-from optstroke.optimise.limits import Limits, check_limits
-from optstroke.optimise.multistart import StartsOutcome
-from optstroke.optimise.slp import SequentialLP
-from optstroke.physics.leading_order import to_vector, velocity_coefficient
+from optstroke.optimise.certify.branch_and_bound import verified_max
+from optstroke.optimise.core.limits import Limits, check_limits
+from optstroke.optimise.core.multistart import StartsOutcome
+from optstroke.optimise.leading.slp import SequentialLP
+from optstroke.physics.line.leading_order import to_vector, velocity_coefficient
 from optstroke.physics.stroke import FourierStroke, harmonic_stroke
 
 

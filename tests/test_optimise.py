@@ -11,12 +11,12 @@ from reference import random_swimmer
 
 from optstroke import IllPosedError, Swimmer
 from optstroke.optimise import optimise
-from optstroke.optimise.convex import ArmSubproblem, block_ascent
-from optstroke.optimise.eigen import min_power_stroke, velocity_per_power_bound
-from optstroke.optimise.limits import Limits, check_limits, continuous_scale, feasible_scale, peak_values
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.optimise.status import Status
-from optstroke.physics.leading_order import (
+from optstroke.optimise.core.limits import Limits, check_limits, continuous_scale, feasible_scale, peak_values
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.optimise.core.status import Status
+from optstroke.optimise.leading.convex import ArmSubproblem, block_ascent
+from optstroke.optimise.leading.eigen import min_power_stroke, velocity_per_power_bound
+from optstroke.physics.line.leading_order import (
     correlation_matrix,
     efficiency_coefficient,
     power_coefficient,
@@ -120,7 +120,7 @@ def test_min_power_stroke_is_exact_and_blockwise_optimal():
     assert float(velocity_coefficient(sw, stroke)) == pytest.approx(target, rel=1e-10)
     assert float(power_coefficient(sw, stroke)) == pytest.approx(p_min, rel=1e-10)
     # cvxpy: with the other arms fixed, the least-power arm for the same velocity is this arm
-    from optstroke.physics.leading_order import velocity_form
+    from optstroke.physics.line.leading_order import velocity_form
 
     qv, qp = velocity_form(sw, 1), power_form(sw, 1)
     x = to_vector(stroke)
@@ -205,7 +205,7 @@ def test_min_power_without_active_limits_is_the_exact_eigen_stroke():
 
 
 def test_min_power_with_active_limits_ipopt_and_cvxpy_agree():
-    from optstroke.optimise.convex import block_power_descent
+    from optstroke.optimise.leading.convex import block_power_descent
 
     sw = Swimmer((1.0, 1.5, 0.8, 1.2), (1.0, 1.2, 0.9))
     values = {}

@@ -23,13 +23,13 @@ PARENT = textwrap.dedent(
         time.sleep(120)
 
     if mode == "multistart":
-        from optstroke.optimise import multistart
+        from optstroke.optimise.core import multistart
         with multistart.start_pool(busy, 2, 2) as pool:
             assert pool is not None, "no pool"
             pool.map_async(multistart._worker_solve, [0, 1])
             time.sleep(120)
     else:
-        from optstroke.studies.local_workers import run_chunks
+        from optstroke.app.parallel.local_workers import run_chunks
         run_chunks(busy, [0, 1, 2], 2, lambda i: None, helpers=1)
     """
 )

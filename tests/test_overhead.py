@@ -18,7 +18,7 @@ def _forked_calls() -> None:
 
     import pytest
 
-    from optstroke.studies.forked import Forked
+    from optstroke.app.parallel.forked import Forked
 
     job = Forked(_square, 7)
     assert job.pid is not None and job.pid != os.getpid()  # a child, since this process may fork
@@ -37,7 +37,7 @@ def test_forked_call_returns_its_value_and_raises_its_exception_here():
 
 
 def test_without_a_safe_fork_the_call_runs_here(monkeypatch):
-    from optstroke.studies import forked
+    from optstroke.app.parallel import forked
 
     monkeypatch.setattr(forked, "fork_is_safe", lambda: False)
     job = forked.Forked(_square, 5)
@@ -47,8 +47,8 @@ def test_without_a_safe_fork_the_call_runs_here(monkeypatch):
 
 def test_figures_drawn_beside_the_check_are_redrawn_when_the_caption_changed(tmp_path):
     """write_solution never writes figures whose caption (status, value) no longer matches result.json."""
+    from optstroke.app.solve import DrawnFigures, solve_problem, write_solution
     from optstroke.io.problem import problem_from_dict
-    from optstroke.studies.solve import DrawnFigures, solve_problem, write_solution
 
     problem = problem_from_dict(
         {
@@ -74,7 +74,7 @@ def _ready() -> None:
 def _prepared_calls() -> None:
     import pytest
 
-    from optstroke.studies.forked import Prepared
+    from optstroke.app.parallel.forked import Prepared
 
     child = Prepared(_ready)
     assert child.pid is not None  # a child, since this process may fork
@@ -85,7 +85,7 @@ def _prepared_calls() -> None:
     unused.cancel()  # never sent anything: stopped and reaped
     assert unused.pid is None
     # the child prepares at a lower priority than its parent, which solves meanwhile
-    from optstroke.studies.forked import PREPARED_NICENESS
+    from optstroke.app.parallel.forked import PREPARED_NICENESS
 
     assert Prepared(_ready).submit(_niceness).result() == min(19, os.nice(0) + PREPARED_NICENESS)
 

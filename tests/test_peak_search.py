@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from optstroke.optimise.limits import newton_extrema, peak_values
+from optstroke.optimise.core.limits import newton_extrema, peak_values
 from optstroke.physics.stroke import FourierStroke, grid_trig, sample_times
 
 DENSE = 2**17  # grid spacing h = 2 pi / DENSE: a grid maximum is within (h K)^2 / 8 (6e-8 at K = 15) of the peak

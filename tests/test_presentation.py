@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 
 from optstroke import harmonic_stroke
+from optstroke.app.solve import format_solution, solve_problem, write_solution
+from optstroke.app.sweep_report import sweep_problem, write_sweep
 from optstroke.io.describe import (
     formula_html,
     inline_html,
@@ -18,13 +20,11 @@ from optstroke.io.describe import (
     swimmer_text,
     value_text,
 )
-from optstroke.io.figures import display_model, loop_axes, loop_caption
+from optstroke.io.plots.figures import display_model, loop_axes, loop_caption
 from optstroke.io.problem import problem_from_dict
-from optstroke.physics.leading_order import velocity_coefficient
+from optstroke.physics.line.leading_order import velocity_coefficient
+from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
-from optstroke.studies.solve import format_solution, solve_problem, write_solution
-from optstroke.studies.sweep_report import sweep_problem, write_sweep
 
 TWO_OVER_PI_K3 = {
     "swimmer": {"radii": [1.0, 1.0, 1.0], "arms": [1.0, 1.0]},
@@ -137,7 +137,7 @@ def test_written_solve_records_the_positions_model(tmp_path):
     write_solution(problem, data, result, tmp_path / "out", force=False)
     saved = json.loads((tmp_path / "out" / "result.json").read_text())
     assert saved["positions_model"] == "rpy"
-    from optstroke.io.animation import animation_caption, positions
+    from optstroke.io.plots.animation import animation_caption, positions
 
     _, _, note = positions(Swimmer([1.0] * 3, [1.0] * 2, 0.1, 0.1), result.stroke, 1.0, 20, "leading")
     assert note.startswith("RPY model")
@@ -198,7 +198,7 @@ def test_trajectories_match_an_ode_solver(model):
     """The spectral time integral of x_1t against scipy's DOP853 on the same right-hand side."""
     from scipy.integrate import solve_ivp
 
-    from optstroke.physics.finite_amplitude import sphere_rates, trajectories
+    from optstroke.physics.line.exact import sphere_rates, trajectories
 
     swimmer = Swimmer([1.2, 0.8, 1.0, 1.0], [1.0, 1.1, 0.9], 0.25, 0.2)
     rng = np.random.default_rng(5)

@@ -56,7 +56,7 @@ def test_solve_shows_rung_start_best_and_elapsed_on_a_terminal(tmp_path):
 
 @pytest.mark.parametrize("case", ["pipe", "json"])
 def test_solve_is_silent_off_a_terminal_and_with_json(tmp_path, case, monkeypatch):
-    import optstroke.studies.solve as solve
+    import optstroke.app.solve as solve
 
     monkeypatch.setattr(solve, "write_solution", lambda *args, **kwargs: None)  # no figures needed here
     stream = io.StringIO() if case == "pipe" else Terminal()

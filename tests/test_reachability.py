@@ -8,9 +8,9 @@ import pytest
 
 from optstroke.io.problem import problem_from_dict
 from optstroke.optimise import optimise
-from optstroke.optimise.limits import continuous_scale
-from optstroke.optimise.status import Status
-from optstroke.physics.leading_order import velocity_coefficient
+from optstroke.optimise.core.limits import continuous_scale
+from optstroke.optimise.core.status import Status
+from optstroke.physics.line.leading_order import velocity_coefficient
 
 CASES = {
     # the case: v = 0.3312306 by `solve`, and 0.3311 was refused

@@ -16,10 +16,10 @@ from optstroke import Swimmer
 from optstroke.io.output import ownership, write_marker
 from optstroke.io.problem import load_problem
 from optstroke.optimise import FourierNLP, optimise
-from optstroke.optimise.limits import check_limits
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.optimise.slp import SequentialLP
-from optstroke.optimise.status import Status, from_cvxpy, from_ipopt
+from optstroke.optimise.core.limits import check_limits
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.optimise.core.status import Status, from_cvxpy, from_ipopt
+from optstroke.optimise.leading.slp import SequentialLP
 
 PROBLEM = """
 [swimmer]
@@ -179,10 +179,10 @@ def test_interrupted_sweep_resumes(tmp_path):
     assert data["resumed_chunks"] == info["done_chunks"]
     assert not (tmp_path / "out.partial").exists()
     # the resumed arrays equal a fresh evaluation at sampled points
+    from optstroke.app.sweep import grid_axes
     from optstroke.io.problem import load_problem
-    from optstroke.physics.leading_order import harmonic_coefficients
+    from optstroke.physics.line.leading_order import harmonic_coefficients
     from optstroke.physics.stroke import phases_from_differences
-    from optstroke.studies.sweep import grid_axes
 
     problem = load_problem(path)
     saved = np.load(out / "sweep.npz")
@@ -224,7 +224,7 @@ def test_interrupt_between_solves_keeps_best_point(monkeypatch):
     """A signal that lands in Python code between IPOPT solves still yields an interrupted result."""
     import signal as sig
 
-    from optstroke.optimise import multistart as opt_module
+    from optstroke.optimise.core import multistart as opt_module
 
     original = opt_module.feasible_scale
     calls = {"n": 0}
@@ -305,7 +305,7 @@ def test_a_signal_inside_a_finaliser_prints_no_traceback(capsys):
 
 def test_interrupt_during_the_cross_check_keeps_the_optimum(tmp_path, monkeypatch):
     """A signal after the optimisation (in the cvxpy cross-check) still leaves the optimum in OUT.partial."""
-    import optstroke.studies.solve as solve
+    import optstroke.app.solve as solve
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt  # what the signal handler raises when the signal lands here

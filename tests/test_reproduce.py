@@ -9,7 +9,7 @@ import pytest
 from clihelp import ROOT, run_cli
 
 from optstroke.io.problem import load_problem
-from optstroke.studies.reproduce import paper_examples, paper_notes
+from optstroke.reproductions.registry import paper_examples, paper_notes
 
 
 @pytest.mark.parametrize("path", sorted((ROOT / "problems").glob("*.toml")), ids=lambda p: p.name)

@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 from clihelp import ROOT
 
-from optstroke.optimise.limits import peak_values
-from optstroke.optimise.settings import AGREE_TOLERANCE
-from optstroke.physics.leading_order import correlation_matrix, efficiency_coefficient, velocity_coefficient
+from optstroke.optimise.core.limits import peak_values
+from optstroke.optimise.core.settings import AGREE_TOLERANCE
+from optstroke.physics.line.leading_order import correlation_matrix, efficiency_coefficient, velocity_coefficient
+from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
 
 RESULTS = Path(os.environ.get("OPTSTROKE_RESULTS", ROOT / "results"))  # check a fresh regeneration before it lands
 FOLDERS = sorted(p.name for p in RESULTS.iterdir() if p.is_dir())

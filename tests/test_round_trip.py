@@ -7,9 +7,9 @@ import math
 
 import pytest
 
+from optstroke.app.evaluation import evaluate_problem
+from optstroke.app.solve import solve_problem, write_solution
 from optstroke.io.problem import load_problem, problem_from_dict
-from optstroke.studies.evaluation import evaluate_problem
-from optstroke.studies.solve import solve_problem, write_solution
 
 CHEAP = {"objective": "velocity", "harmonics": 1, "amplitude": 0.6, "starts": 1}
 CASES = {

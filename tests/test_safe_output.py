@@ -40,10 +40,10 @@ def no_work(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("the computation started before --out was checked")
 
-    import optstroke.studies.frontier as frontier
-    import optstroke.studies.reproduce as reproduce
-    import optstroke.studies.solve as solve
-    import optstroke.studies.sweep_report as sweep_report
+    import optstroke.app.frontier as frontier
+    import optstroke.app.solve as solve
+    import optstroke.app.sweep_report as sweep_report
+    import optstroke.reproductions.registry as reproduce
 
     monkeypatch.setattr(solve, "solve_problem", refuse)
     monkeypatch.setattr(sweep_report, "sweep_problem", refuse)

@@ -12,13 +12,13 @@ from optstroke import Swimmer
 from optstroke.errors import ProblemError
 from optstroke.io.problem import problem_from_dict
 from optstroke.optimise import optimise
-from optstroke.optimise.fourier import random_start
-from optstroke.optimise.limits import Limits, check_limits, continuous_scale, peak_values
-from optstroke.optimise.multistart import StartsOutcome
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.optimise.slp import SequentialLP
-from optstroke.optimise.status import Status
-from optstroke.physics.leading_order import from_vector, velocity_coefficient
+from optstroke.optimise.core.limits import Limits, check_limits, continuous_scale, peak_values
+from optstroke.optimise.core.multistart import StartsOutcome
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.optimise.core.status import Status
+from optstroke.optimise.leading.fourier import random_start
+from optstroke.optimise.leading.slp import SequentialLP
+from optstroke.physics.line.leading_order import from_vector, velocity_coefficient
 from optstroke.physics.stroke import FourierStroke
 
 RATE = 4 / math.pi
@@ -123,7 +123,7 @@ def test_rung_stops_once_starts_agree_and_counts_distinct_optima():
 
 
 def test_starts_that_reach_one_collocation_optimum_agree_though_their_scaled_values_differ():
-    from optstroke.optimise.result import StartRecord
+    from optstroke.optimise.core.result import StartRecord
 
     def outcome(starts, by_solver_value=True):  # (kind, scaled value, collocation value), in order
         out = StartsOutcome(by_solver_value=by_solver_value)
@@ -162,7 +162,7 @@ def _one_and_two_workers(objective: str) -> tuple[list, list, int]:
     """Solve with one worker and with two (forked), in a process that may fork; the pools really started."""
     from contextlib import contextmanager
 
-    from optstroke.optimise import multistart
+    from optstroke.optimise.core import multistart
 
     pools = []
     start_pool = multistart.start_pool
@@ -233,7 +233,7 @@ def test_peak_values_find_the_maxima_between_grid_points():
 
 def test_arm_lps_in_threads_give_bitwise_the_same_solve(monkeypatch):
     """Nine spheres (8 arms, threads with the threshold lowered) against every arm LP in turn, and 2 workers."""
-    from optstroke.optimise import arm_lp
+    from optstroke.optimise.leading import arm_lp
 
     sw = Swimmer((1.0, 1.2, 0.9, 1.1, 1.0, 0.8, 1.3, 1.0, 0.9), (1.0, 1.1, 0.9, 1.2, 1.0, 1.0, 0.8, 1.1))
     s = settings(8, harmonics=3, starts=3)
@@ -255,8 +255,8 @@ def test_arm_lps_in_threads_give_bitwise_the_same_solve(monkeypatch):
 
 
 def test_the_top_rung_needs_one_agreeing_start_fewer_after_a_winning_continuation():
-    from optstroke.optimise.multistart import rung_agree
-    from optstroke.optimise.result import StartRecord
+    from optstroke.optimise.core.multistart import rung_agree
+    from optstroke.optimise.core.result import StartRecord
 
     def outcome(kinds_values):
         out = StartsOutcome()
@@ -286,8 +286,8 @@ def test_the_top_rung_needs_one_agreeing_start_fewer_after_a_winning_continuatio
 def test_sparse_forms_are_the_dense_forms_entry_for_entry(n, k):
     import scipy.sparse as sp
 
-    from optstroke.optimise.slp import csr_forms
-    from optstroke.physics.leading_order import power_form, velocity_form
+    from optstroke.optimise.leading.slp import csr_forms
+    from optstroke.physics.line.leading_order import power_form, velocity_form
 
     sw = Swimmer(tuple(np.linspace(0.8, 1.3, n)), tuple(np.linspace(1.2, 0.9, n - 1)))
     for built, dense in zip(csr_forms(sw, k), (velocity_form(sw, k), power_form(sw, k)), strict=True):

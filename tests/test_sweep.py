@@ -9,13 +9,13 @@ import pytest
 from clihelp import assert_refused, run_cli
 
 from optstroke import harmonic_stroke
+from optstroke.app.sweep import grid_axes, run_grid, run_sweep
+from optstroke.app.sweep_report import sweep_problem, write_sweep
 from optstroke.io.problem import problem_from_dict
 from optstroke.optimise import optimise
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.physics.leading_order import leading_order
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.physics.line.leading_order import leading_order
 from optstroke.physics.stroke import phases_from_differences
-from optstroke.studies.sweep import grid_axes, run_grid, run_sweep
-from optstroke.studies.sweep_report import sweep_problem, write_sweep
 
 
 def _problem(radii, arms, **sweep):

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
+from optstroke.app import sweep_report
+from optstroke.app.sweep_report import sweep_problem, write_sweep
 from optstroke.io.problem import problem_from_dict
-from optstroke.studies import sweep_report
-from optstroke.studies.sweep_report import sweep_problem, write_sweep
 
 
 def sweep(n: int, resolution: int, **extra):
@@ -79,7 +79,7 @@ def drawn(monkeypatch):
 
 
 def test_a_ratio_sweep_draws_every_ratio(tmp_path, drawn, monkeypatch):
-    from optstroke.studies import forked
+    from optstroke.app.parallel import forked
 
     monkeypatch.setattr(forked, "fork_is_safe", lambda: False)  # drawn here, where `drawn` sees the figures
     ratios = [0.5, 1.0, 1.5, 2.0]
@@ -104,9 +104,9 @@ def _draw_with_prepared_children(folder: str) -> list[bool]:
     """In a single-threaded process: a 3-D sweep drawn by children prepared before it, and a 2-D one beside."""
     from pathlib import Path
 
-    from optstroke.studies.forked import Prepared
-    from optstroke.studies.solve_output import prepare_figures
-    from optstroke.studies.sweep_figures import objective_figure
+    from optstroke.app.parallel.forked import Prepared
+    from optstroke.app.solve_output import prepare_figures
+    from optstroke.app.sweep_figures import objective_figure
 
     out = []
     for n in (5, 4):  # three phase differences, then two

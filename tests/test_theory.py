@@ -16,7 +16,7 @@ from reference import (
 )
 
 from optstroke import FourierStroke, Swimmer, harmonic_stroke
-from optstroke.physics.leading_order import (
+from optstroke.physics.line.leading_order import (
     correlation_matrix,
     efficiency_coefficient,
     from_vector,

@@ -1,4 +1,4 @@
-"""The three-sphere supremum over every K (optstroke.physics.three_sphere_limits) checked independently.
+"""The three-sphere supremum over every K (optstroke.physics.line.three_sphere_limits) checked independently.
 
 Each closed form is compared with a value found another way: polygons optimised by SLSQP (velocity)
 and L-BFGS-B (Cheeger ratio), the engine's eigen bound, the engine's own optima (never above), and
@@ -11,21 +11,21 @@ import numpy as np
 import pytest
 from scipy.optimize import LinearConstraint, minimize
 
+from optstroke.optimise.core.limits import Limits, continuous_scale
+from optstroke.optimise.core.settings import OptimiseSettings
 from optstroke.optimise.dispatch import optimise
-from optstroke.optimise.eigen import velocity_per_power_bound
-from optstroke.optimise.limits import Limits, continuous_scale
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.physics.leading_order import efficiency_coefficient, velocity_coefficient
-from optstroke.physics.plane_loops import best_loops, clipped_diamond_area, signed_area
-from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
-from optstroke.physics.three_sphere_limits import (
+from optstroke.optimise.leading.eigen import velocity_per_power_bound
+from optstroke.physics.line.leading_order import efficiency_coefficient, velocity_coefficient
+from optstroke.physics.line.plane_loops import best_loops, clipped_diamond_area, signed_area
+from optstroke.physics.line.swimmer import Swimmer
+from optstroke.physics.line.three_sphere_limits import (
     curve_rates,
     efficiency_supremum,
     power_per_velocity_bound,
     stroke_power,
     velocity_supremum,
 )
+from optstroke.physics.stroke import FourierStroke
 
 
 def random_case(rng: np.random.Generator) -> tuple[Swimmer, np.ndarray, np.ndarray]:
@@ -259,9 +259,9 @@ def test_no_engine_optimum_exceeds_the_supremum(objective, k):
 
 
 def test_solve_evaluate_and_certificate_report_the_supremum(tmp_path):
+    from optstroke.app.evaluation import evaluate_problem, format_evaluation
+    from optstroke.app.solve import format_solution, solve_problem
     from optstroke.io.problem import problem_from_dict
-    from optstroke.studies.evaluation import evaluate_problem, format_evaluation
-    from optstroke.studies.solve import format_solution, solve_problem
 
     raw = {
         "swimmer": {"radii": [1.0, 1.0, 1.0], "arms": [1.0, 1.0]},
@@ -295,7 +295,7 @@ def test_reproduction_logic_on_cheap_settings(tmp_path):
     """``reproduce three-sphere-limits`` at small K: data, README from the data, figures, no optimum above 1."""
     import json
 
-    from optstroke.studies.three_sphere_study import EFFICIENCY_SWIMMERS, readme, three_sphere_limits
+    from optstroke.reproductions.three_sphere_study import EFFICIENCY_SWIMMERS, readme, three_sphere_limits
 
     out = tmp_path / "tsl"
     summary = three_sphere_limits(
@@ -328,7 +328,7 @@ def test_committed_results_readme_is_generated_from_its_data():
 
     from clihelp import ROOT
 
-    from optstroke.studies.three_sphere_study import readme
+    from optstroke.reproductions.three_sphere_study import readme
 
     folder = ROOT / "results" / "three-sphere-limits"
     if not (folder / "result.json").exists():

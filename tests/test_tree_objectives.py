@@ -10,12 +10,12 @@ import pytest
 
 from optstroke import Swimmer
 from optstroke.errors import IllPosedError, ProblemError
-from optstroke.optimise.fourier import optimise_fourier
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.optimise.tree_objectives import optimise_twist
-from optstroke.optimise.twist import eigen_power_bound, reachable_twists, twist_coefficient, twist_forms
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.optimise.leading.fourier import optimise_fourier
+from optstroke.optimise.twist.objectives import optimise_twist
+from optstroke.optimise.twist.reach import eigen_power_bound, reachable_twists, twist_coefficient, twist_forms
 from optstroke.physics.forms import StrokeForms
-from optstroke.physics.leading_order import from_vector, power_coefficient, power_form, to_vector
+from optstroke.physics.line.leading_order import from_vector, power_coefficient, power_form, to_vector
 
 RATE = 4 / math.pi
 

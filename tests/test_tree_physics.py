@@ -12,8 +12,8 @@ from test_mobility_3d import LENGTH, MU, mobility_3d
 
 from optstroke import Swimmer
 from optstroke.errors import ContactError, ProblemError
-from optstroke.physics.finite_amplitude import exact
-from optstroke.physics.leading_order import leading_order, to_vector
+from optstroke.physics.line.exact import exact
+from optstroke.physics.line.leading_order import leading_order, to_vector
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.balance import body_twist, connection
 from optstroke.physics.tree.curvature import curvature, tree_forms, tree_leading_order
@@ -309,7 +309,7 @@ def test_friction_is_refused_off_the_line_and_contact_is_caught():
 
 
 def test_finite_amplitude_gradient_matches_central_differences():
-    from optstroke.physics.leading_order import from_vector
+    from optstroke.physics.line.leading_order import from_vector
     from optstroke.physics.tree.sensitivity import tree_exact_gradient
 
     tree = tetrahedral(0.2, 0.1)

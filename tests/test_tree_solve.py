@@ -10,10 +10,10 @@ import pytest
 from test_fuzz import check_refused, run_main
 
 from optstroke import Swimmer
-from optstroke.optimise.fourier import optimise_fourier
-from optstroke.optimise.settings import OptimiseSettings
-from optstroke.optimise.tree_exact import optimise_tree_exact
-from optstroke.optimise.tree_objectives import optimise_twist, tree_stroke_forms
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.optimise.finite.tree import optimise_tree_exact
+from optstroke.optimise.leading.fourier import optimise_fourier
+from optstroke.optimise.twist.objectives import optimise_twist, tree_stroke_forms
 from optstroke.physics.tree.exact import tree_exact
 from optstroke.physics.tree.geometry import TreeSwimmer
 
@@ -123,7 +123,7 @@ def test_planar_reach_is_three_components():
     tree = TreeSwimmer(
         (1.0, 1.0, 1.0), (1.0, 1.0), (0, 0), ((0.5, 0.8660254037844386, 0.0), (0.5, -0.8660254037844386, 0.0)), 0.1, 0.1
     )
-    from optstroke.optimise.twist import reachable_twists
+    from optstroke.optimise.twist.reach import reachable_twists
 
     reach = reachable_twists(tree_stroke_forms(tree))
     assert reach.rank <= 3

@@ -7,10 +7,10 @@ import json
 import pytest
 from test_fuzz import run_main
 
+from optstroke.app.evaluation import evaluate_problem
+from optstroke.app.solve import solve_problem
 from optstroke.io.problem import problem_from_dict
-from optstroke.physics.finite_amplitude import exact
-from optstroke.studies.evaluation import evaluate_problem
-from optstroke.studies.solve import solve_problem
+from optstroke.physics.line.exact import exact
 
 STROKE = {"phases": [1.5708, 0.0]}
 OPTIMISE = {"objective": "velocity", "harmonics": 2, "rate": 1.3, "starts": 1}

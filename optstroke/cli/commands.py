@@ -22,9 +22,9 @@ def _note_units(problem: Any) -> None:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
+    from optstroke.app.evaluation import evaluate_problem, format_evaluation
     from optstroke.io.output import to_json
     from optstroke.io.problem import load_problem
-    from optstroke.studies.evaluation import evaluate_problem, format_evaluation
 
     problem = load_problem(args.problem)
     result = evaluate_problem(problem)
@@ -44,9 +44,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
     out = Path(args.out)
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
 
-    from optstroke.optimise.settings import check_well_posed
-    from optstroke.studies.forked import prepared_children
-    from optstroke.studies.solve import check_certify_request, prepare_cross_checks, prepare_figures
+    from optstroke.app.parallel.forked import prepared_children
+    from optstroke.app.solve import check_certify_request, prepare_cross_checks, prepare_figures
+    from optstroke.optimise.core.settings import check_well_posed
 
     if args.model is not None:
         settings = replace(settings, model=args.model)
@@ -69,9 +69,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
 def _solve_and_write(
     args: argparse.Namespace, problem: Any, settings: Any, out: Path, partial: Path, artist: Any, checker: Any
 ) -> int:
+    from optstroke.app.solve import draw_figures, format_solution, solve_problem, write_solution
     from optstroke.io.output import remove_owned, to_json
     from optstroke.io.progress import solve_progress
-    from optstroke.studies.solve import draw_figures, format_solution, solve_problem, write_solution
 
     drawn: list[Any] = []
 
@@ -147,9 +147,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     out = Path(args.out)
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
 
-    from optstroke.studies.forked import prepared_children
-    from optstroke.studies.solve_output import prepare_figures
-    from optstroke.studies.sweep_report import sweep_problem, write_sweep
+    from optstroke.app.parallel.forked import prepared_children
+    from optstroke.app.solve_output import prepare_figures
+    from optstroke.app.sweep_report import sweep_problem, write_sweep
 
     checkpoint = partial / "checkpoint.npz"
     if checkpoint.exists():
@@ -183,9 +183,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_frontier(args: argparse.Namespace) -> int:
+    from optstroke.app.frontier import check_frontier, frontier_problem, write_frontier
     from optstroke.io.output import check_run_output, remove_owned, to_json
     from optstroke.io.problem import load_problem
-    from optstroke.studies.frontier import check_frontier, frontier_problem, write_frontier
 
     problem = load_problem(args.problem, sweeps_target=True)
     check_frontier(problem)
@@ -227,7 +227,7 @@ def cmd_frontier(args: argparse.Namespace) -> int:
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
-    from optstroke.io.animation import animate
+    from optstroke.io.plots.animation import animate
 
     if not args.periods > 0 or args.periods > 50:
         raise ProblemError("--periods", f"must be in (0, 50], got {args.periods}")
@@ -238,7 +238,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from optstroke.studies.reproduce import reproduce
+    from optstroke.reproductions.registry import reproduce
 
     seconds = reproduce(args.names, Path(args.problems), Path(args.results), args.force)
     for name, secs in seconds.items():
@@ -247,7 +247,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_problems(args: argparse.Namespace) -> int:
-    from optstroke.studies.problems import list_problems
+    from optstroke.app.problems import list_problems
 
     for path, title in list_problems(Path(args.folder)):
         print(f"{path}  {title}")

@@ -42,7 +42,7 @@ def _positive_int(text: str) -> int:
     return value
 
 
-# the names of optstroke.studies.reproduce.REPRODUCTIONS, kept here so that --help imports nothing heavy
+# the names of optstroke.reproductions.registry.REPRODUCTIONS, kept here so that --help imports nothing heavy
 # (tests/test_docs.py checks that the two agree)
 REPRODUCTION_NAMES = (
     "paper-notes",

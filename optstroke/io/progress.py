@@ -1,6 +1,6 @@
 """Progress of a long ``solve`` on a terminal: a tqdm bar on stderr fed by the multistart loop.
 
-The optimisers only announce finished starts (:func:`optstroke.optimise.multistart.observe_starts`);
+The optimisers only announce finished starts (:func:`optstroke.optimise.core.multistart.observe_starts`);
 this module turns them into the rung of the K ladder, the start, the best value and the elapsed time.
 """
 
@@ -11,8 +11,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any, TextIO
 
-from optstroke.optimise.multistart import IMPROVED, StartEvent, default_ladder, observe_starts
-from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.core.multistart import IMPROVED, StartEvent, default_ladder, observe_starts
+from optstroke.optimise.core.settings import OptimiseSettings
 
 
 def stages(settings: OptimiseSettings) -> list[str]:

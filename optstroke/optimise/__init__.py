@@ -13,16 +13,16 @@ from typing import Any
 
 _LAZY = {
     "optimise": "optstroke.optimise.dispatch",
-    "OptimiseSettings": "optstroke.optimise.settings",
-    "check_well_posed": "optstroke.optimise.settings",
-    "OptimisationResult": "optstroke.optimise.result",
-    "StartRecord": "optstroke.optimise.result",
-    "FourierNLP": "optstroke.optimise.fourier",
-    "optimise_fourier": "optstroke.optimise.fourier",
-    "PhaseNLP": "optstroke.optimise.phase_only",
-    "optimise_phases": "optstroke.optimise.phase_only",
-    "optimise_min_power": "optstroke.optimise.least_power",
-    "optimise_exact": "optstroke.optimise.finite_amplitude",
+    "OptimiseSettings": "optstroke.optimise.core.settings",
+    "check_well_posed": "optstroke.optimise.core.settings",
+    "OptimisationResult": "optstroke.optimise.core.result",
+    "StartRecord": "optstroke.optimise.core.result",
+    "FourierNLP": "optstroke.optimise.leading.fourier",
+    "optimise_fourier": "optstroke.optimise.leading.fourier",
+    "PhaseNLP": "optstroke.optimise.leading.phase_only",
+    "optimise_phases": "optstroke.optimise.leading.phase_only",
+    "optimise_min_power": "optstroke.optimise.leading.least_power",
+    "optimise_exact": "optstroke.optimise.finite.line",
 }
 
 __all__ = sorted(_LAZY)

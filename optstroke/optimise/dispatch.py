@@ -9,15 +9,15 @@ from __future__ import annotations
 import warnings
 
 from optstroke.errors import IgnoredSettingWarning, ProblemError
-from optstroke.optimise.finite_amplitude import optimise_exact
-from optstroke.optimise.fourier import optimise_fourier
-from optstroke.optimise.least_power import optimise_min_power
-from optstroke.optimise.phase_only import optimise_phases
-from optstroke.optimise.result import OptimisationResult
-from optstroke.optimise.scaling import scaled_problem, unit_of, unscaled_result
-from optstroke.optimise.settings import OptimiseSettings
+from optstroke.optimise.core.result import OptimisationResult
+from optstroke.optimise.core.scaling import scaled_problem, unit_of, unscaled_result
+from optstroke.optimise.core.settings import OptimiseSettings
+from optstroke.optimise.finite.line import optimise_exact
+from optstroke.optimise.leading.fourier import optimise_fourier
+from optstroke.optimise.leading.least_power import optimise_min_power
+from optstroke.optimise.leading.phase_only import optimise_phases
+from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.swimmer import Swimmer
 
 
 def optimise(

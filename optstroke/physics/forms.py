@@ -1,6 +1,6 @@
 """Leading-order forms of a swimmer, what every leading-order optimiser needs: objective coupling and power Gram.
 
-The line's triplet theory (:class:`optstroke.physics.swimmer.Swimmer`) is one provider; a tree's curvature,
+The line's triplet theory (:class:`optstroke.physics.line.swimmer.Swimmer`) is one provider; a tree's curvature,
 contracted with a direction, is another (:class:`StrokeForms`). See docs/tree-optimisation.md.
 """
 
@@ -16,7 +16,7 @@ class Forms(Protocol):
     """What a leading-order optimiser reads of a swimmer (the line's :class:`Swimmer` is one).
 
     The objective is ``v = sum_{alpha<beta} W[alpha, beta] <lt_alpha d(lt_beta)/dtau>`` (``W`` strictly upper
-    triangular, the quadratic form ``x^T Q_v x`` of :func:`optstroke.physics.leading_order.velocity_form`), the
+    triangular, the quadratic form ``x^T Q_v x`` of :func:`optstroke.physics.line.leading_order.velocity_form`), the
     power ``p = <dlt^T G dlt>`` (``G`` symmetric positive definite) and the efficiency ``rho v^2 / p``.
     """
 

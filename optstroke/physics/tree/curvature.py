@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from optstroke.physics.leading_order import correlation_matrix
+from optstroke.physics.line.leading_order import correlation_matrix
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.balance import connection
 from optstroke.physics.tree.geometry import TreeSwimmer
@@ -46,7 +46,7 @@ def curvature(
 def antisymmetric_form(w: np.ndarray, harmonics: int) -> np.ndarray:
     """Symmetric ``Q`` with ``x^T Q x = sum_{a<b} w_ab <lt_a dlt_b/dtau>`` for antisymmetric ``w`` (m, m).
 
-    Layout of :func:`optstroke.physics.leading_order.to_vector`; the closed form
+    Layout of :func:`optstroke.physics.line.leading_order.to_vector`; the closed form
     ``<u dv/dtau> = 1/2 sum_k k (a_k^u b_k^v - b_k^u a_k^v)``.
     """
     k = np.diag(np.arange(1.0, harmonics + 1))

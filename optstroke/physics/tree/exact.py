@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import ContactError, ProblemError
-from optstroke.physics.finite_amplitude import VALIDITY_THRESHOLD, ModelValidity
+from optstroke.physics.line.exact import VALIDITY_THRESHOLD, ModelValidity
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.tree.balance import body_twist, check_model
 from optstroke.physics.tree.geometry import TreeSwimmer

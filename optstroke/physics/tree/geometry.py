@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import ProblemError
-from optstroke.physics.swimmer import MAX_SPHERES, Swimmer
+from optstroke.physics.line.swimmer import MAX_SPHERES, Swimmer
 
 #: Directions closer than this to parallel count as parallel; positions this close (in L) to a line are on it.
 COLLINEAR_TOLERANCE = 1e-10

@@ -9,7 +9,7 @@ Code units (physics notes): velocity in ``omega L``, force in ``6 pi mu Rbar ome
 * ``friction``: the resistance ``D^1/2 (I - X) D^1/2``, first-order truncation of the Oseen resistance,
   ``X = D^1/2 M_oseen D^1/2 - I``, ``D = diag(R)``. On a line it is the paper's eq. (exact-1).
 
-On a line along ``e`` each reduces to the line models of :mod:`optstroke.physics.finite_amplitude`. Every
+On a line along ``e`` each reduces to the line models of :mod:`optstroke.physics.line.exact`. Every
 function here is complex-safe (no ``abs`` or conjugate), so complex-step derivatives go through it.
 """
 
@@ -45,7 +45,7 @@ def normalised_interaction(positions: np.ndarray, radii: np.ndarray, delta: floa
     """``D^1/2 M D^1/2`` (``oseen``, ``rpy``) or ``D^-1/2 R D^-1/2`` (``friction``), shape (..., 3s, 3s).
 
     Far apart this is the identity; its smallest eigenvalue measures how far the interactions have taken
-    the model (the line's validity rule, :data:`optstroke.physics.finite_amplitude.VALIDITY_THRESHOLD`).
+    the model (the line's validity rule, :data:`optstroke.physics.line.exact.VALIDITY_THRESHOLD`).
     """
     if model not in TREE_MODELS:
         raise ProblemError("model", f"unknown model {model!r}; use one of {', '.join(TREE_MODELS)}")

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from optstroke.physics.leading_order import to_vector
+from optstroke.physics.line.leading_order import to_vector
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.tree.balance import check_model, connection
 from optstroke.physics.tree.exact import STEPS, check_tree_no_contact
@@ -51,7 +51,7 @@ class TreeExactGradient:
     mean_twist
         (6,) as :class:`~optstroke.physics.tree.exact.TreeExactResult`.
     twist_gradient
-        (6, n): ``d mean_twist / dx``, x in :func:`optstroke.physics.leading_order.to_vector`'s layout.
+        (6, n): ``d mean_twist / dx``, x in :func:`optstroke.physics.line.leading_order.to_vector`'s layout.
     power, power_gradient
         Mean power and its gradient (n,).
     """

@@ -1,0 +1,1 @@
+"""The services behind the commands: evaluate, solve, frontier and sweep, and what they write."""

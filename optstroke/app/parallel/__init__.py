@@ -1,0 +1,1 @@
+"""Process plumbing: forked children and local worker pools."""

@@ -1,0 +1,1 @@
+"""Certified global upper bounds: the RLT relaxation, verified LP bounds and the branch-and-bound."""

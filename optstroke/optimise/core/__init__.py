@@ -1,0 +1,1 @@
+"""Machinery shared by every formulation: settings, limits, statuses, results, multistart, scaling."""

@@ -1,0 +1,1 @@
+"""Finite-amplitude formulations: the models' quadrature optimised for the line and the tree."""

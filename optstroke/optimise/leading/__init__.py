@@ -1,0 +1,1 @@
+"""Leading-order formulations: Fourier NLP, sequential LP, interior point, phase-only, least power, eigen, convex."""

@@ -1,0 +1,1 @@
+"""The reproductions of results/: the registry and one module per results folder."""

@@ -1,1 +1,0 @@
-"""Studies built on the optimisers: evaluation, solve, phase sweeps, validation, reproductions."""
