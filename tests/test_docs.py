@@ -281,14 +281,16 @@ def architecture_tree() -> set[str]:
     return found
 
 
+#: package files the tree names although they are ``__init__``: those holding code, not only a docstring
+CODE_INITS = {"__init__.py", "io/problem/__init__.py", "cli/__init__.py"}
+
+
 def test_architecture_names_every_module_and_only_modules_that_exist():
-    actual = {
-        str(p.relative_to(ROOT / "optstroke"))
-        for p in (ROOT / "optstroke").rglob("*.py")
-        if not (p.name == "__init__.py" and p.parent != ROOT / "optstroke" and p.parent.name != "problem")
-        and p.name != "__main__.py"
-        or p.parent.name == "cli"
-    }
+    actual = set()
+    for path in (ROOT / "optstroke").rglob("*.py"):
+        rel = str(path.relative_to(ROOT / "optstroke"))
+        if path.name != "__init__.py" or rel in CODE_INITS:
+            actual.add(rel)
     listed = architecture_tree()
     assert not actual - listed, f"modules missing from docs/architecture.md: {sorted(actual - listed)}"
     assert not listed - actual, f"docs/architecture.md names modules that do not exist: {sorted(listed - actual)}"
