@@ -6,7 +6,8 @@ from typing import Any
 
 from optstroke.app.supremum import evaluation_supremum_block, supremum_line
 from optstroke.io.problem import Problem
-from optstroke.physics.line.exact import MODELS, exact, model_validity
+from optstroke.physics.hydro import registry
+from optstroke.physics.line.exact import exact, model_validity
 from optstroke.physics.line.leading_order import leading_order
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke
@@ -20,7 +21,7 @@ def evaluation_block(swimmer: Swimmer, stroke: FourierStroke, samples: int = 102
     out: dict[str, Any] = {"asymptotic": lo.to_dict()}
     if swimmer.has_scales:
         exact_block: dict[str, Any] = {}
-        for model in MODELS:
+        for model in registry.names():
             r = exact(swimmer, stroke, model, samples)
             block: dict[str, Any] = dict(r.to_dict())
             block["ratio_to_leading_order"] = {
@@ -59,9 +60,9 @@ def evaluate_problem(problem: Problem) -> dict[str, Any]:
 
 
 def _tree_model(problem: Problem) -> str:
-    """The model of a tree's leading-order forms: ``optimise.model`` when it names one, else RPY."""
-    named = problem.optimise.model if problem.optimise is not None else "leading"
-    return "rpy" if named == "leading" else named
+    """The model of a tree's leading-order forms: ``optimise.model`` when it names one, else the default."""
+    named = problem.optimise.model if problem.optimise is not None else registry.LEADING
+    return registry.hydro_model_of(named)
 
 
 def _plain(values: list[float]) -> str:
@@ -94,7 +95,7 @@ def format_evaluation(result: dict[str, Any]) -> str:
         ]
     if "exact" in result:
         lines.append("finite amplitude (exact)      velocity        power     efficiency   V/V0    smallest eigenvalue")
-        for model in MODELS:
+        for model in registry.names():
             r = result["exact"][model]
             ratio = r["ratio_to_leading_order"]["velocity"]
             shown = "-" if ratio is None else f"{ratio:.4f}"

@@ -6,16 +6,16 @@ from typing import Any
 
 import numpy as np
 
+from optstroke.physics.hydro import registry
 from optstroke.physics.line.leading_order import leading_order
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.tree.balance import check_model, model_applies
+from optstroke.physics.tree.balance import check_model
 from optstroke.physics.tree.curvature import tree_forms
 from optstroke.physics.tree.exact import tree_exact, tree_model_validity
 from optstroke.physics.tree.geometry import TreeSwimmer
-from optstroke.physics.tree.mobility import TREE_MODELS
 
 #: Model of the leading-order forms unless the problem names another.
-DEFAULT_MODEL = "rpy"
+DEFAULT_MODEL = registry.DEFAULT_MODEL
 
 
 def _relative(a: np.ndarray, b: np.ndarray) -> float | None:
@@ -63,9 +63,11 @@ def tree_evaluation_block(
         return out
     exact_block: dict[str, Any] = {}
     lo_twist = np.asarray(asymptotic["mean_twist"])
-    for name in TREE_MODELS:
-        if not model_applies(tree, name):
-            exact_block[name] = {"applies": False, "reason": "friction is the paper's model of spheres on one line"}
+    for hydro in registry.models():
+        name = hydro.name
+        reason = hydro.refusal(tree.collinear_axis is not None)
+        if reason is not None:
+            exact_block[name] = {"applies": False, "reason": reason}
             continue
         r = tree_exact(tree, stroke, name, samples)
         block: dict[str, Any] = dict(r.to_dict())
@@ -107,7 +109,7 @@ def format_tree_evaluation(result: dict[str, Any]) -> str:
         lines.append(f"  power     eps^2 p = {a['power']:.6g}")
     if "exact" in result:
         lines.append("finite amplitude (exact)  mean twist                                                  power")
-        for model in TREE_MODELS:
+        for model in registry.names():
             r = result["exact"][model]
             if not r.get("applies", True):
                 lines.append(f"  {model:9s}  does not apply: {r['reason']}")

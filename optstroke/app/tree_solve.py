@@ -22,6 +22,7 @@ from optstroke.optimise.finite.tree import optimise_tree_exact
 from optstroke.optimise.leading.eigen import velocity_per_power_bound
 from optstroke.optimise.twist.objectives import objective_forms, optimise_twist, tree_stroke_forms
 from optstroke.optimise.twist.reach import objective_weights
+from optstroke.physics.hydro import registry
 from optstroke.physics.line.leading_order import power_coefficient
 from optstroke.physics.tree.exact import check_tree_no_contact
 from optstroke.physics.tree.geometry import TreeSwimmer
@@ -37,8 +38,8 @@ VALUE_MEANING = {
 
 
 def forms_model(model: str) -> str:
-    """Mobility of the leading-order forms: the finite-amplitude model named, else RPY (physics notes)."""
-    return "rpy" if model == "leading" else model
+    """Mobility of the leading-order forms: the finite-amplitude model named, else the default (physics notes)."""
+    return registry.hydro_model_of(model)
 
 
 def solve_tree_problem(

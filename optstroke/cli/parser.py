@@ -15,6 +15,7 @@ from optstroke.cli.commands import (
     cmd_solve,
     cmd_sweep,
 )
+from optstroke.optimise.core.settings import model_names
 from optstroke.version import __version__
 
 EPILOG_MAIN = """examples:
@@ -128,7 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     so.add_argument(
         "--model",
-        choices=["leading", "friction", "oseen", "rpy"],
+        choices=model_names(),
         help="optimise on a finite-amplitude model instead of the leading order (needs eps and delta)",
     )
     so.set_defaults(func=cmd_solve)

@@ -12,15 +12,25 @@ import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from optstroke.physics.hydro import registry
+
 ACTIVE = 1.0 - 1e-3
 """A limit whose largest ratio on the fine grid reaches this is called active."""
 
-MODEL_NAMES = {
-    "leading": "leading order",
-    "friction": "friction model",
-    "oseen": "Oseen model",
-    "rpy": "RPY model",
-}
+
+def model_label(model: str) -> str:
+    """``leading order``, or the registered model's label (``RPY model``); an unknown name as it is."""
+    if model == registry.LEADING:
+        return "leading order"
+    return next((m.label for m in registry.models() if m.name == model), model)
+
+
+def __getattr__(name: str) -> Any:
+    """``MODEL_NAMES``: ``{name: label}`` of ``leading`` and every registered model, read when asked."""
+    if name == "MODEL_NAMES":
+        return {m: model_label(m) for m in (registry.LEADING, *registry.names())}
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 DIFFERENCE_NAMES = ("phi", "psi", "chi")
 
@@ -82,7 +92,7 @@ def limits_text(limits: Mapping[str, Any], check: Mapping[str, Any] | None = Non
 
 def model_text(model: str, swimmer: Mapping[str, Any] | None = None) -> str:
     """``leading order`` or ``RPY model at eps = 0.2, delta = 0.2``."""
-    name = MODEL_NAMES.get(model, model)
+    name = model_label(model)
     if model != "leading" and swimmer is not None and swimmer.get("eps") is not None:
         name += f" at eps = {float(swimmer['eps']):g}, delta = {float(swimmer['delta']):g}"
     return name
@@ -106,7 +116,7 @@ def value_text(objective: str, model: str, value: float, swimmer: Mapping[str, A
     eps = float(swimmer["eps"]) if scales and swimmer is not None else None
     delta = float(swimmer["delta"]) if scales and swimmer is not None else None
     if model != "leading":
-        name = MODEL_NAMES.get(model, model)
+        name = model_label(model)
         if objective == "velocity":
             return f"V / (eps^2 delta) = {value:.6g} on the {name} (V: mean velocity, units of omega L)"
         return f"E / (eps^2 delta^2) = {value:.6g} on the {name} (E: Lighthill efficiency)"

@@ -23,10 +23,14 @@ from optstroke.io.output import markdown_table, staged_output_dir, write_summary
 from optstroke.io.problem import load_problem
 from optstroke.optimise.core.settings import AGREE_TOLERANCE
 from optstroke.optimise.leading.eigen import velocity_per_power_bound
+from optstroke.physics.hydro import rpy
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.reproductions.claims import fixed
 from optstroke.reproductions.gain_report import GAIN_K, GAIN_N, gain_verdict, gain_vs_n_report
 from optstroke.version import __version__
+
+#: The finite-amplitude model of the co-design cases.
+RPY = rpy.MODEL.name
 
 #: The co-design cases run by ``reproduce co-design``: (N values, objective, K, model).
 CO_DESIGN_CASES: tuple[tuple[tuple[int, ...], str, int, str], ...] = (
@@ -34,8 +38,8 @@ CO_DESIGN_CASES: tuple[tuple[tuple[int, ...], str, int, str], ...] = (
     ((3, 4, 5, 6, 7, 8), "efficiency", 1, "leading"),
     ((3, 4, 5, 6), "velocity", 5, "leading"),
     ((3, 4, 5, 6), "efficiency", 5, "leading"),
-    ((3, 4, 5, 6), "velocity", 1, "rpy"),
-    ((3, 4, 5, 6), "efficiency", 1, "rpy"),
+    ((3, 4, 5, 6), "velocity", 1, RPY),
+    ((3, 4, 5, 6), "efficiency", 1, RPY),
 )
 
 
@@ -222,7 +226,7 @@ def co_design_reading(rows: list[dict[str, Any]]) -> list[str]:
                 + ", ".join(f"x{g:.4f} at K = {k}" for k, g in sorted(n3.items()))
                 + f"; closed form (1/0.5^2 + 1/1.5^2 - 1/4) / (7/4) = {(4 + 1 / 2.25 - 0.25) / 1.75:.4f}."
             )
-        rpy = [r for r in sel if r["model"] == "rpy"]
+        rpy = [r for r in sel if r["model"] == RPY]
         for r in rpy:
             lead = next(
                 (x for x in sel if x["model"] == "leading" and x["N"] == r["N"] and x["harmonics"] == r["harmonics"]),

@@ -16,6 +16,7 @@ from optstroke.app.paper_values import PRINTED_MAXIMA, explain_difference
 from optstroke.app.solve import solve_problem
 from optstroke.io.output import markdown_table, staged_output_dir, write_summary
 from optstroke.io.problem import load_problem
+from optstroke.physics.hydro.registry import PAPER_MODEL
 from optstroke.physics.line.leading_order import correlation_matrix, velocity_coefficient
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke, harmonic_stroke, phases_from_differences
@@ -256,7 +257,7 @@ def paper_notes(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     stroke = FourierStroke(rng.normal(size=(3, 2)), rng.normal(size=(3, 2)))
     sw = Swimmer((1.0, 2.0, 0.7, 1.3), (1.0, 1.4, 0.8), 1e-4, 1e-4, "as_given")
     lo = leading_order(sw, stroke)
-    ex = exact(sw, stroke, "friction")
+    ex = exact(sw, stroke, PAPER_MODEL)
     _, dlt = stroke.evaluate(sample_times(64))
     unweighted = float(np.mean(np.sum((sw.oscillation_map @ dlt) ** 2, axis=0)))
     notes["power_weighting"] = {

@@ -15,6 +15,7 @@ from optstroke.io.output import markdown_table, staged_output_dir, write_summary
 from optstroke.io.problem import load_problem
 from optstroke.optimise.twist.objectives import tree_stroke_forms
 from optstroke.optimise.twist.reach import reachable_twists
+from optstroke.physics.hydro.rpy import MODEL as RPY_MODEL
 from optstroke.physics.tree.exact import tree_exact
 from optstroke.reproductions.tree_checks import (
     finite_amplitude_check,
@@ -24,6 +25,9 @@ from optstroke.reproductions.tree_checks import (
     tree_of,
 )
 from optstroke.version import __version__
+
+#: The model of the finite-amplitude runs and the figures drawn on one.
+RPY = RPY_MODEL.name
 
 #: Opening angles of the V-shape (degrees).
 V_ANGLES = (60.0, 75.0, 90.0, 105.0, 120.0, 135.0, 150.0, 165.0, 180.0)
@@ -56,11 +60,11 @@ def v_shape_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         swim = _v_swimmer(angle)
         vel, vres = solve_problem(problem_variant(base, {}, swim), workers=1)
         eff, eres = solve_problem(problem_variant(base, {"objective": "efficiency"}, swim), workers=1)  # direction kept
-        rpy, _ = solve_problem(problem_variant(base, {"model": "rpy"}, swim), workers=1)
+        rpy, _ = solve_problem(problem_variant(base, {"model": RPY}, swim), workers=1)
         t = np.asarray(vel["asymptotic"]["twist_coefficient"])
         tree = tree_of(problem_variant(base, {}, swim))
         assert tree.eps is not None
-        on_rpy = tree_exact(tree, eres.stroke, "rpy")
+        on_rpy = tree_exact(tree, eres.stroke, RPY)
         e_rpy = tree.rho * (on_rpy.mean_twist[1]) ** 2 / on_rpy.power / tree.eps**2
         radius = abs(t[1] / t[5]) if abs(t[5]) > 1e-12 * abs(t[1]) else float("inf")
         rows.append(
@@ -181,7 +185,7 @@ def v_shape_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         swimmer_figure(tree, stage / "swimmer.png", tree_caption(vel))
         from optstroke.io.plots.tree_figures import path_figure
 
-        path_figure(tree, vres.stroke, "rpy", stage / "path-120.png", tree_caption(vel))
+        path_figure(tree, vres.stroke, RPY, stage / "path-120.png", tree_caption(vel))
     return summary
 
 
@@ -202,7 +206,7 @@ def planar_steering_report(problems: Path, out: Path, force: bool) -> dict[str, 
         data, result = solve_problem(
             problem_variant(base, {"objective": "power", "target_twist": target, "rate": None, "axis": None}), workers=1
         )
-        check = finite_amplitude_check(tree, result.stroke, "rpy", np.asarray(target)) if data["stroke"] else []
+        check = finite_amplitude_check(tree, result.stroke, RPY, np.asarray(target)) if data["stroke"] else []
         reached = np.asarray(data["asymptotic"]["twist_coefficient"]) if data["stroke"] else np.zeros(6)
         circle = abs(reached[0] / reached[5]) if abs(reached[5]) > 1e-9 * abs(reached[0]) else float("inf")
         rows.append(
@@ -296,7 +300,7 @@ def planar_steering_report(problems: Path, out: Path, force: bool) -> dict[str, 
         for radius, data, result in solved:
             if data["stroke"] is not None:
                 tag = "straight" if radius == float("inf") else f"R{radius:g}"
-                path_figure(tree, result.stroke, "rpy", stage / f"path-{tag}.png", tree_caption(data))
+                path_figure(tree, result.stroke, RPY, stage / f"path-{tag}.png", tree_caption(data))
     return summary
 
 

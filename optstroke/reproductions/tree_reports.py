@@ -18,7 +18,7 @@ from optstroke.io.output import markdown_table, staged_output_dir, write_summary
 from optstroke.io.problem import load_problem
 from optstroke.optimise.twist.objectives import tree_stroke_forms
 from optstroke.optimise.twist.reach import TWIST_COMPONENTS, curvature_map, reachable_twists
-from optstroke.reproductions.steering_reports import CIRCLE_RADII, V_ANGLES, planar_steering_report, v_shape_report
+from optstroke.reproductions.steering_reports import CIRCLE_RADII, RPY, V_ANGLES, planar_steering_report, v_shape_report
 from optstroke.reproductions.tree_checks import (
     CHECK_EPS_FACTORS,
     finite_amplitude_check,
@@ -112,13 +112,13 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
         }
         swim = {"eps": tree.eps * factor}
         lead, _ = solve_problem(problem_variant(base, settings, swim), workers=1)
-        rpy, _ = solve_problem(problem_variant(base, {**settings, "model": "rpy"}, swim), workers=1)
+        rpy, _ = solve_problem(problem_variant(base, {**settings, "model": RPY}, swim), workers=1)
         lo = rpy.get("leading_order", {})
         fastest.append(
             {
                 "eps": tree.eps * factor,
                 "leading": lead["value"],
-                "rpy": rpy["value"],
+                RPY: rpy["value"],
                 "rpy_over_leading": rpy["value"] / lead["value"],
                 "leading_optimum_on_rpy": lo.get("value_on_model"),
                 "status": [lead["status"], rpy["status"]],
@@ -126,7 +126,7 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
                 "solver_seconds": rpy["solver"]["seconds"],
                 "solvers": [
                     {"model": "leading", "method": lead["solver"]["method"], "seconds": lead["solver"]["seconds"]},
-                    {"model": "rpy", "method": rpy["solver"]["method"], "seconds": rpy["solver"]["seconds"]},
+                    {"model": RPY, "method": rpy["solver"]["method"], "seconds": rpy["solver"]["seconds"]},
                 ],
             }
         )
@@ -145,7 +145,7 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
         "problem": "problems/tetrahedral-four-sphere.toml",
         "fastest_translation_x": fastest,
         "status": "optimal" if all(r["status"] == "optimal" for r in runs) else "see runs",
-        "forms_model": "rpy",
+        "forms_model": RPY,
         "delta": tree.delta,
         "curvature_map": cmap.tolist(),
         "pairs": pairs,

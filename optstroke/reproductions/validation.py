@@ -12,17 +12,22 @@ from typing import Any
 
 import numpy as np
 
-from optstroke.io.describe import MODEL_NAMES
+from optstroke.io.describe import model_label
 from optstroke.io.output import markdown_table, staged_output_dir, write_summary
 from optstroke.io.plots.figures import caption_block, pyplot
 from optstroke.optimise.core.settings import OptimiseSettings
 from optstroke.optimise.dispatch import optimise
-from optstroke.physics.line.exact import MODELS, mean_velocity_and_power
+from optstroke.physics.hydro import registry
+from optstroke.physics.hydro.friction import MODEL as FRICTION_MODEL
+from optstroke.physics.line.exact import mean_velocity_and_power
 from optstroke.physics.line.leading_order import leading_order
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke
 from optstroke.reproductions.claims import method_text
 from optstroke.version import __version__
+
+#: The paper's friction form, whose range of validity the finite-amplitude study reports.
+FRICTION = FRICTION_MODEL.name
 
 GRID = np.geomspace(1e-3, 0.3, 9)
 
@@ -76,7 +81,7 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
     rows: list[dict[str, Any]] = []
     grids: dict[tuple[str, str], dict[str, np.ndarray]] = {}
     for name, sw, stroke in strokes:
-        for model in MODELS:
+        for model in registry.names():
             g = ratio_grid(sw, stroke, model)
             grids[(name, model)] = g
             diag = {q: np.diag(g[q]) for q in g}
@@ -150,12 +155,12 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
     with staged_output_dir(out, force) as stage:
         write_summary(stage, summary, md)
         plt = pyplot()
-        fig, axs = plt.subplots(1, 3, figsize=(14, 4.2), sharey=True)
-        for ax, model in zip(axs, MODELS, strict=True):
+        fig, axs = plt.subplots(1, len(registry.names()), figsize=(14, 4.2), sharey=True)
+        for ax, model in zip(axs, registry.names(), strict=True):
             for name, _, _ in strokes:
                 ax.loglog(GRID, np.abs(np.diag(grids[(name, model)]["velocity"]) - 1), "o-", ms=3, label=name)
             ax.loglog(GRID, GRID, "k--", lw=0.8, label="slope 1")
-            ax.set_title(f"{MODEL_NAMES[model]}: |V/V0 - 1| on eps = delta = h", fontsize=10)
+            ax.set_title(f"{model_label(model)}: |V/V0 - 1| on eps = delta = h", fontsize=10)
             ax.set_xlabel("h = eps = delta")
             ax.grid(alpha=0.3, which="both")
         axs[0].set_ylabel("|V / V0 - 1| (relative error of the leading order)")
@@ -172,8 +177,8 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
         )
         fig.savefig(stage / "orders.png", dpi=110)
         plt.close(fig)
-        fig, axs = plt.subplots(1, 3, figsize=(14, 4.2))
-        for ax, model in zip(axs, MODELS, strict=True):
+        fig, axs = plt.subplots(1, len(registry.names()), figsize=(14, 4.2))
+        for ax, model in zip(axs, registry.names(), strict=True):
             vr = grids[("N4-velocity", model)]["velocity"]
             mesh = ax.pcolormesh(GRID, GRID, vr.T, shading="auto", cmap="coolwarm", vmin=0.5, vmax=1.5)
             cs = ax.contour(GRID, GRID, vr.T, [0.9, 0.95, 1.05, 1.1, 1.25], colors="k", linewidths=0.7)
@@ -182,7 +187,7 @@ def asymptotics_validation(out: Path, force: bool) -> dict[str, Any]:
             ax.set_yscale("log")
             ax.set_xlabel("eps")
             ax.set_ylabel("delta")
-            ax.set_title(f"{MODEL_NAMES[model]}: V / V0", fontsize=10)
+            ax.set_title(f"{model_label(model)}: V / V0", fontsize=10)
             fig.colorbar(mesh, ax=ax, label="V / V0")
         caption_block(
             fig,
@@ -211,9 +216,11 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
         "efficiency": OptimiseSettings(objective="efficiency", harmonics=3, amplitude=(1.0,) * 3, starts=2, samples=64),
     }
     from optstroke.errors import ProblemError
-    from optstroke.physics.line.exact import VALIDITY_THRESHOLD, smallest_eigenvalues
+    from optstroke.physics.line.exact import smallest_eigenvalues
 
-    for model in ("rpy", "oseen", "friction"):
+    VALIDITY_THRESHOLD = registry.validity_thresholds()
+
+    for model in registry.names():
         for objective, settings in base.items():
             for h in (0.1, 0.2, 0.3):
                 sw = Swimmer.equal(4, h, h)
@@ -280,7 +287,7 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
     ]
     thresholds = ", ".join(f"{m} {t:g}" for m, t in VALIDITY_THRESHOLD.items())
     rest = FourierStroke(np.zeros((3, 1)), np.zeros((3, 1)))
-    at_rest = float(smallest_eigenvalues(Swimmer.equal(4, 0.3, 0.3), rest, "friction", np.zeros(1))[0])
+    at_rest = float(smallest_eigenvalues(Swimmer.equal(4, 0.3, 0.3), rest, FRICTION, np.zeros(1))[0])
     md = [
         "# Optimising beyond leading order",
         "",
@@ -305,7 +312,7 @@ def finite_amplitude_comparison(out: Path, force: bool) -> dict[str, Any]:
         "the friction form's resistance matrix is far from its free value (smallest eigenvalue 0.114 over the",
         "stroke's period, measured by re-running that version; it reaches 0.056 with all three arms at 0.7). For four",
         "spheres at delta = 0.3 the friction form is outside its range already at rest"
-        f" ({at_rest:.3f} < {VALIDITY_THRESHOLD['friction']:g}), so those",
+        f" ({at_rest:.3f} < {VALIDITY_THRESHOLD[FRICTION]:g}), so those",
         "rows are now refused; at 0.2 the leading-order strokes leave the region and the optimum is held on it.",
         "",
         f"Regenerated by `optimise-stroke reproduce finite-amplitude` (optstroke {__version__}),"

@@ -12,7 +12,8 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-from optstroke.io.describe import MODEL_NAMES
+from optstroke.io.describe import model_label
+from optstroke.physics.hydro import registry
 from optstroke.physics.line.leading_order import velocity_coefficient
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke, sample_times
@@ -217,13 +218,14 @@ def loop_figure(
 
 
 def display_model(model: str, has_scales: bool) -> str:
-    """The model a trajectory is drawn on: the solved one; ``rpy`` for a leading-order solve with eps and delta.
+    """The model a trajectory is drawn on: the solved one; the default model for a leading-order solve with eps
+    and delta (:func:`~optstroke.physics.hydro.registry.hydro_model_of`).
 
     Without eps and delta only the leading-order kinematics can be drawn (``leading``).
     """
-    if model != "leading":
+    if model == registry.LEADING and not has_scales:
         return model
-    return "rpy" if has_scales else "leading"
+    return registry.hydro_model_of(model)
 
 
 def leading_order_positions(
@@ -254,7 +256,7 @@ def trajectory(
         from optstroke.physics.line.exact import trajectories
 
         tau, x = trajectories(swimmer, stroke, periods, model, points)
-        return tau, x, f"{MODEL_NAMES.get(model, model)}, eps = {swimmer.eps:g}, delta = {swimmer.delta:g}"
+        return tau, x, f"{model_label(model)}, eps = {swimmer.eps:g}, delta = {swimmer.delta:g}"
     tau, x, eps, delta = leading_order_positions(swimmer, stroke, periods, points)
     return tau, x, f"leading-order kinematics, drawn at eps = {eps:g}, delta = {delta:g} (not given)"
 

@@ -14,6 +14,7 @@ from optstroke.io.output import FILE_MODE, check_output_file, mark_gif, note_wri
 from optstroke.io.plots.figures import caption_block, pyplot
 from optstroke.io.plots.tree_figures import tree_caption, tree_swimmer_text
 from optstroke.io.problem import parse_swimmer, stored_stroke
+from optstroke.physics.hydro import registry
 from optstroke.physics.tree.exact import tree_motion
 from optstroke.physics.tree.geometry import TreeSwimmer
 
@@ -55,7 +56,7 @@ def animate_tree(result_path: Path, out: Path, periods: float = 3.0, fps: int = 
     check_output_file(out, force, [(result_path, "the result file")])
     n_periods = max(1, int(np.ceil(periods)))
     model = data.get("model", "leading")
-    model = data.get("forms_model", "rpy") if model == "leading" else model
+    model = data.get("forms_model", registry.DEFAULT_MODEL) if model == registry.LEADING else model
     tau, x, note = world_positions(tree, stroke, model, n_periods, 24)
     keep = max(6, round(periods * 24)) + 1  # frames of the periods asked for
     tau, x = tau[:keep], x[:keep]

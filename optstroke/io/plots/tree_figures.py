@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from optstroke.io.describe import MODEL_NAMES, limits_text
+from optstroke.io.describe import limits_text, model_label
 from optstroke.io.plots.figures import arms_figure, caption_block, pyplot
 from optstroke.optimise.core.limits import Limits
 from optstroke.physics.stroke import FourierStroke
@@ -39,7 +39,7 @@ def tree_swimmer_text(swimmer: Mapping[str, Any]) -> str:
 def tree_caption(data: Mapping[str, Any]) -> list[str]:
     """Swimmer; model, objective, K and limits; value and status (a result.json of a tree solve)."""
     settings = data["settings"]
-    model = MODEL_NAMES.get(data["model"], data["model"])
+    model = model_label(data["model"])
     forms = f" (forms: {data['forms_model']} at the swimmer's delta)" if data["model"] == "leading" else ""
     task = f"{data['objective_label']}, K = {settings['harmonics']}"
     limits = "limits " + limits_text(data["limits"], data.get("constraint_check"))
@@ -154,7 +154,7 @@ def path_figure(tree: TreeSwimmer, stroke: FourierStroke, model: str, path: Path
     rot = float(np.degrees(np.linalg.norm(_rotvec(one[-1, :3, :3]))))
     turn = f"{rot:.3g} deg" if rot >= ROUNDING_TURN else f"0 deg (below {ROUNDING_TURN:g} deg: rounding)"
     ax.set_title(
-        f"{MODEL_NAMES.get(model, model)}: path of the reference point o (start: black dot); body axes x, y, z (red,"
+        f"{model_label(model)}: path of the reference point o (start: black dot); body axes x, y, z (red,"
         f" green, purple)\nat 9 period ends; per period o moves {drift:.3g} L and the body turns {turn}",
         fontsize=8.5,
     )

@@ -14,18 +14,30 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import IllPosedError, ProblemError
+from optstroke.physics.hydro import registry
 from optstroke.physics.stroke import MAX_AMPLITUDE, MAX_HARMONICS, MIN_AMPLITUDE
 
 OBJECTIVES = ("velocity", "efficiency", "power", "translation", "rotation")
 #: Objectives of a swimmer that translates and rotates (a tree): see docs/tree-optimisation.md.
 TWIST_OBJECTIVES = ("translation", "rotation")
-MODELS = ("leading", "friction", "oseen", "rpy")
 #: ``optimise.method``: the sequential LP where it applies (``auto``), or always IPOPT.
 METHODS = ("auto", "slp", "ipopt")
 #: Relative tolerance within which two starts reached the same optimum.
 AGREE_TOLERANCE = 1e-6
 #: Largest number of starts (documented limit).
 MAX_STARTS = 1000
+
+
+def model_names() -> tuple[str, ...]:
+    """``optimise.model``: ``leading`` (the asymptotic theory) and every registered hydrodynamic model."""
+    return (registry.LEADING, *registry.names())
+
+
+def __getattr__(name: str) -> Any:
+    """``MODELS``: :func:`model_names` when asked (the registry may have grown since import)."""
+    if name == "MODELS":
+        return model_names()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def check_number(key: str, value: Any, *, positive: bool = False, nonnegative: bool = False) -> float:
@@ -176,7 +188,7 @@ class OptimiseSettings:
             object.__setattr__(self, name, value)
 
         objective = check_choice("optimise.objective", self.objective, OBJECTIVES)
-        check_choice("optimise.model", self.model, MODELS)
+        check_choice("optimise.model", self.model, model_names())
         harmonics = check_integer("optimise.harmonics", self.harmonics, 1, MAX_HARMONICS)
         put("harmonics", harmonics)
         phase_only = check_boolean("optimise.phase_only", self.phase_only)

@@ -2,7 +2,7 @@
 
 A model is valid where the smallest eigenvalue of its normalised matrix (resistance for
 ``friction``, mobility for ``oseen`` and ``rpy``; physics notes, "Finite-amplitude (exact) model")
-stays above :data:`~optstroke.physics.line.exact.VALIDITY_THRESHOLD`. IPOPT sees this as
+stays above its validity threshold (:mod:`optstroke.physics.hydro`). IPOPT sees this as
 smooth constraints at the quadrature samples; the fine check scales a stroke into the region.
 """
 
@@ -14,7 +14,9 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import ProblemError
-from optstroke.physics.line.exact import VALIDITY_THRESHOLD, model_validity, smallest_eigenvalues
+from optstroke.optimise.finite.force_balance import line_matrix
+from optstroke.physics.hydro import registry
+from optstroke.physics.line.exact import model_validity, smallest_eigenvalues
 from optstroke.physics.line.leading_order import from_vector
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke, sample_times
@@ -25,7 +27,7 @@ CHECK_SAMPLES = 1024
 
 def constrained(model: str) -> bool:
     """True when the optimiser needs validity constraints (RPY is positive definite wherever spheres do not touch)."""
-    return VALIDITY_THRESHOLD[model] > 0.0
+    return registry.lookup(model).validity_threshold > 0.0
 
 
 def pivot_function(n: int, eps: float, delta: float, model: str) -> Any:
@@ -37,27 +39,12 @@ def pivot_function(n: int, eps: float, delta: float, model: str) -> Any:
     """
     import casadi as ca
 
-    threshold = VALIDITY_THRESHOLD[model]
+    threshold = registry.lookup(model).validity_threshold
     lt = ca.SX.sym("lt", n - 1)
     r = ca.SX.sym("r", n)
     arms = ca.SX.sym("l", n - 1)
-    pos = [ca.SX(0)]
-    for a in range(n - 1):
-        pos.append(pos[-1] + arms[a] + eps * lt[a])
-    b: list[list[Any]] = [[ca.SX(1.0 - threshold) if i == k else ca.SX(0) for k in range(n)] for i in range(n)]
-    for i in range(n):
-        for k in range(n):
-            if i == k:
-                continue
-            dist = ca.fabs(pos[i] - pos[k])
-            x = delta * ca.sqrt(r[i] * r[k]) / dist
-            if model == "friction":
-                b[i][k] = -x
-            elif model == "oseen":
-                b[i][k] = x
-            else:
-                a2 = (2 * delta / 3) ** 2 * (r[i] ** 2 + r[k] ** 2)
-                b[i][k] = x * (1 - a2 / (3 * dist**2))
+    full = line_matrix(n, eps, delta, model, lt, r, arms)
+    b: list[list[Any]] = [[full[i, k] - (threshold if i == k else 0.0) for k in range(n)] for i in range(n)]
     pivots = []
     for j in range(n):  # Schur complements, in place
         pivots.append(b[j][j])
@@ -90,19 +77,26 @@ def require_valid_at_rest(swimmer: Swimmer, model: str) -> None:
     """
     rest = FourierStroke(np.zeros((swimmer.n_arms, 1)), np.zeros((swimmer.n_arms, 1)))
     lam = float(smallest_eigenvalues(swimmer, rest, model, np.zeros(1))[0])
-    threshold = VALIDITY_THRESHOLD[model]
+    threshold = registry.lookup(model).validity_threshold
     if lam <= threshold:
         raise ProblemError(
             "swimmer.delta",
             f"the {model} model is not valid for this swimmer even at rest (smallest eigenvalue of its normalised"
-            f" matrix {lam:.4f}, below {threshold:g}); lower delta, lengthen the arms, or use model = 'rpy'",
+            f" matrix {lam:.4f}, below {threshold:g}); lower delta, lengthen the arms, or use"
+            f" model = {_always_valid()}",
         )
+
+
+def _always_valid() -> str:
+    """The registered models valid wherever spheres do not overlap (threshold 0), as ``'rpy'`` or a list."""
+    names = [m.name for m in registry.models() if m.validity_threshold == 0.0 and not m.collinear_only]
+    return " or ".join(repr(n) for n in names) if names else "another model"
 
 
 def valid_scale(swimmer: Swimmer, stroke: FourierStroke, model: str, samples: int = CHECK_SAMPLES) -> float:
     """Largest ``0 <= s <= 1`` (to 1e-9) with ``s * stroke`` valid at ``samples`` times (the rest must be valid)."""
     tau = sample_times(samples)
-    threshold = VALIDITY_THRESHOLD[model]
+    threshold = registry.lookup(model).validity_threshold
 
     def ok(s: float) -> bool:
         return bool(np.min(smallest_eigenvalues(swimmer, stroke.scaled(s), model, tau)) > threshold)

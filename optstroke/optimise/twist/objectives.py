@@ -23,12 +23,13 @@ from optstroke.optimise.twist.reach import (
     twist_coefficient,
 )
 from optstroke.physics.forms import StrokeForms
+from optstroke.physics.hydro import registry
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.curvature import tree_forms
 from optstroke.physics.tree.geometry import TreeSwimmer
 
 #: Mobility of the leading-order forms of a tree unless the problem names another model.
-DEFAULT_FORMS_MODEL = "rpy"
+DEFAULT_FORMS_MODEL = registry.DEFAULT_MODEL
 
 
 def tree_stroke_forms(tree: TreeSwimmer, model: str = DEFAULT_FORMS_MODEL) -> StrokeForms:

@@ -5,7 +5,8 @@ gives the rigid velocity from the current shape and its rate alone (translation
 invariance): ``x_1t = -(I^T A S l_t) / (I^T A I)``. The mean velocity over a period is
 therefore one quadrature (physics notes, "Finite-amplitude (exact) model").
 
-Models (``A`` is the friction matrix, dimensionless as in eq. exact-1-dless):
+The models are those of the registry (:mod:`optstroke.physics.hydro`), each reduced to the line
+(``A`` is the friction matrix, dimensionless as in eq. exact-1-dless): for example
 
 * ``friction``: ``A_ii = R_i``, ``A_ik = -delta R_i R_k / l_ik`` (eqs. exact-1 to exact-1B);
 * ``oseen``: ``A = M^-1``, ``M_ii = 1/R_i``, ``M_ij = delta / l_ij`` (Golestanian and Ajdari);
@@ -15,22 +16,21 @@ Models (``A`` is the friction matrix, dimensionless as in eq. exact-1-dless):
 Velocity is in units of ``omega L`` (tends to ``eps^2 delta v``), power in the units of
 eq. (exact-1-dless) (tends to ``eps^2 p``), efficiency ``rho V^2 / P`` (tends to
 ``eps^2 delta^2 e``). :func:`model_validity` checks that a model's matrix stays well away from
-singular along a stroke (:data:`VALIDITY_THRESHOLD`).
+singular along a stroke (each model's validity threshold).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any
 
 import numpy as np
 
 from optstroke.errors import ContactError, ProblemError
+from optstroke.physics.hydro import registry
+from optstroke.physics.hydro.matrices import line_friction, line_normalised
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke, sample_times
-
-Model = Literal["friction", "oseen", "rpy"]
-MODELS: tuple[str, ...] = ("friction", "oseen", "rpy")
 
 
 def _scales(swimmer: Swimmer) -> tuple[float, float]:
@@ -69,53 +69,41 @@ def normalised_matrices(
 ) -> np.ndarray:
     """The model's matrix scaled by the drags, ``B`` (..., M, N, N), for arm lengths of shape (..., N-1, M).
 
-    ``B = D^-1/2 A D^-1/2`` (the resistance matrix) for ``friction`` and ``B = D^1/2 M D^1/2``
-    (the mobility matrix) for ``oseen`` and ``rpy``, with ``D = diag(R)``. Far apart, ``B = I``;
-    its smallest eigenvalue measures how far the interaction has taken the model (see
+    ``B = D^-1/2 A D^-1/2`` (the resistance matrix) for a resistance model such as ``friction`` and
+    ``B = D^1/2 M D^1/2`` (the mobility matrix) for a mobility model such as ``oseen`` and ``rpy``, with
+    ``D = diag(R)``; the pair terms are the model's, :meth:`~optstroke.physics.hydro.model.HydroModel.line_pair`.
+    Far apart, ``B = I``; its smallest eigenvalue measures how far the interaction has taken the model (see
     :func:`model_validity`). ``delta`` is a number or an array broadcastable to the leading dimensions.
     """
-    r = np.asarray(radii, float)
-    n = r.size
+    hydro = registry.lookup(model, "model")
     lead = arm_lengths.shape[:-2]
     m = arm_lengths.shape[-1]
     dl = np.asarray(delta, float).reshape(np.shape(delta) + (1,) * (len(lead) - np.ndim(delta)) + (1, 1, 1))
     x = np.concatenate([np.zeros((*lead, 1, m)), np.cumsum(arm_lengths, axis=-2)], axis=-2)
-    x = np.swapaxes(x, -1, -2)  # (..., M, N)
-    dist = np.abs(x[..., :, None] - x[..., None, :])
-    off = ~np.eye(n, dtype=bool)
-    inv = np.zeros_like(dist)
-    inv[..., off] = 1.0 / dist[..., off]
-    coupling = dl * np.sqrt(np.outer(r, r)) * inv  # delta sqrt(R_i R_k) / l_ik
-    if model == "friction":
-        return np.eye(n) - coupling
-    if model == "oseen":
-        return np.eye(n) + coupling
-    if model == "rpy":
-        a2 = (2.0 * dl / 3.0) ** 2 * (r[:, None] ** 2 + r[None, :] ** 2)  # a_i^2 + a_j^2, (..., 1, N, N)
-        return np.eye(n) + coupling * (1.0 - a2 / 3.0 * inv**2)
-    raise ProblemError("model", f"unknown model {model!r}; use one of {', '.join(MODELS)}")
+    return line_normalised(hydro, radii, np.swapaxes(x, -1, -2), dl)  # positions (..., M, N)
 
 
 def friction_matrices(radii: np.ndarray, arm_lengths: np.ndarray, delta: np.ndarray | float, model: str) -> np.ndarray:
     """Friction matrices ``A`` (..., M, N, N) for arm lengths of shape (..., N-1, M).
 
-    ``A = D^1/2 B D^1/2`` for ``friction`` and ``A = (D^-1/2 B D^-1/2)^-1`` for the mobility
-    models, ``B`` from :func:`normalised_matrices`.
+    ``A = D^1/2 B D^1/2`` for a resistance model and ``A = (D^-1/2 B D^-1/2)^-1`` for a mobility model,
+    ``B`` from :func:`normalised_matrices`.
     """
-    root = np.sqrt(np.asarray(radii, float))
-    b = normalised_matrices(radii, arm_lengths, delta, model)
-    if model == "friction":
-        return root[:, None] * b * root[None, :]
-    return np.linalg.inv(b / root[:, None] / root[None, :])
+    hydro = registry.lookup(model, "model")
+    return line_friction(hydro, radii, normalised_matrices(radii, arm_lengths, delta, model))
 
 
-#: Smallest eigenvalue of the normalised matrix (:func:`normalised_matrices`) below which a model
-#: is outside its range of validity. ``friction`` is the first-order expansion of the Oseen
-#: resistance, ``I - X`` for ``(I + X)^-1``: at eigenvalue ``1 - x`` the neglected terms are a
-#: fraction ``x^2`` of that mode's drag, at most 1/4 above 0.5. The mobilities must stay positive
-#: definite; Oseen's loses it for close spheres (kept 0.1 away), RPY's never does for spheres that
-#: do not overlap.
-VALIDITY_THRESHOLD: dict[str, float] = {"friction": 0.5, "oseen": 0.1, "rpy": 0.0}
+def __getattr__(name: str) -> Any:
+    """``MODELS`` and ``VALIDITY_THRESHOLD``, read from the model registry when asked (kept for the API).
+
+    The validity threshold of a model is the smallest eigenvalue of its normalised matrix
+    (:func:`normalised_matrices`) below which it is outside its range of validity (docs/models.md).
+    """
+    if name == "MODELS":
+        return registry.names()
+    if name == "VALIDITY_THRESHOLD":
+        return registry.validity_thresholds()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -131,7 +119,7 @@ class ModelValidity:
     tau
         Time of that sample.
     threshold
-        :data:`VALIDITY_THRESHOLD` of the model.
+        The model's validity threshold.
     samples
         Number of samples checked.
     """
@@ -170,7 +158,8 @@ def model_validity(swimmer: Swimmer, stroke: FourierStroke, model: str, samples:
     tau = sample_times(samples)
     lam = smallest_eigenvalues(swimmer, stroke, model, tau)
     m = int(np.argmin(lam))
-    return ModelValidity(model, float(lam[m]), float(tau[m]), VALIDITY_THRESHOLD[model], samples)
+    threshold = registry.lookup(model, "model").validity_threshold
+    return ModelValidity(model, float(lam[m]), float(tau[m]), threshold, samples)
 
 
 def sphere_rates(
@@ -228,7 +217,9 @@ class ExactResult:
         return {"velocity": self.velocity, "power": self.power, "efficiency": self.efficiency}
 
 
-def exact(swimmer: Swimmer, stroke: FourierStroke, model: str = "friction", samples: int = 1024) -> ExactResult:
+def exact(
+    swimmer: Swimmer, stroke: FourierStroke, model: str = registry.PAPER_MODEL, samples: int = 1024
+) -> ExactResult:
     """Mean velocity ``<x_1t>``, power ``<x_t^T A x_t>`` and efficiency ``rho V^2 / P``.
 
     The trapezoidal rule on ``samples`` equally spaced times is spectrally accurate for
@@ -243,7 +234,7 @@ def exact(swimmer: Swimmer, stroke: FourierStroke, model: str = "friction", samp
 
 
 def trajectories(
-    swimmer: Swimmer, stroke: FourierStroke, periods: float = 3.0, model: str = "friction", points: int = 600
+    swimmer: Swimmer, stroke: FourierStroke, periods: float = 3.0, model: str = registry.PAPER_MODEL, points: int = 600
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sphere positions over time: ``x_1`` is the time integral of the rigid velocity ``x_1t``.
 

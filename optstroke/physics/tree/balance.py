@@ -11,26 +11,24 @@ from dataclasses import dataclass
 import numpy as np
 
 from optstroke.errors import ProblemError
+from optstroke.physics.hydro import registry
+from optstroke.physics.hydro.registry import DEFAULT_MODEL
 from optstroke.physics.tree.geometry import TreeSwimmer
-from optstroke.physics.tree.mobility import TREE_MODELS, mobility_matrices, resistance_matrices
+from optstroke.physics.tree.mobility import mobility_matrices, resistance_matrices
 
 
 def check_model(tree: TreeSwimmer, model: str) -> None:
-    """Refuse a model that does not apply: ``friction`` is the paper's model of spheres on one line.
+    """Refuse a model that does not apply to this swimmer (``friction``: spheres on one line only).
 
     Raises
     ------
     ProblemError
-        For an unknown model, or ``friction`` on spheres that are not collinear.
+        For an unknown model, or a model that does not apply, in one line with the models that do.
     """
-    if model not in TREE_MODELS:
-        raise ProblemError("optimise.model", f"unknown model {model!r}; use one of {', '.join(TREE_MODELS)}")
-    if model == "friction" and tree.collinear_axis is None:
-        raise ProblemError(
-            "optimise.model",
-            "friction is the paper's model of spheres on one line and this swimmer's spheres are not collinear;"
-            " use oseen or rpy",
-        )
+    reason = registry.lookup(model).refusal(tree.collinear_axis is not None)
+    if reason is not None:
+        others = [m.name for m in registry.models() if m.refusal(tree.collinear_axis is not None) is None]
+        raise ProblemError("optimise.model", f"{reason}; use {' or '.join(others)}")
 
 
 def model_applies(tree: TreeSwimmer, model: str) -> bool:
@@ -94,7 +92,9 @@ class Connection:
         return 0.5 * (g + np.swapaxes(g, -1, -2))
 
 
-def connection(tree: TreeSwimmer, lengths: np.ndarray, model: str = "rpy", delta: float | None = None) -> Connection:
+def connection(
+    tree: TreeSwimmer, lengths: np.ndarray, model: str = DEFAULT_MODEL, delta: float | None = None
+) -> Connection:
     """The connection at arm lengths (..., m) (real or complex), vectorised over the leading dimensions.
 
     Parameters
@@ -104,7 +104,7 @@ def connection(tree: TreeSwimmer, lengths: np.ndarray, model: str = "rpy", delta
     lengths
         Arm lengths ``l`` in units of L, shape (..., m).
     model
-        ``rpy``, ``oseen`` or ``friction`` (spheres on one line only).
+        A registered model (:mod:`optstroke.physics.hydro.registry`) that applies to the swimmer.
     delta
         Size parameter; default ``tree.delta``, and 0 (no interactions) when that is not given either.
     """
@@ -118,7 +118,7 @@ def connection(tree: TreeSwimmer, lengths: np.ndarray, model: str = "rpy", delta
     shape = np.broadcast_to(per_rate, k.shape[:-1] + (tree.n_arms,))
     q = k.shape[-1]
     rhs = np.concatenate([k, shape], axis=-1)
-    if model == "friction":
+    if registry.lookup(model).kind == "resistance":
         z = resistance_matrices(rel, tree.sphere_radii, dl, model) @ rhs
     else:
         z = np.linalg.solve(mobility_matrices(rel, tree.sphere_radii, dl, model), rhs)  # R [K, E]
@@ -133,7 +133,7 @@ def connection(tree: TreeSwimmer, lengths: np.ndarray, model: str = "rpy", delta
 
 
 def body_twist(
-    tree: TreeSwimmer, lengths: np.ndarray, rates: np.ndarray, model: str = "rpy", delta: float | None = None
+    tree: TreeSwimmer, lengths: np.ndarray, rates: np.ndarray, model: str = DEFAULT_MODEL, delta: float | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Body twist ``(U, Omega)`` (..., 6) and power ``sum u_i . f_i`` (...) at lengths and rates (..., m)."""
     c = connection(tree, lengths, model, delta)

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from optstroke.physics.hydro.registry import DEFAULT_MODEL
 from optstroke.physics.line.leading_order import correlation_matrix
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.balance import connection
@@ -24,7 +25,7 @@ COMPLEX_STEP = 1e-30
 
 
 def connection_derivatives(
-    tree: TreeSwimmer, model: str = "rpy", delta: float | None = None, lengths: np.ndarray | None = None
+    tree: TreeSwimmer, model: str = DEFAULT_MODEL, delta: float | None = None, lengths: np.ndarray | None = None
 ) -> np.ndarray:
     """``dA[a] = dA/dl_a`` (m, 6, m) at ``lengths`` (default: the rest shape), by complex step."""
     base = tree.arm_array if lengths is None else np.asarray(lengths, float)
@@ -33,7 +34,7 @@ def connection_derivatives(
 
 
 def curvature(
-    tree: TreeSwimmer, model: str = "rpy", delta: float | None = None, lengths: np.ndarray | None = None
+    tree: TreeSwimmer, model: str = DEFAULT_MODEL, delta: float | None = None, lengths: np.ndarray | None = None
 ) -> np.ndarray:
     """Curvature ``F`` (m, m, 6): ``F[a, b] = dA_b/dl_a - dA_a/dl_b + [A_a, A_b]``, antisymmetric in (a, b)."""
     base = tree.arm_array if lengths is None else np.asarray(lengths, float)
@@ -117,7 +118,7 @@ class TreeForms:
         return int(np.sum(sv > tol * max(sv[0], 1e-300)))
 
 
-def tree_forms(tree: TreeSwimmer, model: str = "rpy", delta: float | None = None) -> TreeForms:
+def tree_forms(tree: TreeSwimmer, model: str = DEFAULT_MODEL, delta: float | None = None) -> TreeForms:
     """The :class:`TreeForms` of a swimmer (model default ``rpy``; delta default ``tree.delta``, else 0)."""
     dl = (tree.delta or 0.0) if delta is None else float(delta)
     rest = connection(tree, tree.arm_array, model, dl)
@@ -171,7 +172,7 @@ class TreeLeadingOrder:
         return out
 
 
-def tree_leading_order(tree: TreeSwimmer, stroke: FourierStroke, model: str = "rpy") -> TreeLeadingOrder:
+def tree_leading_order(tree: TreeSwimmer, stroke: FourierStroke, model: str = DEFAULT_MODEL) -> TreeLeadingOrder:
     """Leading-order twist and power coefficients of one stroke (forms at ``tree.delta``, 0 when not given)."""
     if stroke.n_arms != tree.n_arms:
         from optstroke.errors import ProblemError

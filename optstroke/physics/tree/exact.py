@@ -12,7 +12,9 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import ContactError, ProblemError
-from optstroke.physics.line.exact import VALIDITY_THRESHOLD, ModelValidity
+from optstroke.physics.hydro import registry
+from optstroke.physics.hydro.registry import DEFAULT_MODEL
+from optstroke.physics.line.exact import ModelValidity
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.tree.balance import body_twist, check_model
 from optstroke.physics.tree.geometry import TreeSwimmer
@@ -86,7 +88,7 @@ def tree_model_validity(tree: TreeSwimmer, stroke: FourierStroke, model: str, sa
     b = normalised_interaction(tree.sphere_positions(lengths), tree.sphere_radii, delta, model)
     lam = np.linalg.eigvalsh(b)[..., 0]
     m = int(np.argmin(lam))
-    return ModelValidity(model, float(lam[m]), float(tau[m]), VALIDITY_THRESHOLD[model], samples)
+    return ModelValidity(model, float(lam[m]), float(tau[m]), registry.lookup(model).validity_threshold, samples)
 
 
 def _twist_function(tree: TreeSwimmer, stroke: FourierStroke, model: str) -> Any:
@@ -138,7 +140,7 @@ class TreeExactResult:
 
 
 def tree_exact(
-    tree: TreeSwimmer, stroke: FourierStroke, model: str = "rpy", samples: int = 1024, steps: int | None = None
+    tree: TreeSwimmer, stroke: FourierStroke, model: str = DEFAULT_MODEL, samples: int = 1024, steps: int | None = None
 ) -> TreeExactResult:
     """Mean twist and mean power of a stroke at the swimmer's eps and delta (contact checked first)."""
     check_model(tree, model)
@@ -155,7 +157,7 @@ def tree_exact(
 
 
 def tree_motion(
-    tree: TreeSwimmer, stroke: FourierStroke, model: str = "rpy", periods: int = 3, steps_per_period: int = 256
+    tree: TreeSwimmer, stroke: FourierStroke, model: str = DEFAULT_MODEL, periods: int = 3, steps_per_period: int = 256
 ) -> tuple[np.ndarray, np.ndarray]:
     """Rigid motion over whole periods: times (P,) and ``g(tau)`` (P, 4, 4), ``P = periods * steps + 1``.
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from optstroke.physics.hydro.registry import DEFAULT_MODEL
 from optstroke.physics.line.leading_order import to_vector
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.tree.balance import check_model, connection
@@ -75,7 +76,7 @@ def _shape_derivatives(
 
 
 def tree_exact_gradient(
-    tree: TreeSwimmer, stroke: FourierStroke, model: str = "rpy", steps: int | None = None, samples: int = 256
+    tree: TreeSwimmer, stroke: FourierStroke, model: str = DEFAULT_MODEL, steps: int | None = None, samples: int = 256
 ) -> TreeExactGradient:
     """Mean twist and mean power at the swimmer's eps and delta, and their gradients in the coefficients.
 

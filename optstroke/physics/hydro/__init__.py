@@ -1,0 +1,1 @@
+"""Hydrodynamic models: one module per model, their registry, the environment beside them, the conformance check."""
