@@ -33,13 +33,13 @@ def test_every_registered_model_conforms(name):
 def _oseen_like(scale_i=0.75, scale_rr=0.75):
     def pair(r2, a_i, a_j):
         g = (a_i * a_j) ** 0.5
-        return scale_i * g * r2**-0.5, scale_rr * g * r2**-1.5
+        return scale_i * g * r2**-0.5, scale_rr * g * r2**-0.5
 
     return pair
 
 
 def _asymmetric(r2, a_i, a_j):
-    return 0.75 * a_i * r2**-0.5, 0.75 * a_i * r2**-1.5  # depends on sphere i alone
+    return 0.75 * a_i * r2**-0.5, 0.75 * a_i * r2**-0.5  # depends on sphere i alone
 
 
 def _casadi_differs(r2, a_i, a_j):
@@ -50,7 +50,7 @@ def _casadi_differs(r2, a_i, a_j):
 
 def _uses_abs(r2, a_i, a_j):
     g = (a_i * a_j) ** 0.5
-    return 0.75 * g * abs(r2) ** -0.5, 0.75 * g * abs(r2) ** -1.5  # abs drops the complex step's imaginary part
+    return 0.75 * g * abs(r2) ** -0.5, 0.75 * g * abs(r2) ** -0.5  # abs drops the complex step's imaginary part
 
 
 BROKEN = {

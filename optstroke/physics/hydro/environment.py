@@ -44,7 +44,7 @@ class Environment(Protocol):
 
 
 def pair_blocks(model: HydroModel, positions: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """The model's free-space pair blocks ``c_I I + c_rr r r^T`` (..., s, s, 3, 3), zero on the diagonal."""
+    """The model's free-space pair blocks ``c_I I + c_rr r r^T / r^2`` (..., s, s, 3, 3), zero on the diagonal."""
     s = positions.shape[-2]
     d = positions[..., :, None, :] - positions[..., None, :, :]
     r2 = np.einsum("...d,...d->...", d, d)
@@ -54,7 +54,8 @@ def pair_blocks(model: HydroModel, positions: np.ndarray, a: np.ndarray) -> np.n
     c_i, c_rr = model.pair(safe, a[:, None], a[None, :])
     c_i = np.where(eye, 0.0, c_i)
     c_rr = np.where(eye, 0.0, c_rr)
-    return c_i[..., None, None] * np.eye(3) + c_rr[..., None, None] * (d[..., :, None] * d[..., None, :])
+    rr = d[..., :, None] * d[..., None, :] / safe[..., None, None]
+    return c_i[..., None, None] * np.eye(3) + c_rr[..., None, None] * rr
 
 
 @dataclass(frozen=True)

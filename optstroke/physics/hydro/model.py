@@ -1,10 +1,10 @@
 """What a hydrodynamic model declares: its name, label, kind, validity, the swimmers it applies to, its pair term.
 
-The pair term is written once, as the two scalar coefficients of ``I`` and ``r r^T`` of the *normalised* pair
-block: with ``G`` the grand mobility (or resistance) and ``S`` its free-space self blocks (``I / a_i`` for a
-mobility, ``a_i I`` for a resistance, in units of ``6 pi mu`` with lengths in L),
+The pair term is written once, as the two scalar coefficients of ``I`` and ``r r^T / r^2`` of the *normalised*
+pair block: with ``G`` the grand mobility (or resistance) and ``S`` its free-space self blocks (``I / a_i`` for
+a mobility, ``a_i I`` for a resistance, in units of ``6 pi mu`` with lengths in L),
 
-    ``B_ij = S_i^-1/2 G_ij S_j^-1/2 = c_I(r^2, a_i, a_j) I + c_rr(r^2, a_i, a_j) r r^T``,
+    ``B_ij = S_i^-1/2 G_ij S_j^-1/2 = c_I(r^2, a_i, a_j) I + c_rr(r^2, a_i, a_j) r r^T / r^2``,
 
 ``r = x_i - x_j`` and ``a_i = (2 delta / 3) R_i`` the radii, all in units of the mean arm L. Far apart
 ``B_ij -> 0`` and the normalised grand matrix is the identity. The formula uses ``+ - * /`` and ``**`` only,
@@ -18,7 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
-#: ``(r2, a_i, a_j) -> (c_I, c_rr)``: the normalised pair block ``c_I I + c_rr r r^T`` (see the module docstring).
+#: ``(r2, a_i, a_j) -> (c_I, c_rr)``: the normalised pair block ``c_I I + c_rr r r^T / r^2`` (module docstring).
 PairTerm = Callable[[Any, Any, Any], tuple[Any, Any]]
 
 #: The two kinds of model: the grand mobility ``u = M f``, or the grand resistance ``f = R u``.
@@ -61,9 +61,9 @@ class HydroModel:
     positive_definite: bool = False
 
     def line_pair(self, r2: Any, a_i: Any, a_j: Any) -> Any:
-        """``e . B_ij . e`` for spheres on a line along a unit vector ``e``: ``c_I + c_rr r^2``."""
+        """``e . B_ij . e`` for spheres on a line along a unit vector ``e``: ``c_I + c_rr``."""
         c_i, c_rr = self.pair(r2, a_i, a_j)
-        return c_i + c_rr * r2
+        return c_i + c_rr
 
     def refusal(self, collinear: bool) -> str | None:
         """Why the model does not apply to a swimmer (one line), or None when it does."""

@@ -15,7 +15,7 @@ from optstroke.physics.hydro.model import HydroModel
 def pair(r2: Any, a_i: Any, a_j: Any) -> tuple[Any, Any]:
     """``(c_I, c_rr)`` of the normalised Oseen pair block."""
     c = 0.75 * (a_i * a_j) ** 0.5 * r2**-0.5
-    return c, c / r2
+    return c, c
 
 
 MODEL = HydroModel(

@@ -16,7 +16,7 @@ def pair(r2: Any, a_i: Any, a_j: Any) -> tuple[Any, Any]:
     """``(c_I, c_rr)`` of the normalised RPY pair block."""
     c = 0.75 * (a_i * a_j) ** 0.5 * r2**-0.5
     q = (a_i * a_i + a_j * a_j) / r2
-    return c * (1.0 + q / 3.0), c * (1.0 - q) / r2
+    return c * (1.0 + q / 3.0), c * (1.0 - q)
 
 
 MODEL = HydroModel(
