@@ -188,3 +188,16 @@ def check_round_trip(solved: dict, evaluated: dict, name: str) -> None:
 def test_a_result_json_written_on_the_model_round_trips(tmp_path, name):
     solved, evaluated = round_trip(tmp_path, name)
     check_round_trip(solved, evaluated, name)
+
+
+def test_the_table_of_models_in_the_docs_is_the_registry():
+    from clihelp import ROOT
+
+    text = (ROOT / "docs" / "models.md").read_text()
+    table = text.split("<!-- models -->", 1)[1].split("<!-- /models -->", 1)[0].strip().splitlines()[2:]
+    rows = [
+        f"| `{m.name}` | {m.label} | {m.kind} | {'spheres on one line' if m.collinear_only else 'any swimmer'}"
+        f" | {m.validity_threshold:g} |"
+        for m in registry.models()
+    ]
+    assert table == rows

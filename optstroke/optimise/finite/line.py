@@ -1,4 +1,4 @@
-"""Optimisation on the finite-amplitude models (``solve --model friction|oseen|rpy``).
+"""Optimisation of a line on a finite-amplitude model (``solve --model MODEL``, any model of the registry).
 
 The mean velocity and power are quadratures over ``samples`` equally spaced times of one
 period; at each time the rigid velocity follows from force balance (translation

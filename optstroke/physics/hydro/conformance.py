@@ -23,7 +23,9 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numpy.random import Generator
 
+from optstroke.physics.hydro.environment import FREE_SPACE, Environment
 from optstroke.physics.hydro.matrices import line_normalised, line_normalised_entries, normalised_grand
 from optstroke.physics.hydro.model import KINDS, HydroModel, arm_unit_radii
 
@@ -37,7 +39,7 @@ class ConformanceError(AssertionError):
     """A model that does not conform; the message names every check it fails and why."""
 
 
-def _radii(rng: np.random.Generator, s: int) -> np.ndarray:
+def _radii(rng: Generator, s: int) -> np.ndarray:
     return rng.uniform(0.5, 1.5, s)
 
 
@@ -48,7 +50,7 @@ def _apart(x: np.ndarray, a: np.ndarray) -> bool:
     return bool(np.all(d > a[:, None] + a[None, :]))
 
 
-def configurations(rng: np.random.Generator, count: int, s: int = 4) -> tuple[np.ndarray, np.ndarray]:
+def configurations(rng: Generator, count: int, s: int = 4) -> tuple[np.ndarray, np.ndarray]:
     """Radii ``R`` (s,) and ``count`` non-overlapping configurations (count, s, 3); half of them in close contact."""
     radii = _radii(rng, s)
     a = arm_unit_radii(radii, DELTA)
@@ -71,7 +73,7 @@ def _relative(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(np.asarray(a) - np.asarray(b)))) / scale
 
 
-def check_declaration(model: HydroModel, rng: np.random.Generator) -> str | None:
+def check_declaration(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
     """Name, label, summary, kind and validity threshold."""
     if not isinstance(model.name, str) or not re.match(r"^[a-z][a-z0-9_]*$", model.name) or model.name == "leading":
         return f"name {model.name!r} must be lower-case letters, digits and _, and not 'leading'"
@@ -89,8 +91,10 @@ def check_declaration(model: HydroModel, rng: np.random.Generator) -> str | None
     return None
 
 
-def check_far_field(model: HydroModel, rng: np.random.Generator) -> str | None:
-    """The normalised grand matrix is the identity at infinite separation (1e8 arms: within 1e-6)."""
+def check_far_field(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
+    """The normalised grand matrix is the identity at infinite separation (1e8 arms: within 1e-6); free space only."""
+    if environment is not FREE_SPACE:
+        return None
     radii, xs = configurations(rng, 4)
     b = normalised_grand(model, 1e8 * xs, radii, DELTA)
     gap = float(np.max(np.abs(b - np.eye(b.shape[-1]))))
@@ -99,10 +103,10 @@ def check_far_field(model: HydroModel, rng: np.random.Generator) -> str | None:
     return None
 
 
-def check_symmetry(model: HydroModel, rng: np.random.Generator) -> str | None:
+def check_symmetry(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
     """The grand matrix is symmetric (the pair term is symmetric in the two spheres)."""
     radii, xs = configurations(rng, 16)
-    b = normalised_grand(model, xs, radii, DELTA)
+    b = normalised_grand(model, xs, radii, DELTA, environment)
     gap = _relative(b, np.swapaxes(b, -1, -2))
     if not gap <= ROUNDING:
         return (
@@ -112,12 +116,12 @@ def check_symmetry(model: HydroModel, rng: np.random.Generator) -> str | None:
     return None
 
 
-def check_positive_definite(model: HydroModel, rng: np.random.Generator) -> str | None:
+def check_positive_definite(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
     """A model that claims it is positive definite at every non-overlapping configuration, close contact included."""
     if not model.positive_definite:
         return None
     radii, xs = configurations(rng, 400)
-    lam = np.linalg.eigvalsh(normalised_grand(model, xs, radii, DELTA))[:, 0]
+    lam = np.linalg.eigvalsh(normalised_grand(model, xs, radii, DELTA, environment))[:, 0]
     if not np.min(lam) > 0.0:
         return (
             f"positive definiteness: the model claims it, but the smallest eigenvalue is {np.min(lam):.3g} at a"
@@ -126,9 +130,12 @@ def check_positive_definite(model: HydroModel, rng: np.random.Generator) -> str 
     return None
 
 
-def check_line_reduction(model: HydroModel, rng: np.random.Generator) -> str | None:
-    """On a line along ``e`` the line's matrices equal ``e . B_ij . e`` of the 3D blocks."""
+def check_line_reduction(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
+    """On a line along ``e`` the line's matrices equal ``e . B_ij . e`` of the 3D blocks (where lines stay lines)."""
     import casadi as ca
+
+    if not environment.keeps_lines:
+        return None
 
     radii = _radii(rng, 4)
     a = arm_unit_radii(radii, DELTA)
@@ -136,7 +143,7 @@ def check_line_reduction(model: HydroModel, rng: np.random.Generator) -> str | N
     e /= np.linalg.norm(e)
     gaps = (a[:-1] + a[1:]) * (1.0 + rng.uniform(1e-3, 3.0, (6, 3)))
     t = np.concatenate([np.zeros((6, 1)), np.cumsum(gaps, axis=1)], axis=1)  # (6, 4) positions along e
-    b3 = normalised_grand(model, t[..., None] * e, radii, DELTA)
+    b3 = normalised_grand(model, t[..., None] * e, radii, DELTA, environment)
     projected = np.einsum("i,mxiyj,j->mxy", e, b3.reshape(6, 4, 3, 4, 3), e)
     line = line_normalised(model, radii, t, DELTA)
     if not _relative(line, projected) <= ROUNDING:
@@ -156,7 +163,7 @@ def check_line_reduction(model: HydroModel, rng: np.random.Generator) -> str | N
     return None
 
 
-def _points(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _points(rng: Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``r^2, a_i, a_j`` (count,) of sphere pairs that do not overlap."""
     radii = _radii(rng, 24)
     a = arm_unit_radii(radii, DELTA)
@@ -191,7 +198,7 @@ def _on_casadi(kind: Any, model: HydroModel, r2: np.ndarray, a_i: np.ndarray, a_
     return np.array([[float(v) for v in f(p, q, w)] for p, q, w in zip(r2, a_i, a_j, strict=True)]).T
 
 
-def check_one_formula(model: HydroModel, rng: np.random.Generator) -> str | None:
+def check_one_formula(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
     """numpy (batched), numbers, complex, CasADi SX and MX give the same pair coefficients to rounding."""
     import casadi as ca
 
@@ -214,15 +221,16 @@ def check_one_formula(model: HydroModel, rng: np.random.Generator) -> str | None
     return None
 
 
-def check_complex_step(model: HydroModel, rng: np.random.Generator) -> str | None:
+def check_complex_step(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
     """The complex-step derivative of the 3D grand matrix along a random motion matches a central difference."""
     radii, xs = configurations(rng, 6)
     v = rng.normal(size=xs.shape)
     h = 1e-30
-    step = normalised_grand(model, xs + 1j * h * v, radii, DELTA).imag / h
+    step = normalised_grand(model, xs + 1j * h * v, radii, DELTA, environment).imag / h
     c = 1e-6
     central = (
-        normalised_grand(model, xs + c * v, radii, DELTA) - normalised_grand(model, xs - c * v, radii, DELTA)
+        normalised_grand(model, xs + c * v, radii, DELTA, environment)
+        - normalised_grand(model, xs - c * v, radii, DELTA, environment)
     ) / (2 * c)
     gap = _relative(step, central)
     if not gap <= 1e-6:
@@ -234,7 +242,7 @@ def check_complex_step(model: HydroModel, rng: np.random.Generator) -> str | Non
 
 
 #: Every check, in the order they run.
-CHECKS: tuple[Callable[[HydroModel, np.random.Generator], str | None], ...] = (
+CHECKS: tuple[Callable[[HydroModel, Generator, Environment], str | None], ...] = (
     check_declaration,
     check_far_field,
     check_symmetry,
@@ -245,12 +253,12 @@ CHECKS: tuple[Callable[[HydroModel, np.random.Generator], str | None], ...] = (
 )
 
 
-def failures(model: HydroModel, seed: int = 0) -> list[str]:
-    """The message of every check the model fails (empty when it conforms)."""
+def failures(model: HydroModel, seed: int = 0, environment: Environment = FREE_SPACE) -> list[str]:
+    """The message of every check the model fails in the environment (empty when it conforms)."""
     found = []
     for check in CHECKS:
         try:
-            message = check(model, np.random.default_rng(seed))
+            message = check(model, np.random.default_rng(seed), environment)
         except Exception as exc:
             message = f"{check.__name__.removeprefix('check_')}: raised {type(exc).__name__}: {exc}"
         if message:
@@ -260,14 +268,19 @@ def failures(model: HydroModel, seed: int = 0) -> list[str]:
     return found
 
 
-def check_model(model: HydroModel, seed: int = 0) -> None:
-    """Run every check on ``model``.
+def check_model(model: HydroModel, seed: int = 0, environment: Environment = FREE_SPACE) -> None:
+    """Run every check on ``model``, in free space or in another environment.
+
+    In an environment other than free space the far-field check is skipped (the self blocks need not tend to
+    ``I``), and so is the line reduction where lines do not stay lines; symmetry, positive definiteness (where
+    the model claims it) and the complex step are checked on the environment's blocks.
 
     Raises
     ------
     ConformanceError
-        Naming the model and every check it fails.
+        Naming the model (and the environment) and every check it fails.
     """
-    found = failures(model, seed)
+    found = failures(model, seed, environment)
     if found:
-        raise ConformanceError(f"model {getattr(model, 'name', model)!r} does not conform: " + "; ".join(found))
+        where = "" if environment is FREE_SPACE else f" in {environment.name}"
+        raise ConformanceError(f"model {getattr(model, 'name', model)!r}{where} does not conform: " + "; ".join(found))

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from optstroke.errors import ProblemError
 from optstroke.physics.hydro.environment import FREE_SPACE, Environment
 from optstroke.physics.hydro.model import HydroModel, arm_unit_radii
 
@@ -30,7 +31,15 @@ def normalised_grand(
     """The normalised grand matrix ``B`` (..., 3s, 3s) at positions (..., s, 3) in L, radii ``R`` (s,) in Rbar.
 
     Far apart ``B = I``; its smallest eigenvalue measures how far the interactions have taken the model.
+
+    Raises
+    ------
+    ProblemError
+        When the environment refuses the model.
     """
+    reason = environment.refusal(model)
+    if reason is not None:
+        raise ProblemError("model", reason)
     a = arm_unit_radii(np.asarray(radii, float), float(delta))
     return _blocks_to_matrix(environment.blocks(model, positions, a))
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from optstroke.errors import ProblemError
 from optstroke.physics.hydro import registry
+from optstroke.physics.hydro.environment import FREE_SPACE, Environment
 from optstroke.physics.hydro.registry import DEFAULT_MODEL
 from optstroke.physics.tree.geometry import TreeSwimmer
 from optstroke.physics.tree.mobility import mobility_matrices, resistance_matrices
@@ -93,7 +94,11 @@ class Connection:
 
 
 def connection(
-    tree: TreeSwimmer, lengths: np.ndarray, model: str = DEFAULT_MODEL, delta: float | None = None
+    tree: TreeSwimmer,
+    lengths: np.ndarray,
+    model: str = DEFAULT_MODEL,
+    delta: float | None = None,
+    environment: Environment = FREE_SPACE,
 ) -> Connection:
     """The connection at arm lengths (..., m) (real or complex), vectorised over the leading dimensions.
 
@@ -107,6 +112,9 @@ def connection(
         A registered model (:mod:`optstroke.physics.hydro.registry`) that applies to the swimmer.
     delta
         Size parameter; default ``tree.delta``, and 0 (no interactions) when that is not given either.
+    environment
+        What surrounds the swimmer (:mod:`optstroke.physics.hydro.environment`); it sees the sphere positions
+        relative to the reference point, in the body frame.
     """
     check_model(tree, model)
     dl = (tree.delta or 0.0) if delta is None else float(delta)
@@ -119,9 +127,9 @@ def connection(
     q = k.shape[-1]
     rhs = np.concatenate([k, shape], axis=-1)
     if registry.lookup(model).kind == "resistance":
-        z = resistance_matrices(rel, tree.sphere_radii, dl, model) @ rhs
+        z = resistance_matrices(rel, tree.sphere_radii, dl, model, environment) @ rhs
     else:
-        z = np.linalg.solve(mobility_matrices(rel, tree.sphere_radii, dl, model), rhs)  # R [K, E]
+        z = np.linalg.solve(mobility_matrices(rel, tree.sphere_radii, dl, model, environment), rhs)  # R [K, E]
     kt = np.swapaxes(k, -1, -2)
     h = kt @ z[..., :q]  # K^T R K
     b = kt @ z[..., q:]  # K^T R E
@@ -133,10 +141,15 @@ def connection(
 
 
 def body_twist(
-    tree: TreeSwimmer, lengths: np.ndarray, rates: np.ndarray, model: str = DEFAULT_MODEL, delta: float | None = None
+    tree: TreeSwimmer,
+    lengths: np.ndarray,
+    rates: np.ndarray,
+    model: str = DEFAULT_MODEL,
+    delta: float | None = None,
+    environment: Environment = FREE_SPACE,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Body twist ``(U, Omega)`` (..., 6) and power ``sum u_i . f_i`` (...) at lengths and rates (..., m)."""
-    c = connection(tree, lengths, model, delta)
+    c = connection(tree, lengths, model, delta, environment)
     rates = np.asarray(rates)
     twist = np.einsum("...ja,...a->...j", c.twist, rates)
     power = np.einsum("...a,...ab,...b->...", rates, c.power_matrix(), rates)
