@@ -17,8 +17,8 @@ Run from the project root: ``python examples/co_design.py``.
 
 from optstroke.app.frontier import power_frontier
 from optstroke.optimise.core.settings import OptimiseSettings
-from optstroke.optimise.design.codesign import optimise_design
 from optstroke.optimise.design.settings import DesignSettings
+from optstroke.optimise.dispatch import optimise_design
 from optstroke.physics.line.swimmer import Swimmer
 
 

@@ -8,8 +8,9 @@ import pytest
 from optstroke import OptimiseSettings, Swimmer
 from optstroke.app import solve as solve_module
 from optstroke.io.problem import problem_from_dict
-from optstroke.optimise.design.codesign import objective_value, optimise_design
+from optstroke.optimise.design.codesign import objective_value
 from optstroke.optimise.design.settings import DesignSettings
+from optstroke.optimise.dispatch import optimise_design
 
 RAW = {
     "swimmer": {"radii": [1.0, 1.4, 0.8, 1.1], "arms": [1.0, 1.2, 0.9]},

@@ -21,12 +21,9 @@ from clihelp import assert_refused, run_cli
 from optstroke.errors import IllPosedError, ProblemError
 from optstroke.io.problem import problem_from_dict
 from optstroke.optimise.core.settings import OptimiseSettings
-from optstroke.optimise.design.codesign import (
-    leading_order_symbolic,
-    model_sample_function,
-    optimise_design,
-)
+from optstroke.optimise.design.codesign import leading_order_symbolic, model_sample_function
 from optstroke.optimise.design.settings import DesignSettings
+from optstroke.optimise.dispatch import optimise_design
 from optstroke.optimise.leading.eigen import velocity_per_power_bound
 from optstroke.physics.line.exact import mean_velocity_and_power
 from optstroke.physics.line.leading_order import power_coefficient, velocity_coefficient

@@ -95,8 +95,8 @@ def test_finite_amplitude_solve_refuses_a_model_invalid_at_rest():
 def test_codesign_on_a_model_stays_inside_the_valid_region():
     # free radii and arms: bigger spheres on shorter arms raise the friction form's velocity without
     # limit as its resistance matrix approaches singular; the co-design must stop at the threshold
-    from optstroke.optimise.design.codesign import optimise_design
     from optstroke.optimise.design.settings import DesignSettings
+    from optstroke.optimise.dispatch import optimise_design
 
     design = DesignSettings(radii=((0.5, 2.0),) * 3, arms=((0.5, 1.5),) * 2, starts=2)
     settings = OptimiseSettings(

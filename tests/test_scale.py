@@ -7,8 +7,11 @@ import math
 
 import pytest
 from test_fuzz import run_main
+from toy_objectives import VELOCITY_PER_POWER
 
 from optstroke import OptimiseSettings, ProblemError, Swimmer, optimise
+from optstroke.optimise.core import objectives
+from optstroke.optimise.leading.eigen import velocity_per_power_bound
 
 RADII, ARMS = (1.0, 1.5, 0.8, 1.2), (1.0, 1.2, 0.9)
 CASES = {
@@ -16,7 +19,10 @@ CASES = {
     "efficiency": {"objective": "efficiency", "harmonics": 1},
     "power": {"objective": "power", "harmonics": 2, "rate": 1.2, "target_velocity": 0.25},
     "phase-only": {"objective": "velocity", "phase_only": True},
+    "phase-only efficiency": {"objective": "efficiency", "phase_only": True},
 }
+#: v and p are quadratic in the stroke, and so is e = rho v^2 / p (physics notes, "Structure").
+DEGREE = {"velocity": 2, "efficiency": 2, "power": 2}
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -33,11 +39,32 @@ def test_value_and_stroke_scale_exactly_with_the_amplitude(name):
         # eps / a keeps the physical stroke eps lt, and so the no-contact bound (lt >= -1.05 a here), the same
         r = optimise(Swimmer(RADII, ARMS, 0.5 / a, 0.3), OptimiseSettings(**settings), workers=1)
         assert r.status.success, (a, r.status)
-        values[a], strokes[a] = r.value / a**2, r.stroke.scaled(1 / a)
+        values[a], strokes[a] = r.value / a ** DEGREE[given["objective"]], r.stroke.scaled(1 / a)
         assert r.limits.amplitude.tolist() == pytest.approx([0.9 * a] * 3, rel=1e-15)
     for a in (1e-12, 3e13):
         assert values[a] == pytest.approx(values[1.0], rel=1e-12), (a, values)
         assert math.dist(strokes[a].cos.ravel(), strokes[1.0].cos.ravel()) < 1e-12
+
+
+@pytest.mark.parametrize(
+    "objective, ratio", [("velocity_per_power", 1.0), ("velocity", 49.0), ("efficiency", 49.0), ("power", 49.0)]
+)
+def test_the_value_scales_with_the_objectives_degree(objective, ratio):
+    """Amplitude 7 against 1: v / p (degree 0) is the same, v, e and p (degree 2) 49 times; the scaling into units
+    of the amplitude multiplied every value by s^2, which the degree-0 objective catches."""
+    values, starts = {}, {}
+    with objectives.registered(VELOCITY_PER_POWER):
+        for a in (1.0, 7.0):
+            settings = {"objective": objective, "harmonics": 2, "amplitude": a, "rate": 1.3 * a, "starts": 2}
+            if objective == "power":
+                settings["target_velocity"] = 0.1 * a**2
+            r = optimise(Swimmer(RADII, ARMS), OptimiseSettings(**settings), workers=1)
+            assert r.status.success, (a, r.status)
+            values[a], starts[a] = r.value, [rec.value for rec in r.starts]
+    assert values[7.0] == pytest.approx(ratio * values[1.0], rel=1e-12)
+    assert starts[7.0] == pytest.approx([ratio * v for v in starts[1.0]], rel=1e-9)
+    if objective == "velocity_per_power":  # the eigen bound of v / p, attained in the first harmonic
+        assert values[1.0] == pytest.approx(velocity_per_power_bound(Swimmer(RADII, ARMS)).velocity_per_power, rel=1e-9)
 
 
 def test_amplitudes_beyond_double_precision_are_refused(tmp_path):

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from optstroke.physics.line.leading_order import efficiency_coefficient, velocity_coefficient
+from optstroke.optimise.core import objectives
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import harmonic_stroke, phases_from_differences
 
@@ -45,8 +45,7 @@ def explain_difference(
     """
     swimmer = Swimmer.equal(n)
     stroke = harmonic_stroke(phases_from_differences(np.array(printed_phases)))
-    f = velocity_coefficient if objective == "velocity" else efficiency_coefficient
-    at_printed = float(f(swimmer, stroke))
+    at_printed = float(objectives.named(objective).coefficient(swimmer, stroke))
     half = 0.5 * 10 ** -PRINTED_DIGITS[(n, objective)]
     value_ok = abs(ours - printed) <= half + 1e-12
     phase_gap = max(abs(a - b) for a, b in zip(phases, printed_phases, strict=True))

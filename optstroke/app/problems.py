@@ -12,6 +12,7 @@ from pathlib import Path
 
 from optstroke.errors import ProblemError
 from optstroke.io.problem import Problem, load_problem, problem_from_dict
+from optstroke.optimise.core import objectives
 
 RATE_FOR_SQUARE = 4 / math.pi  # amplitude 1: the square loop run once at uniform speed
 
@@ -87,7 +88,7 @@ def co_design(
         "model": model,
         "samples": 32,
     }
-    if objective == "velocity" and harmonics > 1:
+    if objectives.named(objective).grows_with_harmonics and harmonics > 1:  # bounded by a rate
         optimise["rate"] = RATE_FOR_SQUARE
     return problem_from_dict(
         {

@@ -28,9 +28,11 @@ from optstroke.app.solve_output import (
 from optstroke.app.supremum import certificate_comparison, solve_supremum_block
 from optstroke.errors import IgnoredSettingWarning, ProblemError
 from optstroke.io.problem import Problem
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.limits import Limits, check_limits, continuous_scale, feasible_scale, peak_values
+from optstroke.optimise.core.objectives import Shape
 from optstroke.optimise.core.result import FINE_FACTOR, OptimisationResult
-from optstroke.optimise.core.scaling import scale_limits
+from optstroke.optimise.core.scaling import scale_factor, scale_limits
 from optstroke.optimise.core.settings import OptimiseSettings, check_certifiable
 from optstroke.optimise.core.status import Status
 from optstroke.optimise.dispatch import optimise
@@ -38,7 +40,6 @@ from optstroke.optimise.leading.convex import block_ascent, block_efficiency_asc
 from optstroke.optimise.leading.eigen import velocity_per_power_bound
 from optstroke.physics.line.leading_order import (
     correlation_matrix,
-    efficiency_coefficient,
     power_coefficient,
     velocity_coefficient,
 )
@@ -71,17 +72,20 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
         "velocity_per_power": v / p if p > 0 else 0.0,
     }
     settings = problem.require_optimise()
-    # in the units the optimiser solved in (the largest amplitude, optstroke.optimise.core.scaling): values times s^2
+    objective = objectives.named(settings.objective)
+    # in the units the optimiser solved in (the largest amplitude, optstroke.optimise.core.scaling): values times
+    # s^degree, the objective's degree
     s = float(result.extra.get("solved_in_units_of", 1.0))
-    if settings.objective == "power" and result.status.success and "unconstrained_minimum_power" in result.extra:
+    by = scale_factor(s, objective.degree)
+    least_power = objective.shape is Shape.LEAST_POWER
+    if least_power and result.status.success and "unconstrained_minimum_power" in result.extra:
         points = settings.collocation_points_for(settings.harmonics)
         assert settings.target_velocity is not None
         # the same (tightened) collocation limits that IPOPT solved with
         limits = scale_limits(result.extra["collocation_limits"], 1.0 / s)
-        polish = block_power_descent(
-            swimmer, limits, result.stroke.scaled(1.0 / s), points, settings.target_velocity / s**2
-        )
-        polish = replace(polish, value=polish.value * s**2, stroke=polish.stroke.scaled(s))
+        target = settings.target_velocity / scale_factor(s, objectives.VELOCITY.degree)
+        polish = block_power_descent(swimmer, limits, result.stroke.scaled(1.0 / s), points, target)
+        polish = replace(polish, value=polish.value * by, stroke=polish.stroke.scaled(s))
         gain = (result.value - polish.value) / result.value
         out["block_descent"] = {
             **polish.to_dict(),
@@ -90,30 +94,25 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
             "agrees": bool(gain <= 1e-6),
         }
     start = result.extra.get("collocation_optimum")  # only for leading-order Fourier solves
-    if settings.objective in ("velocity", "efficiency") and not settings.phase_only and start is not None:
+    if objective.shape in BLOCK_CHECKS and not settings.phase_only and start is not None:
         points = settings.collocation_points_for(settings.harmonics)
         limits, unit_start = scale_limits(result.limits, 1.0 / s), start.scaled(1.0 / s)
         sweeps: int | None = None
-        if settings.objective == "velocity":
+        name = BLOCK_CHECKS[objective.shape]
+        if objective.shape is Shape.QUADRATIC:
             sweeps = block_sweeps(2 * swimmer.n_arms * settings.harmonics)
-            name, polish = (
-                "block_ascent",
-                block_ascent(swimmer, limits, unit_start, points, max_sweeps=sweeps, bounded=sweeps == 1),
-            )
-            start_value = float(velocity_coefficient(swimmer, start))
+            polish = block_ascent(swimmer, limits, unit_start, points, max_sweeps=sweeps, bounded=sweeps == 1)
         else:
-            name, polish = "block_efficiency_ascent", block_efficiency_ascent(swimmer, limits, unit_start, points)
-            start_value = float(efficiency_coefficient(swimmer, start))
-        polish = replace(polish, value=polish.value * s**2, stroke=polish.stroke.scaled(s))
+            polish = block_efficiency_ascent(swimmer, limits, unit_start, points)
+        start_value = float(objective.coefficient(swimmer, start))
+        polish = replace(polish, value=polish.value * by, stroke=polish.stroke.scaled(s))
         gain = (polish.value - start_value) / max(abs(start_value), 1e-300)
         # the block ascent's stroke scaled to hold the limits at every time, against the reported value
         into = continuous_scale(polish.stroke, result.limits) * feasible_scale(
             swimmer, polish.stroke, result.limits, FINE_FACTOR * points
         )
         within = polish.stroke.scaled(into)
-        scaled = float(
-            (velocity_coefficient if settings.objective == "velocity" else efficiency_coefficient)(swimmer, within)
-        )
+        scaled = float(objective.coefficient(swimmer, within))
         beats = (scaled - result.value) / max(abs(result.value), 1e-300)
         out[name] = {
             **polish.to_dict(),
@@ -125,6 +124,10 @@ def cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any]
             "agrees": bool(beats <= 1e-6),  # finds no better stroke within the limits at every time
         }
     return out
+
+
+#: The block-method cross-check of each objective shape (cvxpy, :mod:`optstroke.optimise.leading.convex`).
+BLOCK_CHECKS = {Shape.QUADRATIC: "block_ascent", Shape.RATIO: "block_efficiency_ascent"}
 
 
 def prepare_cross_checks() -> None:
@@ -213,18 +216,11 @@ def solve_problem(
         settings = replace(settings, certify=certify)
     check_certify_request(problem, settings, model, certify)
     t0 = time.perf_counter()
-    design = None
-    if problem.design is not None:
-        from optstroke.optimise.design.codesign import optimise_design
-
-        design = optimise_design(problem.swimmer, settings, problem.design, initial=problem.stroke)
-        result = design.result
-        result.extra["design_swimmer"] = design.swimmer
+    # [stroke] is the first start; a [design] table co-designs the geometry (its formulation's extra["design"])
+    result = optimise(problem.swimmer, settings, initial=problem.stroke, workers=workers, design=problem.design)
+    design = result.extra.get("design")
+    if design is not None:
         problem = replace(problem, geometry=design.swimmer)  # the optimal geometry, for the blocks below
-    else:
-        result = optimise(
-            problem.swimmer, settings, initial=problem.stroke, workers=workers
-        )  # [stroke] is the first start
     if result.stroke_found:  # re-check the stroke it writes, from the settings, whatever the optimiser says
         result.check = recheck_limits(problem.swimmer, settings, result)
     writable = result.feasible
@@ -275,10 +271,8 @@ def solve_problem(
             if notes:
                 data["validity_notes"] = notes
     data.update(run_blocks(problem, problem.swimmer, settings, result))
+    data["value_meaning"] = objectives.named(settings.objective).meaning(False, settings.model == "leading")
     if settings.model != "leading":
-        data["value_meaning"] = (
-            "V / (eps^2 delta) on the model" if settings.objective == "velocity" else "E / (eps^2 delta^2) on the model"
-        )
         data["leading_order_comparison"] = result.extra["leading_order"]
         data["quadrature_check"] = result.extra["quadrature_check"]
         if "model_validity" in result.extra:
@@ -344,8 +338,7 @@ def recheck_limits(swimmer: Swimmer, settings: OptimiseSettings, result: Optimis
     collocation grid of its K; the optimiser's own check is kept beside it, and the larger of the two
     violations counts.
     """
-    power = None if settings.objective == "power" else settings.power  # least power: p is the objective
-    limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, power)
+    limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
     points = FINE_FACTOR * settings.collocation_points_for(result.stroke.harmonics)
     own: dict[str, Any] = check_limits(swimmer, result.stroke, limits, points).to_dict()
     reported = float(result.check.get("largest_violation", 0.0))
@@ -454,7 +447,9 @@ def square_loop_comparison(
     notes, "Pitfall: amplitude bounds alone"). None for any other problem.
     """
     amp, rate = settings.amplitude, settings.rate
-    if problem.swimmer.n_spheres != 3 or settings.objective != "velocity" or rate is None or settings.power is not None:
+    objective = objectives.named(settings.objective)
+    velocity = objective.shape is Shape.QUADRATIC and objective.on_line  # v itself, W_12 <lt_1 dlt_2> for N = 3
+    if problem.swimmer.n_spheres != 3 or not velocity or rate is None or settings.power is not None:
         return None
     a = float(amp[0])
     if not (np.allclose(amp, a, rtol=1e-9) and np.allclose(rate, 4 * a / np.pi, rtol=1e-6)):

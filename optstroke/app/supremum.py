@@ -4,25 +4,24 @@ from __future__ import annotations
 
 from typing import Any
 
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.limits import Limits
 from optstroke.optimise.core.settings import OptimiseSettings
-from optstroke.physics.line.leading_order import efficiency_coefficient, velocity_coefficient
 from optstroke.physics.line.swimmer import Swimmer
-from optstroke.physics.line.three_sphere_limits import Supremum, three_sphere_supremum
+from optstroke.physics.line.three_sphere_limits import SUPREMA, Supremum, three_sphere_supremum
 from optstroke.physics.stroke import FourierStroke
 
 
 def supremum_of(swimmer: Swimmer, objective: str, limits: Limits) -> Supremum | None:
     """The supremum over all strokes for a three-sphere swimmer under ``limits``; None for N != 3 or least power."""
-    if swimmer.n_spheres != 3 or objective not in ("velocity", "efficiency"):
+    if swimmer.n_spheres != 3 or objective not in SUPREMA:
         return None
     return three_sphere_supremum(swimmer, objective, limits.amplitude, limits.rate, limits.power, limits.lowest)
 
 
 def stroke_value(swimmer: Swimmer, objective: str, stroke: FourierStroke) -> float:
     """Leading-order ``v`` or ``e`` of a stroke: what the supremum bounds."""
-    fn = velocity_coefficient if objective == "velocity" else efficiency_coefficient
-    return float(fn(swimmer, stroke))
+    return float(objectives.named(objective).coefficient(swimmer, stroke))
 
 
 def solve_supremum_block(
@@ -41,7 +40,7 @@ def evaluation_supremum_block(swimmer: Swimmer, settings: OptimiseSettings, stro
     """``supremum`` of an evaluation: velocity and efficiency suprema under the problem's ``[optimise]`` limits."""
     limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
     out: dict[str, Any] = {}
-    for objective in ("velocity", "efficiency"):
+    for objective in SUPREMA:
         sup = supremum_of(swimmer, objective, limits)
         if sup is not None:
             out[objective] = sup.to_dict(stroke_value(swimmer, objective, stroke))

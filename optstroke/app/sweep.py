@@ -25,6 +25,7 @@ from optstroke import interrupt
 from optstroke.app.parallel.local_workers import WorkerPlan, run_chunks, shared_array
 from optstroke.io.output import write_marker, write_text_atomic
 from optstroke.io.problem import SweepSettings
+from optstroke.optimise.core import objectives
 from optstroke.physics.line.leading_order import harmonic_coefficients
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import phases_from_differences
@@ -303,7 +304,7 @@ def refine_maximum(
 
     def negative(d: np.ndarray) -> float:
         v, p = harmonic_coefficients(swimmer, phases_from_differences(d), amplitudes)
-        value = v if objective == "velocity" else swimmer.rho * v**2 / p
+        value = objectives.named(objective).combine(v, p, swimmer.rho)
         return -float(value)
 
     res = minimize(negative, start, method="BFGS", options={"gtol": 1e-11})

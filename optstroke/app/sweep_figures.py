@@ -11,8 +11,10 @@ import numpy as np
 from optstroke.app.sweep import SweepResult
 from optstroke.io.describe import difference_label, difference_name, sweep_caption
 from optstroke.io.plots.figures import Margins, caption_block, colours, pyplot
+from optstroke.optimise.core import objectives
 
-LABELS = {"velocity": "velocity coefficient v", "efficiency": "efficiency coefficient e"}
+#: The two objectives a sweep maps, with their labels (from the objective registry).
+LABELS = {o.name: f"{o.noun} {o.symbol}" for o in (objectives.VELOCITY, objectives.EFFICIENCY)}
 
 
 def _field(result: SweepResult, name: str, objective: str) -> np.ndarray:
@@ -28,7 +30,7 @@ def _image(ax: Any, x: np.ndarray, y: np.ndarray, values: np.ndarray, objective:
     dx = (x[-1] - x[0]) / max(x.size - 1, 1)
     dy = (y[-1] - y[0]) / max(y.size - 1, 1)
     extent = (x[0] - dx / 2, x[-1] + dx / 2, y[0] - dy / 2, y[-1] + dy / 2)
-    if objective == "velocity":
+    if objectives.named(objective).signed:  # white at 0
         top = float(np.max(np.abs(values))) or 1.0
         style: dict[str, Any] = {"cmap": "RdBu_r", "vmin": -top, "vmax": top}
     else:
@@ -42,7 +44,7 @@ def figures(result: SweepResult, folder: Path, data: dict[str, Any]) -> list[str
     Each names the swimmer, the strokes and the maximum (:func:`optstroke.io.describe.sweep_caption`);
     the maximum is a red star, explained in the caption rather than in a legend over the data.
     """
-    written = [objective_figure(result, folder, data, objective) for objective in ("velocity", "efficiency")]
+    written = [objective_figure(result, folder, data, objective) for objective in LABELS]
     if result.ratios is not None:
         written.append(ratio_figure(result, folder, data))
     return written
@@ -163,7 +165,7 @@ def ratio_figure(result: SweepResult, folder: Path, data: dict[str, Any]) -> str
     plt = pyplot()
     fig, axs = plt.subplots(1, 2, figsize=(9, 4.2))
     phases = tuple(range(len(result.axes)))
-    for ax, objective in zip(axs, ("velocity", "efficiency"), strict=True):
+    for ax, objective in zip(axs, LABELS, strict=True):
         best = result.maxima[objective]
         ax.plot(result.ratios, getattr(result, objective).max(axis=phases), "o-", ms=4)
         ax.plot(best["ratio"], best["grid_value"], "r*", ms=12)

@@ -33,6 +33,7 @@ from optstroke.io.describe import (
 from optstroke.io.output import markdown_table, staged_output_dir, to_json, write_text_atomic
 from optstroke.io.plots.figures import pyplot
 from optstroke.io.problem import Problem
+from optstroke.optimise.core import objectives
 from optstroke.version import __version__
 
 
@@ -45,7 +46,7 @@ def paper_values(problem: Problem) -> dict[str, Any] | None:
         return None
     return {
         obj: {"value": PRINTED_MAXIMA[(n, obj)][0], "phase_differences": list(PRINTED_MAXIMA[(n, obj)][1])}
-        for obj in ("velocity", "efficiency")
+        for obj in LABELS
     }
 
 
@@ -119,7 +120,7 @@ def maxima_table(data: dict[str, Any]) -> list[list[str]]:
     """Rows: objective, value, phase differences, grid value, paper value, paper phases, comparison."""
     rows = []
     paper = data.get("paper")
-    for objective in ("velocity", "efficiency"):
+    for objective in LABELS:
         m = data["maxima"][objective]
         row = [
             objective,
@@ -142,7 +143,7 @@ def _explanations(problem: Problem, data: dict[str, Any]) -> dict[str, str]:
 
     out = {}
     n = problem.swimmer.n_spheres
-    for objective in ("velocity", "efficiency"):
+    for objective in LABELS:
         m, pv = data["maxima"][objective], data["paper"][objective]
         out[objective] = explain_difference(
             n, objective, m["value"], m["phase_differences"], pv["value"], tuple(pv["phase_differences"])
@@ -218,18 +219,17 @@ def write_sweep(
     with staged_output_dir(out, force) as stage:
         # the two figures are drawn in children while this process writes the arrays (in turn without a safe fork):
         # above two phase differences by the children prepared before the sweep, from the panels; else forked now
-        objectives = ("velocity", "efficiency")
         drawing: list[Forked | Prepared]
-        if artists is not None and len(artists) == len(objectives) and len(result.axes) >= 3:
+        if artists is not None and len(artists) == len(LABELS) and len(result.axes) >= 3:
             drawing = [
                 artist.submit(draw_objective, objective_panels(result, data, name), stage)
-                for artist, name in zip(artists, objectives, strict=True)
+                for artist, name in zip(artists, LABELS, strict=True)
             ]
         else:
             for artist in artists or []:
                 artist.cancel()
             pyplot()
-            drawing = [Forked(objective_figure, result, stage, data, name) for name in objectives]
+            drawing = [Forked(objective_figure, result, stage, data, name) for name in LABELS]
         arrays: dict[str, Any] = {f"axis_{n}": a for n, a in zip(result.names, result.axes, strict=True)}
         if result.ratios is not None:
             arrays["axis_ratio"] = result.ratios
@@ -319,14 +319,10 @@ def report_table(data: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
     if sw.get("eps") is not None and sw.get("delta") is not None:
         eps, delta = float(sw["eps"]), float(sw["delta"])
         header.insert(2, "physical value")
-        for row, objective in zip(rows, ("velocity", "efficiency"), strict=True):
-            value = data["maxima"][objective]["value"]
-            row.insert(
-                2,
-                f"`V0 = {eps**2 * delta * value:.4g} omega L`"
-                if objective == "velocity"
-                else f"`E = {eps**2 * delta**2 * value:.4g}`",
-            )
+        for row, objective in zip(rows, LABELS, strict=True):
+            swept = objectives.named(objective)
+            physical = swept.physical_value(data["maxima"][objective]["value"], eps, delta)
+            row.insert(2, f"`{swept.quantity} = {physical:.4g}{swept.unit}`")
     if "paper" in data:
         header += ["paper", "paper phases", "comparison"]
     return header, rows
@@ -335,7 +331,7 @@ def report_table(data: dict[str, Any]) -> tuple[list[str], list[list[str]]]:
 def figure_caption(data: dict[str, Any], objective: str, number: int) -> str:
     """The caption of a sweep figure in a report (formulas between backticks)."""
     best = data["maxima"][objective]
-    symbol = "v" if objective == "velocity" else "e"
+    symbol = objectives.named(objective).symbol
     dims = len(best["phase_differences"])
     where = ", ".join(f"{difference_name(j)} = {x:.4f}" for j, x in enumerate(best["phase_differences"]))
     kind = {1: "against phi", 2: "over (phi, psi)"}.get(dims, "in slices and maximum-projections")

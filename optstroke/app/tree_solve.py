@@ -16,24 +16,16 @@ from optstroke.errors import ContactError
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
 from optstroke.io.stroke_table import stroke_csv
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.result import OptimisationResult
 from optstroke.optimise.core.status import Status
-from optstroke.optimise.finite.tree import optimise_tree_exact
+from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.leading.eigen import velocity_per_power_bound
-from optstroke.optimise.twist.objectives import objective_forms, optimise_twist, tree_stroke_forms
-from optstroke.optimise.twist.reach import objective_weights
+from optstroke.optimise.twist.objectives import objective_forms, tree_stroke_forms
 from optstroke.physics.line.leading_order import power_coefficient
 from optstroke.physics.tree.exact import check_tree_no_contact
 from optstroke.physics.tree.geometry import TreeSwimmer
 from optstroke.version import __version__
-
-#: What ``value`` means, per objective.
-VALUE_MEANING = {
-    "translation": "d . t: velocity of the reference point along the unit direction d over eps^2 (units omega L)",
-    "rotation": "n . t: rotation rate about the unit axis n over eps^2 (units omega)",
-    "efficiency": "rho (d . t)^2 / p: Lighthill efficiency of translation along d over eps^2",
-    "power": "p: power coefficient (mean power over eps^2, units 6 pi mu Rbar omega^2 L^2)",
-}
 
 
 def forms_model(model: str) -> str:
@@ -53,10 +45,7 @@ def solve_tree_problem(
     t0 = time.perf_counter()
     fm = forms_model(settings.model)
     forms = tree_stroke_forms(tree, fm)
-    if settings.model == "leading":
-        result = optimise_twist(forms, settings, initial=problem.stroke, workers=workers)
-    else:
-        result = optimise_tree_exact(tree, forms, settings, initial=problem.stroke, workers=workers)
+    result = optimise(tree, settings, initial=problem.stroke, workers=workers, forms=forms)
     contact = None
     if result.feasible and tree.has_scales:  # the limits keep each arm's end spheres apart; check every pair
         try:
@@ -71,18 +60,16 @@ def solve_tree_problem(
     if not result.feasible and result.status.success:
         result = replace(result, status=Status.INFEASIBLE)
     stroke = result.stroke if result.feasible else None
+    objective = objectives.named(settings.objective)
     data: dict[str, Any] = {
         "version": __version__,
         "problem": {"path": problem.source, "title": problem.title, "as_given": problem.raw},
         "objective": settings.objective,
-        "objective_label": result.extra.get(
-            "objective_label",
-            "least power for the twist coefficient [" + ", ".join(f"{x:g}" for x in settings.target_twist or ()) + "]",
-        ),
+        "objective_label": result.extra.get("objective_label", objective.label(settings, True)),
         "model": settings.model,
         "forms_model": fm,
         "value": result.value if stroke is not None else None,
-        "value_meaning": VALUE_MEANING[settings.objective] + ("" if settings.model == "leading" else " on the model"),
+        "value_meaning": objective.meaning(True, settings.model == "leading"),
         "status": str(result.status),
         "success": result.status.success,
         "stroke": None if stroke is None else stroke.to_dict(),
@@ -124,13 +111,14 @@ def tree_cross_checks(data: dict[str, Any], forms: Any, settings: Any, result: O
     a = data["asymptotic"]
     t = np.asarray(a["twist_coefficient"])
     p = float(a["power_coefficient"])
-    if settings.objective == "power":
+    objective = objectives.named(settings.objective)
+    if objective.target_key(True) is not None:  # least power for a twist
         target = np.asarray(settings.target_twist, float)
         out["twist_residual"] = float(np.linalg.norm(t - target) / np.linalg.norm(target))
         out["bound_holds"] = bool(result.value >= data["eigen_power_bound"] * (1 - 1e-9))
         out["power_matches_evaluation"] = bool(abs(p - result.value) <= 1e-9 * abs(result.value))
         return out
-    w = objective_weights(settings.objective, settings.axis if settings.objective == "rotation" else settings.direction)
+    w = objective.weights(objective.vector(settings))
     along = float(w @ t)
     if settings.model != "leading":
         model_twist = np.asarray(data["exact"][settings.model]["mean_twist"])
@@ -139,7 +127,7 @@ def tree_cross_checks(data: dict[str, Any], forms: Any, settings: Any, result: O
         out["agrees"] = bool(abs(along_model - result.value) <= 1e-6 * abs(result.value))
         out["leading_order_value_of_this_stroke"] = along
         return out
-    value = forms.rho * along**2 / p if settings.objective == "efficiency" else along
+    value = float(objective.combine(along, p, forms.rho))
     out["evaluation_value"] = value
     out["agrees"] = bool(abs(value - result.value) <= 1e-9 * max(abs(result.value), 1e-300))
     bound = velocity_per_power_bound(objective_forms(forms, settings)).velocity_per_power

@@ -12,6 +12,8 @@ import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from optstroke.optimise.core import objectives
+
 ACTIVE = 1.0 - 1e-3
 """A limit whose largest ratio on the fine grid reaches this is called active."""
 
@@ -90,14 +92,12 @@ def model_text(model: str, swimmer: Mapping[str, Any] | None = None) -> str:
 
 def task_text(settings: Mapping[str, Any]) -> str:
     """``maximise velocity over strokes of K = 15 harmonics`` (or phase-only, or least power)."""
-    objective = settings["objective"]
+    objective = objectives.named(settings["objective"])
     if settings.get("phase_only"):
         space = "harmonic strokes of the given amplitudes (phases free)"
     else:
         space = f"strokes of K = {settings['harmonics']} harmonics"
-    if objective == "power":
-        return f"minimise the power for v >= {float(settings['target_velocity']):.4g} over {space}"
-    return f"maximise {objective} over {space}"
+    return f"{objective.task(settings)} over {space}"
 
 
 def value_text(objective: str, model: str, value: float, swimmer: Mapping[str, Any] | None = None) -> str:
@@ -105,22 +105,8 @@ def value_text(objective: str, model: str, value: float, swimmer: Mapping[str, A
     scales = swimmer is not None and swimmer.get("eps") is not None and swimmer.get("delta") is not None
     eps = float(swimmer["eps"]) if scales and swimmer is not None else None
     delta = float(swimmer["delta"]) if scales and swimmer is not None else None
-    if model != "leading":
-        name = MODEL_NAMES.get(model, model)
-        if objective == "velocity":
-            return f"V / (eps^2 delta) = {value:.6g} on the {name} (V: mean velocity, units of omega L)"
-        return f"E / (eps^2 delta^2) = {value:.6g} on the {name} (E: Lighthill efficiency)"
-    if objective == "velocity":
-        text = f"v = {value:.6g}: velocity coefficient, V0 = eps^2 delta v (units of omega L)"
-        if eps is not None and delta is not None:
-            text += f" = {eps**2 * delta * value:.4g}"
-        return text
-    if objective == "efficiency":
-        text = f"e = {value:.6g}: efficiency coefficient, E = eps^2 delta^2 e"
-        if eps is not None and delta is not None:
-            text += f" = {eps**2 * delta**2 * value:.4g}"
-        return text
-    return f"p = {value:.6g}: power coefficient, mean power eps^2 p"
+    name = None if model == "leading" else MODEL_NAMES.get(model, model)
+    return objectives.named(objective).value_text(value, name, eps, delta)
 
 
 def solve_caption(data: Mapping[str, Any], contact_active: bool = False) -> list[str]:
@@ -218,9 +204,6 @@ def inline_html(text: str) -> str:
     )
 
 
-SWEEP_LABELS = {"velocity": "velocity coefficient v", "efficiency": "efficiency coefficient e"}
-
-
 def sweep_caption(data: Mapping[str, Any], objective: str) -> list[str]:
     """Lines naming the swimmer, the strokes swept, and the maximum of ``objective`` with its meaning.
 
@@ -238,9 +221,9 @@ def sweep_caption(data: Mapping[str, Any], objective: str) -> list[str]:
             else f"shown at the maximum's ratio {float(best['ratio']):g} (ratios.png: every ratio)"
         )
         strokes += f"; arm {sweep['ratio_arm']}'s amplitude scaled by {numbers(sweep['ratios'])}, {shown}"
-    symbol = "v" if objective == "velocity" else "e"
-    meaning = "V0 = eps^2 delta v" if objective == "velocity" else "E = eps^2 delta^2 e"
-    value = f"red star: maximum {symbol} = {float(best['value']):.6g} ({SWEEP_LABELS[objective]}, {meaning}) at {where}"
-    if objective == "efficiency":
+    swept = objectives.named(objective)
+    label = f"{swept.noun} {swept.symbol}"
+    value = f"red star: maximum {swept.symbol} = {float(best['value']):.6g} ({label}, {swept.physical}) at {where}"
+    if not swept.signed:  # even under time reversal: of the two mirror maxima, the one that swims forward
         value += " (the forward-swimming twin)"
     return [swimmer_text(data["swimmer"]), strokes, value]

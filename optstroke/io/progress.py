@@ -11,13 +11,15 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any, TextIO
 
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.multistart import IMPROVED, StartEvent, default_ladder, observe_starts
+from optstroke.optimise.core.objectives import Shape
 from optstroke.optimise.core.settings import OptimiseSettings
 
 
 def stages(settings: OptimiseSettings) -> list[str]:
     """Names of the multistart runs a solve goes through, in order (``rung 2 of 3, K = 3``, ``model rpy, K = 5``)."""
-    if settings.objective == "power" or settings.phase_only:
+    if objectives.named(settings.objective).shape is Shape.LEAST_POWER or settings.phase_only:  # one K
         runs = [f"K = {settings.harmonics}"]
     else:
         ladder = list(settings.ladder) if settings.ladder else None

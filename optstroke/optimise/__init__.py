@@ -13,6 +13,7 @@ from typing import Any
 
 _LAZY = {
     "optimise": "optstroke.optimise.dispatch",
+    "optimise_design": "optstroke.optimise.dispatch",
     "OptimiseSettings": "optstroke.optimise.core.settings",
     "check_well_posed": "optstroke.optimise.core.settings",
     "OptimisationResult": "optstroke.optimise.core.result",

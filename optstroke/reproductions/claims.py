@@ -7,10 +7,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.limits import Limits, continuous_scale, peak_values
 from optstroke.optimise.core.result import METHOD_NAMES, OptimisationResult
 from optstroke.optimise.core.settings import AGREE_TOLERANCE, OptimiseSettings
-from optstroke.physics.line.leading_order import efficiency_coefficient, velocity_coefficient
 from optstroke.physics.line.swimmer import Swimmer
 
 
@@ -48,7 +48,7 @@ def rung_rows(swimmer: Swimmer, settings: OptimiseSettings, result: Optimisation
     never mixes a rung's stroke with another's value.
     """
     limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
-    objective = velocity_coefficient if settings.objective == "velocity" else efficiency_coefficient
+    objective = objectives.named(settings.objective).coefficient
     strokes = result.extra.get("rung_strokes", {})
     rows = []
     for rung in result.ladder:

@@ -11,6 +11,7 @@ import numpy as np
 from optstroke.app.problems import RATE_FOR_SQUARE
 from optstroke.io.output import markdown_table, staged_output_dir, write_summary
 from optstroke.io.problem import problem_from_dict
+from optstroke.optimise.core import objectives
 from optstroke.reproductions.claims import method_text, rung_rows
 from optstroke.version import __version__
 
@@ -36,7 +37,7 @@ def gain_vs_n_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
                 "starts": 2,
                 "seed": 0,
             }
-            if objective == "velocity":
+            if objectives.named(objective).grows_with_harmonics:  # bounded by an actuator speed limit
                 optimise_table["rate"] = RATE_FOR_SQUARE
             problem = problem_from_dict(
                 {
@@ -121,7 +122,7 @@ def gain_vs_n_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
             sel = [r for r in rows if r["objective"] == objective]
             for k in GAIN_K[1:]:
                 ax.plot([r["N"] for r in sel], [100 * r["gain"][str(k)] for r in sel], "o-", label=f"K = {k}")
-            limits = "amplitude 1, rate 4/pi" if objective == "velocity" else "amplitude 1"
+            limits = "amplitude 1" + (", rate 4/pi" if objectives.named(objective).grows_with_harmonics else "")
             ax.set_title(f"{objective} ({limits})", fontsize=9)
             ax.set_xlabel("number of spheres N (equal spheres and arms)")
             ax.set_ylabel(f"{objective}: gain over K = 1 (%)")

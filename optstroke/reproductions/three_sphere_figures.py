@@ -10,6 +10,8 @@ import numpy as np
 from optstroke.io.plots.figures import caption_block, colours, pyplot
 from optstroke.physics.stroke import sample_times
 
+#: The line style of each objective in the ladder figure.
+STYLES = {"velocity": "o-", "efficiency": "s--"}
 MODEL = "leading-order model"
 
 
@@ -147,7 +149,7 @@ def gap_figure(path: Path, velocity: list[dict[str, Any]], efficiency: list[dict
     for c, colour in zip(cases, colours(len(cases)), strict=True):
         ks = [o["harmonics"] for o in c["optima"]]
         gaps = [max(1 - o["ratio"], 1e-7) for o in c["optima"]]
-        style = "o-" if c["objective"] == "velocity" else "s--"
+        style = STYLES[c["objective"]]
         ax.plot(ks, gaps, style, color=colour, label=f"{c['objective']}, {c['label']}" + _q(c["fit"]))
     for level, text in ((0.01, "1 %"), (0.001, "0.1 %")):
         ax.axhline(level, color="gray", ls=":", lw=0.9)

@@ -217,7 +217,7 @@ def problem_from_result(path: Path) -> Problem:
     table = given.get("as_given", {}).get("optimise") if isinstance(given, dict) else None
     if isinstance(table, dict):
         try:
-            optimise = parse_optimise(table, swimmer.n_arms)
+            optimise = parse_optimise(table, swimmer.n_arms, tree=isinstance(swimmer, TreeSwimmer))
         except ProblemError:
             optimise = None
     return Problem(swimmer, stroke, optimise, title=title if isinstance(title, str) else "", source=str(path))

@@ -8,14 +8,9 @@ from typing import Any
 
 from optstroke.errors import ProblemError
 from optstroke.io.problem.values import number, unknown_keys
-from optstroke.optimise.core.settings import (
-    OBJECTIVES,
-    TWIST_OBJECTIVES,
-    OptimiseSettings,
-    check_certifiable,
-    check_choice,
-    check_per_arm,
-)
+from optstroke.optimise.core import objectives
+from optstroke.optimise.core.objectives import check_keys
+from optstroke.optimise.core.settings import OptimiseSettings, check_certifiable, check_per_arm
 
 OPTIMISE_KEYS = (
     "objective",
@@ -47,27 +42,16 @@ OPTIMISE_KEYS = (
 
 
 def _twist_keys(table: dict[str, Any], objective: str, tree: bool) -> dict[str, tuple[float, ...] | None]:
-    """``direction``, ``axis`` and ``target_twist`` of a tree swimmer's objective (docs/tree-optimisation.md)."""
+    """``direction``, ``axis`` and ``target_twist`` of a tree swimmer's objective (docs/tree-optimisation.md).
+
+    Which keys an objective needs on which swimmer is the objective registry's
+    (:func:`optstroke.optimise.core.objectives.check_keys`); here the vectors are read and checked.
+    """
     out: dict[str, tuple[float, ...] | None] = {"direction": None, "axis": None, "target_twist": None}
-    wanted = {"direction": ("translation", "efficiency"), "axis": ("rotation",), "target_twist": ("power",)}
-    if not tree:
-        if objective in TWIST_OBJECTIVES:
-            raise ProblemError(
-                "optimise.objective",
-                f"{objective!r} needs a tree swimmer (swimmer.parents and swimmer.directions); for the line use"
-                " 'velocity'",
-            )
-        for key in out:
-            if key in table:
-                raise ProblemError(f"optimise.{key}", "applies to tree swimmers only (swimmer.parents and directions)")
-        return out
+    check_keys(objectives.named(objective), table, tree)
     for key, size in (("direction", 3), ("axis", 3), ("target_twist", 6)):
         if key not in table:
             continue
-        if objective not in wanted[key]:
-            raise ProblemError(
-                f"optimise.{key}", f"only applies to objective = {' or '.join(map(repr, wanted[key]))}; drop it"
-            )
         value = table[key]
         if not isinstance(value, list) or len(value) != size:
             raise ProblemError(f"optimise.{key}", f"must be a list of {size} numbers, got {value!r}")
@@ -75,24 +59,12 @@ def _twist_keys(table: dict[str, Any], objective: str, tree: bool) -> dict[str, 
         if not any(vector):
             raise ProblemError(f"optimise.{key}", "must not be zero")
         out[key] = vector
-    if objective == "power" and "target_velocity" in table:
-        raise ProblemError(
-            "optimise.target_velocity",
-            "a tree swimmer's target is optimise.target_twist = [Ux, Uy, Uz, Wx, Wy, Wz]; use it instead",
-        )
-    for key, objectives in wanted.items():
-        if objective in objectives and out[key] is None:
-            raise ProblemError(f"optimise.{key}", f"objective = {objective!r} of a tree swimmer needs it; add it")
+    if not tree:
+        return out
     if table.get("phase_only", False) is True:
         raise ProblemError("optimise.phase_only", "tree objectives optimise Fourier strokes; set it to false")
     if table.get("certify", False) is True:
         raise ProblemError("optimise.certify", "covers the line swimmer's velocity and efficiency; drop it")
-    if objective == "velocity":
-        raise ProblemError(
-            "optimise.objective",
-            "a tree swimmer's objective is 'translation' (with direction), 'rotation' (with axis), 'efficiency' (with"
-            " direction) or 'power' (with target_twist)",
-        )
     return out
 
 
@@ -105,11 +77,8 @@ def parse_optimise(table: dict[str, Any], n_arms: int, tree: bool = False) -> Op
     unknown_keys(table, OPTIMISE_KEYS, "optimise")
     given = {key: table[key] for key in OPTIMISE_KEYS if key in table}
     # the objective first, so that a mistyped objective is named before anything that depends on it
-    objective = check_choice("optimise.objective", given.get("objective", "velocity"), OBJECTIVES)
+    objective = objectives.named(given.get("objective", "velocity")).name
     given.update(_twist_keys(table, objective, tree))
-    if objective == "power" and tree:
-        if "power" in table:
-            raise ProblemError("optimise.power", "a power bound and objective = 'power' conflict; drop optimise.power")
     for key in ("amplitude", "rate"):
         if key in given:
             given[key] = check_per_arm(f"optimise.{key}", given[key], n_arms)

@@ -18,7 +18,9 @@ import numpy as np
 from optstroke import interrupt
 from optstroke.optimise.certify.relaxation import Relaxation, arm_rows, branching_scores
 from optstroke.optimise.certify.verified_lp import LPSolver, efficiency_from_lines, global_box, verified_max
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.limits import Limits
+from optstroke.optimise.core.objectives import Shape
 from optstroke.optimise.core.settings import OptimiseSettings, check_certifiable
 from optstroke.optimise.leading.eigen import velocity_per_power_bound
 from optstroke.physics.line.leading_order import power_form
@@ -160,7 +162,7 @@ def certify(
             limits.power,
             None if limits.lowest is None else limits.lowest * (1.0 - shrink),
         )
-    efficiency = settings.objective == "efficiency"
+    efficiency = objectives.named(settings.objective).shape is Shape.RATIO  # else the velocity, v itself
     with_power = efficiency or limits.power is not None
     relax = Relaxation(swimmer, limits, k, points, coarse, with_power)
     solver = LPSolver()

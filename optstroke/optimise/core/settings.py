@@ -14,11 +14,9 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import IllPosedError, ProblemError
+from optstroke.optimise.core import objectives
 from optstroke.physics.stroke import MAX_AMPLITUDE, MAX_HARMONICS, MIN_AMPLITUDE
 
-OBJECTIVES = ("velocity", "efficiency", "power", "translation", "rotation")
-#: Objectives of a swimmer that translates and rotates (a tree): see docs/tree-optimisation.md.
-TWIST_OBJECTIVES = ("translation", "rotation")
 MODELS = ("leading", "friction", "oseen", "rpy")
 #: ``optimise.method``: the sequential LP where it applies (``auto``), or always IPOPT.
 METHODS = ("auto", "slp", "ipopt")
@@ -26,6 +24,16 @@ METHODS = ("auto", "slp", "ipopt")
 AGREE_TOLERANCE = 1e-6
 #: Largest number of starts (documented limit).
 MAX_STARTS = 1000
+
+
+def __getattr__(name: str) -> Any:
+    """``OBJECTIVES`` (every registered objective) and ``TWIST_OBJECTIVES`` (those of trees only), read from the
+    objective registry (:mod:`optstroke.optimise.core.objectives`) when asked, so that they never fall behind it."""
+    if name == "OBJECTIVES":
+        return objectives.names()
+    if name == "TWIST_OBJECTIVES":
+        return objectives.names(line=False, tree=True)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def check_number(key: str, value: Any, *, positive: bool = False, nonnegative: bool = False) -> float:
@@ -175,7 +183,7 @@ class OptimiseSettings:
         def put(name: str, value: Any) -> None:
             object.__setattr__(self, name, value)
 
-        objective = check_choice("optimise.objective", self.objective, OBJECTIVES)
+        objective = objectives.named(self.objective)
         check_choice("optimise.model", self.model, MODELS)
         harmonics = check_integer("optimise.harmonics", self.harmonics, 1, MAX_HARMONICS)
         put("harmonics", harmonics)
@@ -193,33 +201,9 @@ class OptimiseSettings:
                 if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
                     raise ProblemError(f"optimise.{key}", f"must be a list of numbers, got {value!r}")
                 put(key, tuple(check_number(f"optimise.{key}[{i}]", x) for i, x in enumerate(value)))
-        if objective == "power" and self.target_twist is not None:
-            if self.target_velocity is not None:
-                raise ProblemError(
-                    "optimise.target_velocity", "a tree swimmer's target is optimise.target_twist; use it"
-                )
-            if self.power is not None:
-                raise ProblemError(
-                    "optimise.power", "a power bound and objective = 'power' conflict; drop optimise.power"
-                )
-        elif objective == "power":
-            if self.target_velocity is None:
-                raise ProblemError(
-                    "optimise.target_velocity", "objective = 'power' needs the velocity to reach; add it"
-                )
+        objective.check_settings(self)  # the refusals of its own keys that hold on every swimmer
+        if self.target_velocity is not None:
             put("target_velocity", check_number("optimise.target_velocity", self.target_velocity, positive=True))
-            if phase_only:
-                raise ProblemError(
-                    "optimise.phase_only", "objective = 'power' optimises Fourier strokes; set it to false"
-                )
-            if self.power is not None:
-                raise ProblemError(
-                    "optimise.power", "a power bound and objective = 'power' conflict; drop optimise.power"
-                )
-        elif self.target_velocity is not None:
-            raise ProblemError(
-                "optimise.target_velocity", "only applies to objective = 'power'; drop it or change objective"
-            )
         continuation = check_boolean("optimise.continuation", self.continuation)
         if self.ladder is not None:
             if isinstance(self.ladder, (str, bytes)) or not hasattr(self.ladder, "__len__") or not len(self.ladder):
@@ -242,7 +226,12 @@ class OptimiseSettings:
         if self.collocation is not None:
             put("collocation", check_integer("optimise.collocation", self.collocation, 2 * harmonics + 1, 4096))
         method = check_choice("optimise.method", self.method, METHODS)
-        leading_lp = objective != "power" and self.power is None and not phase_only and self.model == "leading"
+        leading_lp = (
+            objective.shape in (objectives.Shape.QUADRATIC, objectives.Shape.RATIO)
+            and self.power is None
+            and not phase_only
+            and self.model == "leading"
+        )
         if method == "slp" and not leading_lp:
             raise ProblemError(
                 "optimise.method",
@@ -300,19 +289,32 @@ def check_well_posed(settings: OptimiseSettings) -> None:
     IllPosedError
         For a velocity objective under amplitude bounds alone with more than one harmonic.
     """
-    if (
-        settings.objective in ("velocity", *TWIST_OBJECTIVES)
-        and not settings.phase_only
-        and settings.harmonics > 1
-        and settings.rate is None
-        and settings.power is None
-    ):
-        raise IllPosedError(
+    refusal = ill_posed(
+        settings.objective,
+        settings.phase_only,
+        settings.harmonics > 1,
+        settings.rate is not None,
+        settings.power is not None,
+    )
+    if refusal is not None:
+        raise refusal
+
+
+def ill_posed(objective: str, phase_only: bool, several: bool, rate: bool, power: bool) -> IllPosedError | None:
+    """The refusal of an objective whose optimum grows without bound with K (several harmonics, amplitude bounds
+    alone: no rate limit and no power budget), or None: the one rule, for the settings and the formulations."""
+    if objectives.named(objective).grows_with_harmonics and not phase_only and several and not rate and not power:
+        return IllPosedError(
             "optimise",
             "the velocity under amplitude bounds alone grows without limit as harmonics grow (a stroke can run"
             " its loop K times per period); add optimise.rate (an actuator speed limit, e.g. 4*amplitude/pi)"
             " or optimise.power (a power budget), or set harmonics = 1",
         )
+    return None
+
+
+#: The shapes of objective the certificate bounds (:mod:`optstroke.optimise.certify.branch_and_bound`).
+CERTIFIABLE = (objectives.Shape.QUADRATIC, objectives.Shape.RATIO)
 
 
 def check_certifiable(settings: OptimiseSettings) -> None:
@@ -327,7 +329,9 @@ def check_certifiable(settings: OptimiseSettings) -> None:
         raise ProblemError(
             "optimise.certify", "covers the leading-order model only; set model = 'leading' or drop certify"
         )
-    if settings.objective not in ("velocity", "efficiency"):
-        raise ProblemError("optimise.certify", "covers objective = 'velocity' or 'efficiency'; drop certify")
+    objective = objectives.named(settings.objective)
+    if objective.shape not in CERTIFIABLE or not objective.on_line:
+        line = [o for o in objectives.names(line=True) if objectives.named(o).shape in CERTIFIABLE]
+        raise ProblemError("optimise.certify", f"covers objective = {' or '.join(map(repr, line))}; drop certify")
     if settings.phase_only:
         raise ProblemError("optimise.certify", "covers Fourier strokes; set phase_only = false or drop certify")

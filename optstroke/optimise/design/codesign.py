@@ -11,12 +11,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from optstroke.errors import ProblemError
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.limits import Limits, check_limits, feasible_scale
 from optstroke.optimise.core.multistart import run_starts
 from optstroke.optimise.core.result import FINE_FACTOR, OptimisationResult, StartRecord, orient_forward
@@ -27,7 +29,7 @@ from optstroke.optimise.design.settings import SIZE_MEANING, DesignSettings, che
 from optstroke.optimise.finite.force_balance import model_sample_function
 from optstroke.optimise.finite.validity import valid_scale, validity_record
 from optstroke.physics.line.exact import model_validity
-from optstroke.physics.line.leading_order import efficiency_coefficient, from_vector, to_vector, velocity_coefficient
+from optstroke.physics.line.leading_order import from_vector, to_vector
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import FourierStroke, sample_times
 
@@ -64,8 +66,7 @@ def project_geometry(
 def objective_value(swimmer: Swimmer, stroke: FourierStroke, settings: OptimiseSettings, samples: int = 1024) -> float:
     """The objective of ``settings``: ``v`` or ``e`` at leading order, else the model's coefficient."""
     if settings.model == "leading":
-        f = velocity_coefficient if settings.objective == "velocity" else efficiency_coefficient
-        return float(f(swimmer, stroke))
+        return float(objectives.named(settings.objective).coefficient(swimmer, stroke))
     from optstroke.optimise.finite.line import model_coefficient
 
     return model_coefficient(swimmer, stroke, settings.model, settings.objective, samples)
@@ -195,8 +196,12 @@ def active_bounds(
     return out
 
 
-def optimise_design(
-    swimmer: Swimmer, settings: OptimiseSettings, design: DesignSettings, initial: FourierStroke | None = None
+def co_design(
+    swimmer: Swimmer,
+    settings: OptimiseSettings,
+    design: DesignSettings,
+    initial: FourierStroke | None,
+    solve: Callable[[Swimmer, OptimiseSettings], OptimisationResult],
 ) -> DesignResult:
     """Best geometry and stroke together (IPOPT on the joint NLP, multistart over the geometry).
 
@@ -205,19 +210,19 @@ def optimise_design(
     start geometry (and from the leading-order design); every point is scored after scaling
     its stroke into the limits on the fine grid; finally the standard optimiser is re-run at
     the best geometry as a check (its stroke is taken if it is better). ``initial`` (e.g. the
-    ``[stroke]`` of the problem) is an extra start on the given geometry.
+    ``[stroke]`` of the problem) is an extra start on the given geometry. ``solve`` is the standard optimiser of a
+    fixed swimmer (:func:`optstroke.optimise.dispatch.optimise`, which runs this co-design for a ``[design]``;
+    :func:`optstroke.optimise.dispatch.optimise_design` is the entry point).
     """
-    from optstroke.optimise.dispatch import optimise
-
     settings = settings.for_arms(swimmer.n_arms)
     check_design(swimmer, settings, design)
     t_start = time.perf_counter()
     n, na, k = swimmer.n_spheres, swimmer.n_arms, settings.harmonics
     homogeneous_swimmer = Swimmer.equal(n, swimmer.eps, swimmer.delta)
-    homogeneous = optimise(homogeneous_swimmer, settings)
+    homogeneous = solve(homogeneous_swimmer, settings)
     lead: DesignResult | None = None
     if settings.model != "leading":
-        lead = optimise_design(swimmer, replace(settings, model="leading"), design)
+        lead = co_design(swimmer, replace(settings, model="leading"), design, None, solve)
     nlp = DesignNLP(swimmer, settings, design)
     fine = FINE_FACTOR * nlp.points
     rng = np.random.default_rng(settings.seed)
@@ -281,7 +286,7 @@ def optimise_design(
         stroke = FourierStroke(stroke.cos, -stroke.sin)  # time reversal: e unchanged, V > 0
     value = objective_value(best_swimmer, stroke, settings)
     # the standard optimiser at the optimal geometry: is the joint stroke optimal for it?
-    fixed = optimise(best_swimmer, settings)
+    fixed = solve(best_swimmer, settings)
     # on the same quadrature as the joint optimum; any stroke found that holds the limits and does better is
     # reported instead, whatever its solver status: co-design never reports less than a stroke it has found
     fixed_value = objective_value(best_swimmer, fixed.stroke, settings) if fixed.feasible else -math.inf
@@ -373,10 +378,10 @@ __all__ = [
     "DesignNLP",
     "DesignResult",
     "active_bounds",
+    "co_design",
     "leading_order_symbolic",
     "model_sample_function",
     "objective_value",
-    "optimise_design",
     "oscillation_map_symbolic",
     "project_geometry",
 ]

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.limits import Limits, linear_constraints, time_matrices
 from optstroke.optimise.core.multistart import casadi_sparse, ipopt_options, run_ipopt
 from optstroke.optimise.core.settings import OptimiseSettings
@@ -155,7 +156,7 @@ class DesignNLP:
             g.append(ca.sum1(l))
             lb.append([float(na)])
             ub.append([float(na)])
-        f = -velocity if settings.objective == "velocity" else -rho * velocity**2 / power_coeff
+        f = objectives.named(settings.objective).minimised(velocity, power_coeff, rho)
         z = ca.vertcat(x, r, l)
         opts = ipopt_options(settings, False)
         opts["ipopt.max_iter"] = min(settings.max_iter, MAX_JOINT_ITERATIONS)

@@ -13,6 +13,8 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import IllPosedError, ProblemError
+from optstroke.optimise.core import objectives
+from optstroke.optimise.core.objectives import Shape
 from optstroke.optimise.core.settings import OptimiseSettings, check_well_posed
 from optstroke.physics.line.swimmer import Swimmer
 
@@ -90,6 +92,26 @@ class DesignSettings:
         }
 
 
+#: The objective shapes co-design optimises (its joint NLP maximises ``f(v, p, rho)`` of a line): v and e.
+DESIGN_SHAPES = (Shape.QUADRATIC, Shape.RATIO)
+
+
+def design_refusal(objective: str, phase_only: bool) -> ProblemError | None:
+    """Why co-design does not cover this objective or these strokes (the one rule, for the problem file and the
+    co-design formulation's ``accepts``), or None."""
+    registered = objectives.named(objective)
+    if registered.shape not in DESIGN_SHAPES or not registered.on_line:
+        covered = [o for o in objectives.names(line=True) if objectives.named(o).shape in DESIGN_SHAPES]
+        return ProblemError(
+            "optimise.objective",
+            f"co-design optimises {' or '.join(covered)}; for least power use optimise-stroke frontier without"
+            " [design]",
+        )
+    if phase_only:
+        return ProblemError("optimise.phase_only", "co-design optimises Fourier strokes; set phase_only = false")
+    return None
+
+
 def check_design(swimmer: Swimmer, settings: OptimiseSettings, design: DesignSettings) -> None:
     """Refuse co-design problems that have no optimum or that co-design does not cover.
 
@@ -101,13 +123,9 @@ def check_design(swimmer: Swimmer, settings: OptimiseSettings, design: DesignSet
     ProblemError
         For objectives or options that co-design does not support.
     """
-    if settings.objective not in ("velocity", "efficiency"):
-        raise ProblemError(
-            "optimise.objective",
-            "co-design optimises velocity or efficiency; for least power use optimise-stroke frontier without [design]",
-        )
-    if settings.phase_only:
-        raise ProblemError("optimise.phase_only", "co-design optimises Fourier strokes; set phase_only = false")
+    refusal = design_refusal(settings.objective, settings.phase_only)
+    if refusal is not None:
+        raise refusal
     check_well_posed(settings)
     for alpha, (lo, hi) in enumerate(design.arms):
         if lo < hi and lo <= 0.0 and not swimmer.has_scales:

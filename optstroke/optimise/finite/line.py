@@ -20,6 +20,7 @@ import numpy as np
 
 from optstroke import interrupt
 from optstroke.errors import ProblemError
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.limits import Limits, check_limits, continuous_scale, linear_constraints, time_matrices
 from optstroke.optimise.core.multistart import (
     StartsOutcome,
@@ -96,11 +97,10 @@ class ExactNLP:
         x1t, power = fmap(lt, dlt)
         eps, delta = swimmer.eps, swimmer.delta
         assert eps is not None and delta is not None
-        v_model = ca.sum2(x1t) / m / (eps**2 * delta)
         p_mean = ca.sum2(power) / m
-        e_model = swimmer.rho * (ca.sum2(x1t) / m) ** 2 / p_mean / (eps**2 * delta**2)
-        objective = v_model if settings.objective == "velocity" else e_model
-        f = -objective
+        registered = objectives.named(settings.objective)
+        objective = registered.model_value(ca.sum2(x1t) / m, p_mean, swimmer.rho, eps, delta)
+        f = -objective if registered.sense > 0 else objective
         self.objective_function = ca.Function("objective", [x], [objective])
         self.gradient_function = ca.Function("gradient", [x], [ca.gradient(objective, x)])
         a, self.lbg, self.ubg = linear_constraints(limits, k, self.points)
@@ -161,13 +161,12 @@ class ModelObjective:
 def model_coefficient(
     swimmer: Swimmer, stroke: FourierStroke, model: str, objective: str, samples: int = 1024
 ) -> float:
-    """``V / (eps^2 delta)`` or ``E / (eps^2 delta^2)`` of a stroke on a finite-amplitude model."""
+    """The objective of a stroke on a finite-amplitude model, e.g. ``V / (eps^2 delta)`` or ``E / (eps^2 delta^2)``
+    (:meth:`optstroke.optimise.core.objectives.Objective.model_value`)."""
     eps, delta = swimmer.eps, swimmer.delta
     assert eps is not None and delta is not None
     r = exact(swimmer, stroke, model, samples)
-    if objective == "velocity":
-        return r.velocity / (eps**2 * delta)
-    return r.efficiency / (eps**2 * delta**2)
+    return float(objectives.named(objective).model_value(r.velocity, r.power, swimmer.rho, eps, delta))
 
 
 def _valid_region_pass(
@@ -210,8 +209,6 @@ def optimise_exact(
         raise ProblemError("swimmer.eps", f"model {settings.model!r} needs swimmer.eps and swimmer.delta")
     if settings.phase_only:
         raise ProblemError("optimise.phase_only", "finite-amplitude models optimise Fourier strokes; set it to false")
-    if settings.objective == "power":
-        raise ProblemError("optimise.objective", "'power' is available at leading order only; use model = 'leading'")
     require_valid_at_rest(swimmer, settings.model)
     leading_settings = replace(settings, model="leading")
     leading = optimise_fourier(swimmer, leading_settings, initial=initial, workers=workers)
@@ -310,7 +307,11 @@ def optimise_exact(
         announce_best(k, len(starts), best_value)  # after the polish and the refinement
     statuses = [Status.INTERRUPTED] if leading.status == Status.INTERRUPTED or interrupt.requested() else [status]
     stroke = orient_forward(from_vector(best_x, swimmer.n_arms), swimmer)
-    if settings.objective == "velocity" and model_coefficient(swimmer, stroke, settings.model, "velocity") < 0:
+    eps, delta = swimmer.eps, swimmer.delta
+    assert eps is not None and delta is not None
+    on_model = exact(swimmer, stroke, settings.model, 1024)  # run backwards if the objective is better so
+    v_model, p_model = np.float64(on_model.velocity) / (eps**2 * delta), np.float64(on_model.power) / eps**2
+    if objectives.named(settings.objective).better_reversed(v_model, p_model, swimmer.rho):
         stroke = FourierStroke(stroke.cos, -stroke.sin)
     scale = continuous_scale(stroke, limits)  # the limits hold at every time, not only on the check grid
     if scale < 1.0:

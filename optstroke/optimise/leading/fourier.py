@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from optstroke import interrupt
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.limits import Limits, check_limits, continuous_scale, feasible_scale, linear_constraints
 from optstroke.optimise.core.multistart import (
     announce_best,
@@ -28,6 +29,7 @@ from optstroke.optimise.core.multistart import (
     rung_agree,
     scaled_assess,
 )
+from optstroke.optimise.core.objectives import Shape
 from optstroke.optimise.core.result import FINE_FACTOR, OptimisationResult, StartRecord, orient_forward
 from optstroke.optimise.core.settings import OptimiseSettings, check_well_posed
 from optstroke.optimise.core.status import Status
@@ -36,11 +38,9 @@ from optstroke.optimise.leading.ipm_check import CHECK_ITERATIONS, ipopt_check, 
 from optstroke.optimise.leading.slp import SequentialLP
 from optstroke.physics.forms import Forms
 from optstroke.physics.line.leading_order import (
-    efficiency_coefficient,
     from_vector,
     power_form,
     to_vector,
-    velocity_coefficient,
     velocity_form,
 )
 from optstroke.physics.stroke import FourierStroke
@@ -74,6 +74,8 @@ class FourierNLP:
         import casadi as ca
 
         t0 = time.perf_counter()
+        self.objective = objectives.named(settings.objective)
+        swimmer = self.objective.forms_for(swimmer, settings)  # the forms whose coupling is the objective's v
         self.swimmer, self.settings, self.limits, self.harmonics = swimmer, settings, limits, harmonics
         self.points = settings.collocation_points_for(harmonics)
         n = 2 * swimmer.n_arms * harmonics
@@ -88,12 +90,8 @@ class FourierNLP:
             g.append(p)
             self.lbg = np.append(self.lbg, -np.inf)
             self.ubg = np.append(self.ubg, limits.power)
-        if settings.objective == "velocity":
-            f = -v
-            constant = limits.power is None
-        else:
-            f = -swimmer.rho * v**2 / p
-            constant = False
+        f = self.objective.minimised(v, p, swimmer.rho)
+        constant = self.objective.shape is Shape.QUADRATIC and limits.power is None  # -v: a constant Hessian
         options = ipopt_options(settings, constant)
         if warm:
             options.update(WARM_OPTIONS)
@@ -102,10 +100,7 @@ class FourierNLP:
 
     def value(self, x: np.ndarray) -> float:
         """Objective value of a coefficient vector (numpy, not IPOPT's)."""
-        stroke = from_vector(x, self.swimmer.n_arms)
-        if self.settings.objective == "velocity":
-            return float(velocity_coefficient(self.swimmer, stroke))
-        return float(efficiency_coefficient(self.swimmer, stroke))
+        return self.objective.value(self.swimmer, x)
 
     def random_start(self, rng: np.random.Generator) -> np.ndarray:
         """A random nonzero start, scaled to lie well inside the limits."""
@@ -144,17 +139,19 @@ def random_start(swimmer: Forms, limits: Limits, harmonics: int, points: int, rn
 
 
 #: LPs per velocity ascent: its optima are vertices (a few LPs); one that zigzags on a face keeps its point.
-MAX_LPS = {"velocity": 60}
+MAX_LPS = 60
+
+#: The solver of each objective shape under amplitude and rate limits alone: the sequential LP for ``v`` itself (its
+#: optima are vertices), the interior point for ``rho v^2 / p`` (its optima lie on faces of the polytope, where a
+#: Frank-Wolfe ascent zigzags); IPOPT for any other shape, and for every shape under a power budget.
+LIMIT_SOLVERS = {Shape.QUADRATIC: "slp", Shape.RATIO: "ipm"}
 
 
 def uses_slp(settings: OptimiseSettings) -> bool:
-    """True when the IPOPT NLP is not needed: velocity or efficiency, no power budget, method auto or slp.
-
-    The velocity is solved by the sequential LP, the efficiency by the interior point of
-    :mod:`optstroke.optimise.leading.interior_point` (its optima lie on faces of the polytope, where a Frank-Wolfe
-    ascent zigzags).
-    """
-    return settings.method != "ipopt" and settings.objective in ("velocity", "efficiency") and settings.power is None
+    """True when the IPOPT NLP is not needed: an objective of a shape of :data:`LIMIT_SOLVERS`, no power budget,
+    method auto or slp."""
+    shape = objectives.named(settings.objective).shape
+    return settings.method != "ipopt" and shape in LIMIT_SOLVERS and settings.power is None
 
 
 def optimise_fourier(
@@ -185,13 +182,15 @@ def optimise_fourier(
     """
     if check_posed:
         check_well_posed(settings)
+    objective = objectives.named(settings.objective)
+    swimmer = objective.forms_for(swimmer, settings)  # the forms whose coupling is the objective's v
     limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
     if ladder is None and settings.ladder is not None:
         ladder = list(settings.ladder)
     if ladder is None:
         ladder = default_ladder(settings.harmonics) if settings.continuation else [settings.harmonics]
     workers = 1 if workers is None else max(1, workers)  # measured: a second process costs more than it gives
-    slp = uses_slp(settings)
+    solver_name = LIMIT_SOLVERS[objective.shape] if uses_slp(settings) else "ipopt"
     rng = np.random.default_rng(settings.seed)
     records: list[StartRecord] = []
     rungs: list[dict[str, Any]] = []
@@ -209,9 +208,9 @@ def optimise_fourier(
     with interrupt.stoppable():
         for harmonics in ladder:
             points = settings.collocation_points_for(harmonics)
-            if slp and settings.objective == "efficiency":  # the interior-point method of optimise.efficiency
+            if solver_name == "ipm":  # the interior-point method of optimise.leading.interior_point
                 solver = EfficiencyIPM(swimmer, limits, harmonics, points, min(settings.max_iter, MAX_ITERATIONS))
-            elif slp:
+            elif solver_name == "slp":
                 # a velocity ascent that zigzags on a face keeps its point (not converged), and the best point
                 # of the top rung is polished by IPOPT anyway
                 solver = SequentialLP(
@@ -219,9 +218,9 @@ def optimise_fourier(
                     limits,
                     harmonics,
                     slp_points(settings, harmonics),
-                    min(settings.max_iter, MAX_LPS[settings.objective]),
+                    min(settings.max_iter, MAX_LPS),
                     None,
-                    settings.objective,
+                    objective,
                 )
             else:
                 solver = FourierNLP(swimmer, settings, limits, harmonics)
@@ -238,8 +237,7 @@ def optimise_fourier(
 
             value = objective_function(swimmer, settings.objective)
             assess = scaled_assess(swimmer, limits, points, value, keep_warm=True)
-            top_rung = harmonics == ladder[-1] and settings.objective in ("velocity", "efficiency")
-            agree = rung_agree(settings.agree, top_rung, won)
+            agree = rung_agree(settings.agree, harmonics == ladder[-1], won)
             by_lp = isinstance(solver, SequentialLP)  # its starts agree by their collocation values (run_starts)
             run = run_starts(
                 starts, solver.solve, assess, harmonics, agree=agree, workers=workers, agree_by_solver_value=by_lp
@@ -261,7 +259,7 @@ def optimise_fourier(
             }
             rungs.append(rung)
             if isinstance(solver, SequentialLP | EfficiencyIPM) and run.best_raw is not None and run.best_x is not None:
-                method = "slp" if settings.objective == "velocity" else "ipm"
+                method = solver_name
                 refined = None
                 if not interrupt.requested():  # the rung's best point only
                     refined = solver.refine(run.best_raw, scale_into(swimmer, limits, points))
@@ -277,7 +275,7 @@ def optimise_fourier(
                     if refined.raw is not None:
                         run.best_raw = refined.raw
                     rung["value"] = refined.value
-                top = harmonics == ladder[-1] and settings.objective == "velocity"
+                top = harmonics == ladder[-1]
                 usable = run.status.success or run.status == Status.NOT_CONVERGED
                 if top and usable and isinstance(solver, SequentialLP) and not interrupt.requested():
                     method_check = polish_slp_optimum(swimmer, settings, limits, solver, run.best_raw)
@@ -293,7 +291,7 @@ def optimise_fourier(
                         method = "slp+ipopt"
                         run.best_x, run.best_value, run.best_raw = x_polished, method_check["value"], raw_polished
                         rung["value"] = run.best_value
-                top_e = harmonics == ladder[-1] and settings.objective == "efficiency"
+                top_e = harmonics == ladder[-1]
                 small = run.best_x.size <= POLISH_COEFFICIENTS  # IPOPT's dense KKT costs seconds above it
                 if top_e and usable and small and isinstance(solver, EfficiencyIPM) and not interrupt.requested():
                     capped = replace(settings, max_iter=min(settings.max_iter, CHECK_ITERATIONS))
@@ -366,17 +364,16 @@ def optimise_fourier(
     if best_raw is not None and final_status.success:
         raw_stroke = from_vector(best_raw, swimmer.n_arms)
         result.extra["collocation_optimum"] = raw_stroke
-        objective = velocity_coefficient if settings.objective == "velocity" else efficiency_coefficient
-        result.extra["collocation_value"] = float(objective(swimmer, raw_stroke))
+        result.extra["collocation_value"] = float(objective.coefficient(swimmer, raw_stroke))
     return result
 
 
 def objective_function(swimmer: Forms, objective: str) -> Any:
-    """``x -> v`` or ``x -> e`` of a coefficient vector (numpy)."""
-    coefficient = velocity_coefficient if objective == "velocity" else efficiency_coefficient
+    """``x -> f(x)`` of a coefficient vector (numpy) for the named objective on these (objective) forms."""
+    registered = objectives.named(objective)
 
     def value(x: np.ndarray) -> float:
-        return float(coefficient(swimmer, from_vector(x, swimmer.n_arms)))
+        return registered.value(swimmer, x)
 
     return value
 
@@ -444,7 +441,7 @@ def polish_slp_optimum(
     # is a vertex; with the collocation grid too it started infeasible and drifted, 4x slower); both points are scaled
     # to hold the limits at every time: IPOPT must find no better stroke
     nlp = FourierNLP(swimmer, capped, limits, slp.harmonics, warm=converged, rows=slp.rows())
-    value = objective_function(swimmer, "velocity")
+    value = objective_function(swimmer, settings.objective)
     fine = FINE_FACTOR * settings.collocation_points_for(slp.harmonics)
 
     def into(x: np.ndarray) -> float:  # the factor that holds the limits on the check grid and at every time

@@ -183,7 +183,7 @@ def optimise_min_power(
     records: list[StartRecord] = []
     if check.largest_violation <= 0.0:  # the exact answer: the eigen path's own method and time
         result = OptimisationResult(
-            "power",
+            settings.objective,
             p_exact,
             Status.OPTIMAL,
             eigen,
@@ -227,7 +227,7 @@ def optimise_min_power(
         v_max, x_fast = reachable
     if v_max < target * (1 - 1e-12):  # no stroke within the limits reaches it (beyond rounding): report none
         result = OptimisationResult(
-            "power",
+            settings.objective,
             float("nan"),
             Status.INFEASIBLE,
             FourierStroke(np.zeros((swimmer.n_arms, k)), np.zeros((swimmer.n_arms, k))),
@@ -308,7 +308,7 @@ def optimise_min_power(
     value = float(best_x @ qp @ best_x)
     check = check_limits(swimmer, stroke, limits, fine)
     result = OptimisationResult(
-        "power",
+        settings.objective,
         float(value),
         final,
         stroke,

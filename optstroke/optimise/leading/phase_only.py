@@ -11,6 +11,7 @@ import time
 import numpy as np
 
 from optstroke.errors import ProblemError
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.limits import Limits, check_limits
 from optstroke.optimise.core.multistart import ipopt_options, run_ipopt, run_starts
 from optstroke.optimise.core.result import OptimisationResult
@@ -39,7 +40,8 @@ class PhaseNLP:
             for b in range(a + 1, na):
                 v += 0.5 * w[a, b] * amp[a] * amp[b] * ca.sin(phi[a] - phi[b])
                 p += g[a, b] * amp[a] * amp[b] * ca.cos(phi[a] - phi[b])
-        f = -v if settings.objective == "velocity" else -swimmer.rho * v**2 / p
+        self.objective = objectives.named(settings.objective)
+        f = self.objective.minimised(v, p, swimmer.rho)
         cons = []
         self.lbg, self.ubg = [], []
         if settings.power is not None:
@@ -55,9 +57,7 @@ class PhaseNLP:
     def value(self, phases: np.ndarray) -> float:
         """Objective of harmonic strokes with these phases."""
         v, p = harmonic_coefficients(self.swimmer, phases, self.settings.amplitude)
-        if self.settings.objective == "velocity":
-            return float(v)
-        return float(self.swimmer.rho * v**2 / p)
+        return float(self.objective.combine(v, p, self.swimmer.rho))
 
     def solve(self, x0: np.ndarray) -> tuple[np.ndarray, Status, str, int, float]:
         """One IPOPT solve from phases ``x0``."""
@@ -72,7 +72,7 @@ def wrap_phase(x: np.ndarray) -> np.ndarray:
 def optimise_phases(
     swimmer: Forms, settings: OptimiseSettings, initial: FourierStroke | None = None
 ) -> OptimisationResult:
-    """Maximise velocity or efficiency over the phases of harmonic strokes of fixed amplitudes.
+    """The best phases of harmonic strokes of fixed amplitudes for the objective (velocity, efficiency, ...).
 
     ``initial`` (a stored stroke) adds a start at the phases of its first harmonic.
     """

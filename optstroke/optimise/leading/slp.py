@@ -23,7 +23,9 @@ from typing import Protocol
 import numpy as np
 import scipy.sparse as sp
 
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.limits import Limits
+from optstroke.optimise.core.objectives import Objective, VectorObjective
 from optstroke.optimise.core.status import Status
 from optstroke.optimise.leading.arm_lp import ArmLPs
 from optstroke.physics.forms import Forms
@@ -49,7 +51,7 @@ def csr_forms(swimmer: Forms, harmonics: int) -> tuple[sp.csr_matrix, sp.csr_mat
     return q, qp
 
 
-class Objective(Protocol):
+class SmoothObjective(Protocol):
     """A smooth objective of the coefficient vector: its value and gradient (e.g. a finite-amplitude model)."""
 
     def value(self, x: np.ndarray) -> float:
@@ -106,10 +108,10 @@ class SequentialLP:
     fallback
         Optional solve (IPOPT) from the point where the ascent stopped without converging.
     objective
-        ``"velocity"`` (``v``, exact line search of the quadratic), ``"efficiency"``
-        (``e = rho v^2 / p``, exact line search of the rational function; the ``fallback``
-        always finishes the ascent, since its optima lie on faces), or an :class:`Objective`
-        (a bounded scalar line search).
+        A registered objective or its name (:mod:`optstroke.optimise.core.objectives`) on these forms: the
+        velocity with the exact line search of the quadratic, the efficiency with that of the rational function
+        (the ``fallback`` always finishes its ascent, since its optima lie on faces); or a
+        :class:`SmoothObjective` (e.g. a finite-amplitude model), with a bounded scalar line search.
     cuts
         Make every step LP semi-infinite: the limits hold at every time, by exact peak rows
         (:class:`optstroke.optimise.leading.arm_lp.ArmLPs`); ``points`` is then the grid of the base rows.
@@ -123,7 +125,7 @@ class SequentialLP:
         points: int,
         max_lps: int = 60,
         fallback: Callable[[np.ndarray], tuple[np.ndarray, Status, str, int, float]] | None = None,
-        objective: str | Objective = "velocity",
+        objective: str | Objective | SmoothObjective = "velocity",
         cuts: bool = False,
         cut_tolerance: float | None = None,
     ) -> None:
@@ -134,9 +136,12 @@ class SequentialLP:
         self.max_lps = max_lps
         self.fallback = fallback
         self.added_rows = 0
-        self.objective = objective
         self.q, self.qp = csr_forms(swimmer, harmonics)
         self.rho = swimmer.rho
+        if isinstance(objective, str):
+            objective = objectives.named(objective)
+        self.objective = objective
+        self.f = objective.on_forms(self.q, self.qp, self.rho) if isinstance(objective, Objective) else objective
         self.n = 2 * swimmer.n_arms * harmonics
         self.lp = ArmLPs(limits, harmonics, points, cuts, cut_tolerance)
         self.lp_status = Status.OPTIMAL
@@ -157,49 +162,27 @@ class SequentialLP:
         return self.lp.rows()
 
     def value(self, x: np.ndarray) -> float:
-        """``v = x^T Q_v x``, ``e = rho v^2 / p`` for the efficiency, or the given objective."""
-        if not isinstance(self.objective, str):
-            return float(self.objective.value(x))
-        v = float(x @ (self.q @ x))
-        if self.objective == "velocity":
-            return v
-        p = float(x @ (self.qp @ x))
-        return self.rho * v * v / p if p > 0 else 0.0
+        """The objective at ``x``: ``v = x^T Q_v x``, ``e = rho v^2 / p``, or the given one."""
+        return float(self.f.value(x))
 
     def gradient(self, x: np.ndarray) -> np.ndarray:
         """Gradient of :meth:`value`."""
-        if not isinstance(self.objective, str):
-            return np.asarray(self.objective.gradient(x), float).ravel()
-        gv = 2.0 * (self.q @ x)
-        if self.objective == "velocity":
-            return gv
-        v, p = float(x @ (self.q @ x)), float(x @ (self.qp @ x))
-        return self.rho * (2.0 * v * gv / p - v * v * 2.0 * (self.qp @ x) / p**2)
+        return np.asarray(self.f.gradient(x), float).ravel()
 
     def step(self, x: np.ndarray, d: np.ndarray, gap: float) -> float:
         """Line search: the ``t`` in [0, 1] that maximises the objective along ``x + t d`` (exact for v and e)."""
-        if not isinstance(self.objective, str):
-            from scipy.optimize import minimize_scalar
+        exact = self.f.line_maximum(x, d, gap) if isinstance(self.f, VectorObjective) else None
+        if exact is not None:
+            return exact
+        from scipy.optimize import minimize_scalar
 
-            line = minimize_scalar(
-                lambda t: -self.value(x + t * d),
-                bounds=(0.0, 1.0),
-                method="bounded",
-                options={"xatol": 1e-9, "maxiter": 60},
-            )
-            ts = [0.0, 1.0, float(line.x)]
-            values = [self.value(x + t * d) for t in ts]
-            return ts[int(np.argmax(values))]
-        cv = float(d @ (self.q @ d))  # v(t) = v0 + t bv + t^2 cv
-        if self.objective == "velocity":  # v(t) = v + t gap + t^2 cv
-            return 1.0 if cv >= 0 else min(1.0, gap / (-2.0 * cv))
-        v0, bv = float(x @ (self.q @ x)), 2.0 * float(x @ (self.q @ d))
-        p0, bp, cp = float(x @ (self.qp @ x)), 2.0 * float(x @ (self.qp @ d)), float(d @ (self.qp @ d))
-        # e'(t) = 0 where v = 0 or 2 v' p - v p' = 0 (a cubic); candidates and the ends of [0, 1]
-        vpoly, ppoly = np.array([cv, bv, v0]), np.array([cp, bp, p0])
-        cubic = np.polysub(2.0 * np.polymul(np.polyder(vpoly), ppoly), np.polymul(vpoly, np.polyder(ppoly)))
-        roots = np.concatenate([np.roots(cubic), np.roots(vpoly)]) if np.any(cubic) else np.roots(vpoly)
-        ts = [0.0, 1.0] + [float(r.real) for r in roots if abs(r.imag) < 1e-12 and 0.0 < r.real < 1.0]
+        line = minimize_scalar(
+            lambda t: -self.value(x + t * d),
+            bounds=(0.0, 1.0),
+            method="bounded",
+            options={"xatol": 1e-9, "maxiter": 60},
+        )
+        ts = [0.0, 1.0, float(line.x)]
         values = [self.value(x + t * d) for t in ts]
         return ts[int(np.argmax(values))]
 
@@ -240,7 +223,8 @@ class SequentialLP:
         detail = f"frank-wolfe gap {r.gap:.3g} after {r.lps} LPs"
         if r.status in (Status.INFEASIBLE, Status.SOLVER_ERROR):
             detail = f"highs: {r.status} LP"
-        if self.fallback is not None and (r.status == Status.NOT_CONVERGED or self.objective == "efficiency"):
+        finish = isinstance(self.f, VectorObjective) and self.f.finish_with_fallback
+        if self.fallback is not None and (r.status == Status.NOT_CONVERGED or finish):
             x, status, ret, iters, secs = self.fallback(r.x)
             if status.success and self.value(x) >= r.value:
                 return x, status, f"{detail}, then ipopt: {ret}", r.lps + iters, r.seconds + secs

@@ -6,22 +6,15 @@ Fourier strokes, K continuation, multistart, sequential LP, cross-checks and fin
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
-from optstroke.errors import ProblemError
+from optstroke.optimise.core import objectives
+from optstroke.optimise.core.objectives import check_keys
 from optstroke.optimise.core.result import OptimisationResult
 from optstroke.optimise.core.settings import OptimiseSettings
 from optstroke.optimise.leading.fourier import optimise_fourier
 from optstroke.optimise.twist.least_power import optimise_twist_power
-from optstroke.optimise.twist.reach import (
-    VECTOR_KEYS,
-    objective_label,
-    objective_weights,
-    require_twist,
-    twist_coefficient,
-)
+from optstroke.optimise.twist.reach import require_twist, twist_coefficient
 from optstroke.physics.forms import StrokeForms
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.curvature import tree_forms
@@ -52,18 +45,15 @@ def tree_stroke_forms(tree: TreeSwimmer, model: str = DEFAULT_FORMS_MODEL) -> St
 
 def objective_vector(settings: OptimiseSettings) -> np.ndarray:
     """The body-frame vector of a twist objective (``direction`` or ``axis``), or a one-line refusal."""
-    key = VECTOR_KEYS[settings.objective]
-    vector = settings.direction if key == "direction" else settings.axis
-    if vector is None:
-        raise ProblemError(f"optimise.{key}", f"objective = {settings.objective!r} of a tree swimmer needs it; add it")
-    return np.asarray(vector, float)
+    return objectives.named(settings.objective).vector(settings)
 
 
 def objective_forms(forms: StrokeForms, settings: OptimiseSettings) -> StrokeForms:
     """The forms of the settings' objective: ``w . t`` with ``w`` from :func:`objective_vector`."""
     require_twist(forms)
-    vector = objective_vector(settings)
-    return forms.along(objective_weights(settings.objective, vector), objective_label(settings.objective, vector))
+    projected = objectives.named(settings.objective).forms_for(forms, settings)
+    assert isinstance(projected, StrokeForms)
+    return projected
 
 
 def optimise_twist(
@@ -77,21 +67,38 @@ def optimise_twist(
 
     ``translation`` (``direction``) and ``rotation`` (``axis``) maximise the twist coefficient along the unit
     vector; ``efficiency`` (``direction``) maximises ``rho (d . t)^2 / p`` (Lighthill efficiency over eps^2);
-    ``power`` with ``target_twist`` finds the least power reaching that twist coefficient.
+    ``power`` with ``target_twist`` finds the least power reaching that twist coefficient: the two leading-order
+    formulations of a tree (:mod:`optstroke.optimise.formulations`), told apart by whether the objective has a
+    target, as their ``accepts`` do. The keys the objective needs are checked first.
     """
-    if settings.objective == "power":
-        if settings.target_twist is None:
-            raise ProblemError("optimise.target_twist", "objective = 'power' of a tree swimmer needs it; add it")
-        return optimise_twist_power(forms, settings, np.asarray(settings.target_twist, float), initial)
-    if settings.objective not in VECTOR_KEYS:
-        raise ProblemError(
-            "optimise.objective",
-            f"{settings.objective!r} is no tree objective; use translation, rotation, efficiency or power",
-        )
+    require_twist(forms)
+    objective = objectives.named(settings.objective)
+    check_keys(objective, vars(settings), twist=True)
+    if objective.target_key(True) is not None:
+        return optimise_twist_least_power(forms, settings, initial)
+    return optimise_twist_fourier(forms, settings, ladder, initial, workers)
+
+
+def optimise_twist_fourier(
+    forms: StrokeForms,
+    settings: OptimiseSettings,
+    ladder: list[int] | None = None,
+    initial: FourierStroke | None = None,
+    workers: int | None = None,
+) -> OptimisationResult:
+    """A twist objective over Fourier strokes: the line's Fourier formulation on the objective's forms ``w . t``,
+    with the objective's label and the twist coefficient of the optimum."""
     single = objective_forms(forms, settings)
-    inner = replace(settings, objective="efficiency" if settings.objective == "efficiency" else "velocity")
-    result = optimise_fourier(single, inner, ladder, initial, workers=workers)
-    result.objective = settings.objective
+    result = optimise_fourier(single, settings, ladder, initial, workers=workers)
     result.extra["objective_label"] = single.label
     result.extra["twist_coefficient"] = twist_coefficient(forms, result.stroke).tolist()
     return result
+
+
+def optimise_twist_least_power(
+    forms: StrokeForms, settings: OptimiseSettings, initial: FourierStroke | None = None
+) -> OptimisationResult:
+    """Least power for ``settings.target_twist`` (:func:`optstroke.optimise.twist.least_power.optimise_twist_power`)."""
+    require_twist(forms)
+    assert settings.target_twist is not None
+    return optimise_twist_power(forms, settings, np.asarray(settings.target_twist, float), initial)

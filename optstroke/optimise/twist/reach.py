@@ -12,14 +12,13 @@ import numpy as np
 import scipy.linalg
 
 from optstroke.errors import ProblemError
+from optstroke.optimise.core import objectives
 from optstroke.physics.forms import StrokeForms
 from optstroke.physics.line.leading_order import correlation_matrix, power_form, to_vector, velocity_form
 from optstroke.physics.stroke import FourierStroke
 
 #: Components of a twist, in order: velocity of the reference point, then angular velocity (body frame).
 TWIST_COMPONENTS = ("Ux", "Uy", "Uz", "Wx", "Wy", "Wz")
-#: Tree objectives and the key that gives their body-frame vector.
-VECTOR_KEYS = {"translation": "direction", "efficiency": "direction", "rotation": "axis"}
 #: Relative singular value below which a direction of the curvature map counts as unreachable.
 RANK_TOLERANCE = 1e-9
 
@@ -27,29 +26,10 @@ RANK_TOLERANCE = 1e-9
 def objective_weights(objective: str, vector: tuple[float, ...] | np.ndarray) -> np.ndarray:
     """Weights ``w`` of the objective ``w . t``: ``(d, 0)`` for a translation along ``d``, ``(0, n)`` about ``n``.
 
-    The vector is normalised (the value is the twist component along the unit vector).
+    The vector is normalised (the value is the twist component along the unit vector); the objective registry
+    (:meth:`optstroke.optimise.core.objectives.Objective.weights`) says which half of the twist it picks.
     """
-    v = np.asarray(vector, float)
-    if v.shape != (3,) or not np.all(np.isfinite(v)) or np.linalg.norm(v) == 0.0:
-        raise ProblemError(
-            f"optimise.{VECTOR_KEYS.get(objective, 'direction')}", "must be three finite numbers, not all 0"
-        )
-    v = v / np.linalg.norm(v)
-    w = np.zeros(6)
-    if objective == "rotation":
-        w[3:] = v
-    else:
-        w[:3] = v
-    return w
-
-
-def objective_label(objective: str, vector: np.ndarray) -> str:
-    """Short description, e.g. ``translation along (1, 0, 0)``."""
-    v = np.asarray(vector, float) / np.linalg.norm(vector)
-    text = ", ".join(f"{c:.4g}" for c in v)
-    return {"rotation": f"rotation about ({text})", "efficiency": f"efficiency of translation along ({text})"}.get(
-        objective, f"translation along ({text})"
-    )
+    return objectives.named(objective).weights(vector)
 
 
 def require_twist(forms: StrokeForms) -> np.ndarray:

@@ -328,9 +328,11 @@ def three_sphere_supremum(
     power: float | None = None,
     lowest: np.ndarray | None = None,
 ) -> Supremum:
-    """:func:`velocity_supremum` or :func:`efficiency_supremum` by ``objective``."""
-    if objective == "velocity":
-        return velocity_supremum(swimmer, amplitude, rate, power, lowest)
-    if objective == "efficiency":
-        return efficiency_supremum(swimmer, amplitude, rate, power, lowest)
-    raise ProblemError("optimise.objective", f"the supremum covers velocity and efficiency, not {objective!r}")
+    """The supremum of ``objective`` (a name of :data:`SUPREMA`), or a refusal naming those it covers."""
+    if objective not in SUPREMA:
+        raise ProblemError("optimise.objective", f"the supremum covers {' and '.join(SUPREMA)}, not {objective!r}")
+    return SUPREMA[objective](swimmer, amplitude, rate, power, lowest)
+
+
+#: The objectives whose supremum over every K is known in closed form, and its function.
+SUPREMA = {"velocity": velocity_supremum, "efficiency": efficiency_supremum}
