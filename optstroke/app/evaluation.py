@@ -6,9 +6,11 @@ from typing import Any
 
 from optstroke.app.supremum import evaluation_supremum_block, supremum_line
 from optstroke.io.problem import Problem
+from optstroke.optimise.core import objectives
 from optstroke.physics.line.exact import MODELS, exact, model_validity
 from optstroke.physics.line.leading_order import leading_order
 from optstroke.physics.line.swimmer import Swimmer
+from optstroke.physics.line.three_sphere_limits import SUPREMA
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.geometry import TreeSwimmer
 from optstroke.version import __version__
@@ -55,7 +57,33 @@ def evaluate_problem(problem: Problem) -> dict[str, Any]:
         out.update(evaluation_block(problem.swimmer, stroke))
         if problem.optimise is not None and problem.swimmer.n_spheres == 3:  # limits known: the best over every K
             out["supremum"] = evaluation_supremum_block(problem.swimmer, problem.optimise, stroke)
+    if problem.optimise is not None:
+        out["objective"] = objective_block(problem, stroke)
     return out
+
+
+def objective_block(problem: Problem, stroke: FourierStroke) -> dict[str, Any]:
+    """The ``objective`` block: the problem's objective at leading order for this stroke, with its words.
+
+    For a stroke that ``solve`` wrote at leading order, ``value`` is the solve's ``value`` (a result.json round trip).
+    """
+    settings = problem.require_optimise()
+    objective = objectives.named(settings.objective)
+    tree = problem.is_tree
+    if tree:
+        from optstroke.optimise.twist.objectives import tree_stroke_forms
+
+        assert isinstance(problem.geometry, TreeSwimmer)
+        forms: Any = tree_stroke_forms(problem.geometry, _tree_model(problem))
+    else:
+        forms = problem.swimmer
+    own = objective.forms_for(forms, settings)
+    return {
+        "name": objective.name,
+        "label": objective.label(settings, tree),
+        "value": float(objective.coefficient(own, stroke)),
+        "value_meaning": objective.meaning(tree),
+    }
 
 
 def _tree_model(problem: Problem) -> str:
@@ -105,7 +133,7 @@ def format_evaluation(result: dict[str, Any]) -> str:
                 f"  {model:9s}            {r['velocity']:13.6g} {r['power']:12.6g} {r['efficiency']:12.6g}"
                 f"   {shown:6s}  {validity}"
             )
-    for objective in ("velocity", "efficiency"):
+    for objective in SUPREMA:
         if objective in result.get("supremum", {}):
             lines.append(supremum_line(result["supremum"][objective], f"{objective} under the [optimise] limits"))
     return "\n".join(lines)

@@ -6,9 +6,10 @@ and a co-design. ``accepts(features)`` returns None, or the reason it does not, 
 the key and the fix, in the manner of solvers that declare the program features they support.
 
 The rule (docs/solver.md, "Formulations"): the first formulation of :data:`FORMULATIONS` that accepts a problem solves
-it (the order is the priority: co-design before the Fourier formulation, which would accept a co-design problem as a
-fixed swimmer's); when none accepts it, the refusal is that of the first formulation whose domain covers the problem,
-and before all of them the objective's own (a swimmer it does not apply to, a key it needs or does not take).
+it (the order is the priority; today no two accept the same problem); when none accepts it, the refusal is that of
+the first formulation whose domain covers the problem, each checking first that the objective applies to the swimmer.
+Before them, :func:`optstroke.optimise.dispatch.optimise` refuses a key the objective needs and lacks, or does not
+take.
 """
 
 from __future__ import annotations
@@ -20,9 +21,9 @@ from typing import Any
 
 from optstroke.errors import IgnoredSettingWarning, ProblemError
 from optstroke.optimise.core import objectives
-from optstroke.optimise.core.objectives import Shape, has_twist
+from optstroke.optimise.core.objectives import Shape, budget_refused, has_twist, phases_refused
 from optstroke.optimise.core.result import OptimisationResult
-from optstroke.optimise.core.settings import OptimiseSettings, ill_posed
+from optstroke.optimise.core.settings import PHASES_ARE_HARMONIC, OptimiseSettings, ill_posed
 from optstroke.optimise.design.codesign import co_design
 from optstroke.optimise.design.settings import design_refusal
 from optstroke.optimise.finite.line import optimise_exact
@@ -144,6 +145,9 @@ class Formulation:
         """None when it solves the problem, else why not (one line naming the key and the fix)."""
         if not self.domain(features):
             return ProblemError("optimise", f"the {self.name} formulation solves {self.domain_text} only")
+        objective = objectives.named(features.objective)
+        if not objective.applies(features.twist):  # first, in every formulation: the objective's own refusal
+            return ProblemError("optimise.objective", objectives.not_applicable(objective, features.twist))
         for check in self.checks:
             refusal = check(features)
             if refusal is not None:
@@ -247,18 +251,16 @@ def leading_only(key: str, where: str = "") -> Check:
 
 def no_power_budget(f: Features) -> ProblemError | None:
     """Refuse a power budget with least power (the power is the objective)."""
-    if not f.power_budget:
-        return None
-    return ProblemError(
-        "optimise.power", f"a power bound and objective = {f.objective!r} conflict; drop optimise.power"
-    )
+    return budget_refused(f.objective) if f.power_budget else None
 
 
 def not_least_power(f: Features) -> ProblemError | None:
     """Refuse least power (its own formulations solve it)."""
     if f.shape is not Shape.LEAST_POWER:
         return None
-    return ProblemError("optimise.objective", f"{f.objective!r} is solved by the least-power formulations")
+    return ProblemError(
+        "optimise.objective", f"{f.objective!r} is solved at leading order on Fourier strokes; use model = 'leading'"
+    )
 
 
 FOURIER_STROKES = "tree objectives optimise Fourier strokes; set it to false"
@@ -291,13 +293,7 @@ FORMULATIONS: list[Formulation] = [
         lambda f: f.shape is Shape.LEAST_POWER and not f.twist,
         (
             leading_only("optimise.objective"),
-            lambda f: (
-                None
-                if not f.phase_only
-                else ProblemError(
-                    "optimise.phase_only", f"objective = {f.objective!r} optimises Fourier strokes; set it to false"
-                )
-            ),
+            lambda f: phases_refused(f.objective) if f.phase_only else None,
             no_power_budget,
             no_design,
         ),
@@ -350,7 +346,11 @@ FORMULATIONS: list[Formulation] = [
         "harmonic strokes of fixed amplitudes, phases free, by IPOPT on their closed forms",
         "phase-only strokes of a line at leading order",
         lambda f: f.phase_only and not f.twist and f.leading,
-        (not_least_power, no_design),
+        (
+            not_least_power,
+            need(lambda f: not f.several_harmonics, "optimise.harmonics", PHASES_ARE_HARMONIC),
+            no_design,
+        ),
         run_phases,
         scaled=True,
     ),
@@ -383,12 +383,9 @@ FORMULATIONS: list[Formulation] = [
 def choose(features: Features) -> Formulation:
     """The formulation of a problem by the rule of this module, or its one-line refusal (ProblemError).
 
-    The objective's own refusal first (a swimmer it does not apply to); then the first formulation, in priority
-    order, that accepts the problem; else the refusal of the first whose domain covers it.
+    The first formulation, in priority order, that accepts the problem; else the refusal of the first whose domain
+    covers it (every formulation refuses an objective on a swimmer it does not apply to first).
     """
-    objective = objectives.named(features.objective)
-    if not objective.applies(features.twist):
-        raise ProblemError("optimise.objective", objectives.not_applicable(objective, features.twist))
     refusal: ProblemError | None = None
     for formulation in FORMULATIONS:
         reason = formulation.accepts(features)

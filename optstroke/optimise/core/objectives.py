@@ -341,13 +341,9 @@ class LeastPower(Objective):
                 "optimise.target_velocity", f"objective = {self.name!r} needs {KEYS['target_velocity']}; add it"
             )
         elif settings.phase_only:
-            raise ProblemError(
-                "optimise.phase_only", f"objective = {self.name!r} optimises Fourier strokes; set it to false"
-            )
+            raise phases_refused(self.name)
         if settings.power is not None:
-            raise ProblemError(
-                "optimise.power", f"a power bound and objective = {self.name!r} conflict; drop optimise.power"
-            )
+            raise budget_refused(self.name)
 
     def label(self, settings: Any, twist: bool) -> str:
         """``least power for the twist coefficient [...]`` on a tree."""
@@ -586,6 +582,16 @@ def registered(objective: Objective) -> Iterator[Objective]:
 # ---------------------------------------------------------------------- the settings keys of each swimmer
 
 
+def phases_refused(name: str) -> ProblemError:
+    """The refusal of phase-only strokes for an objective solved over Fourier strokes only (least power)."""
+    return ProblemError("optimise.phase_only", f"objective = {name!r} optimises Fourier strokes; set it to false")
+
+
+def budget_refused(name: str) -> ProblemError:
+    """The refusal of a power budget with an objective that is the power (least power)."""
+    return ProblemError("optimise.power", f"a power bound and objective = {name!r} conflict; drop optimise.power")
+
+
 def misplaced(key: str, twist: bool) -> str:
     """The refusal of a key that the objective does not take, naming the objectives that do."""
     users = [o.name for o in REGISTRY.values() if o.applies(twist) and key in o.keys(twist)]
@@ -627,7 +633,7 @@ def not_applicable(objective: Objective, twist: bool) -> str:
             for o in REGISTRY.values()
             if o.on_tree
         ]
-        return f"{objective.name!r} does not apply to a tree swimmer; its objectives are {', '.join(offers)}"
+        return f"{objective.name!r} does not apply to a tree swimmer; use one of {', '.join(offers)}"
     lines = ", ".join(repr(o.name) for o in REGISTRY.values() if o.on_line)
     return f"{objective.name!r} needs a tree swimmer (swimmer.parents and swimmer.directions); for the line use {lines}"
 
@@ -659,5 +665,5 @@ def markdown_table() -> str:
         symbols = [s for s in (o.symbol if o.on_line else "", o.tree_symbol if o.on_tree else "") if s]
         value = "; ".join(f"`{s}`" for s in dict.fromkeys(symbols))
         sense = "maximise" if o.sense > 0 else "minimise"
-        rows.append(f"| `{o.name}` | {sense} | {swimmers} | {keys} | {value} | {o.degree} |")
+        rows.append(f"| {o.name} | {sense} | {swimmers} | {keys} | {value} | {o.degree} |")
     return "\n".join(rows)

@@ -18,6 +18,8 @@ from optstroke.optimise.core import objectives
 from optstroke.physics.stroke import MAX_AMPLITUDE, MAX_HARMONICS, MIN_AMPLITUDE
 
 MODELS = ("leading", "friction", "oseen", "rpy")
+#: Phase-only strokes have one harmonic (the refusal of phase_only with harmonics > 1).
+PHASES_ARE_HARMONIC = "phase_only strokes are harmonic; set harmonics = 1 or drop it"
 #: ``optimise.method``: the sequential LP where it applies (``auto``), or always IPOPT.
 METHODS = ("auto", "slp", "ipopt")
 #: Relative tolerance within which two starts reached the same optimum.
@@ -189,7 +191,7 @@ class OptimiseSettings:
         put("harmonics", harmonics)
         phase_only = check_boolean("optimise.phase_only", self.phase_only)
         if phase_only and harmonics != 1:
-            raise ProblemError("optimise.harmonics", "phase_only strokes are harmonic; set harmonics = 1 or drop it")
+            raise ProblemError("optimise.harmonics", PHASES_ARE_HARMONIC)
         put("amplitude", check_per_arm("optimise.amplitude", self.amplitude))
         if self.rate is not None:
             put("rate", check_per_arm("optimise.rate", self.rate))
