@@ -79,6 +79,9 @@ def test_the_toy_objective_is_solved_through_the_api(toy):
         assert result.value <= CLOSED_FORM * (1 + 1e-12) <= upper * (1 + 2e-12)
         assert (upper - result.value) / CLOSED_FORM <= gap
     assert result.value == pytest.approx(CLOSED_FORM, rel=2e-6)
+    # harmonic strokes of amplitude 1, phases free (the phase-only formulation): the closed form's phi alone
+    phases = optstroke.optimise(swimmer, replace(settings, phase_only=True, collocation=None), workers=1)
+    assert phases.status.success and phases.value == pytest.approx(CLOSED_FORM, rel=1e-12)
     # at amplitude 2 (solved in units of the amplitude): degree 2, four times the value at amplitude 1
     twice = optstroke.optimise(swimmer, replace(settings, amplitude=(2.0,)), workers=1)
     assert twice.value == pytest.approx(4 * result.value, rel=1e-12)

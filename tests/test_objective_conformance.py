@@ -80,12 +80,15 @@ def test_the_registry_is_the_one_list_of_objectives():
 
 
 @pytest.mark.parametrize(
-    "page, generator",
-    [("problem-files.md", objectives.markdown_table)],
+    "page, marker, generator",
+    [
+        ("problem-files.md", "objectives", objectives.markdown_table),
+        ("tree-optimisation.md", "tree-objectives", objectives.tree_table),
+    ],
 )
-def test_the_docs_table_of_objectives_is_the_registrys(page, generator):
+def test_the_docs_tables_of_objectives_are_the_registrys(page, marker, generator):
     text = (ROOT / "docs" / page).read_text()
-    block = text.split("<!-- objectives -->", 1)[1].split("<!-- /objectives -->", 1)[0]
+    block = text.split(f"<!-- {marker} -->", 1)[1].split(f"<!-- /{marker} -->", 1)[0]
     assert block.strip() == generator()
 
 

@@ -14,6 +14,8 @@ from optstroke.app.supremum import certificate_line, supremum_line
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
 from optstroke.io.stroke_table import stroke_csv
+from optstroke.optimise.core import objectives
+from optstroke.optimise.core.objectives import Shape
 from optstroke.optimise.core.result import OptimisationResult
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.stroke import sample_times
@@ -160,7 +162,7 @@ def collocation_lines(data: dict[str, Any]) -> list[str]:
     cv, value = float(data["collocation_value"]), float(data["value"])
     k = data["settings"]["harmonics"]
     slp = str(data.get("solver", {}).get("method", "")).startswith("slp")
-    semi_infinite = slp and data["settings"].get("objective") == "velocity"
+    semi_infinite = slp and objectives.named(data["settings"]["objective"]).shape is Shape.QUADRATIC  # peak rows
     where = f"at {check['collocation_points']} points only" if check.get("collocation_points") else "at its points only"
     if semi_infinite:
         where = "on the step LP's grid and at the peaks it found (to 1e-6)"

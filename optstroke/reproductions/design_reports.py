@@ -21,6 +21,8 @@ from optstroke.app.solve import solve_problem
 from optstroke.io.describe import model_text
 from optstroke.io.output import markdown_table, staged_output_dir, write_summary, write_text_atomic
 from optstroke.io.problem import load_problem
+from optstroke.optimise.core import objectives
+from optstroke.optimise.core.objectives import Shape
 from optstroke.optimise.core.settings import AGREE_TOLERANCE
 from optstroke.optimise.leading.eigen import velocity_per_power_bound
 from optstroke.physics.line.swimmer import Swimmer
@@ -215,7 +217,7 @@ def co_design_reading(rows: list[dict[str, Any]]) -> list[str]:
             " are lopsided, and their mirror images (with the stroke reversed) are optima of the same value."
         )
         n3 = {r["harmonics"]: r["gain"] for r in sel if r["N"] == 3 and r["model"] == "leading"}
-        if objective == "velocity" and len(n3) > 1:
+        if objectives.named(objective).shape is Shape.QUADRATIC and len(n3) > 1:  # v itself
             lines.append(
                 "  For N = 3 the velocity is W_12(R, L) times a correlation of the stroke alone, so the"
                 " geometry gain does not depend on K: "

@@ -37,6 +37,7 @@ from optstroke.io.problem.swimmer import (
 )
 from optstroke.io.problem.values import subtable, unknown_keys
 from optstroke.io.results import read_result
+from optstroke.optimise.core import objectives
 from optstroke.optimise.core.settings import OptimiseSettings
 from optstroke.optimise.design.settings import DesignSettings, check_design
 from optstroke.physics.line.swimmer import Swimmer
@@ -151,7 +152,13 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None, sweeps_tar
     folder = None if source is None else Path(source).parent
     stroke = None if stroke_table is None else parse_stroke(stroke_table, n_arms, folder)
     optimise_table = subtable(raw, "optimise")
-    if optimise_table is not None and sweeps_target and optimise_table.get("objective") == "power":
+    frontier_target = (  # the frontier sweeps the target of least power itself
+        optimise_table is not None
+        and sweeps_target
+        and objectives.named(optimise_table.get("objective", "velocity")).target_key(False) == "target_velocity"
+    )
+    if frontier_target:
+        assert optimise_table is not None
         if "target_velocity" in optimise_table:
             warnings.warn(
                 "optimise.target_velocity is ignored: the frontier sweeps the target velocity itself",

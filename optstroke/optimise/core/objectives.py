@@ -651,6 +651,16 @@ def help_text() -> str:
     return text
 
 
+def tree_table() -> str:
+    """The table of docs/tree-optimisation.md, "Objectives": the objectives of a tree, the key each needs, its value."""
+    rows = ["| objective | key | value reported |", "|---|---|---|"]
+    for o in REGISTRY.values():
+        if o.on_tree:
+            keys = ", ".join(f"`{k}`: {KEYS[k]}" for k in o.tree_keys) or "none"
+            rows.append(f"| `{o.name}` | {keys} | `{o.tree_symbol}`: {o.tree_meaning.split(': ', 1)[-1]} |")
+    return "\n".join(rows)
+
+
 def markdown_table() -> str:
     """The table of docs/problem-files.md, "Objectives": every registered objective with its data."""
     rows = [
