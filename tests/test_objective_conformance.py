@@ -13,7 +13,7 @@ from test_fuzz import run_main
 
 from optstroke.app.objective_conformance import ConformanceError, check_objective
 from optstroke.errors import ProblemError
-from optstroke.optimise.core import objectives, settings
+from optstroke.optimise.core import objective_words, objectives, settings
 from optstroke.optimise.core.objectives import Efficiency, Velocity
 
 
@@ -82,8 +82,8 @@ def test_the_registry_is_the_one_list_of_objectives():
 @pytest.mark.parametrize(
     "page, marker, generator",
     [
-        ("problem-files.md", "objectives", objectives.markdown_table),
-        ("tree-optimisation.md", "tree-objectives", objectives.tree_table),
+        ("problem-files.md", "objectives", objective_words.markdown_table),
+        ("tree-optimisation.md", "tree-objectives", objective_words.tree_table),
     ],
 )
 def test_the_docs_tables_of_objectives_are_the_registrys(page, marker, generator):
@@ -95,14 +95,14 @@ def test_the_docs_tables_of_objectives_are_the_registrys(page, marker, generator
 def test_keys_an_objective_needs_or_does_not_take_are_refused_in_one_line():
     line, tree = False, True
     with pytest.raises(ProblemError, match=r"optimise\.direction: objective = 'translation' of a tree swimmer needs"):
-        objectives.check_keys(objectives.TRANSLATION, {}, tree)
+        objective_words.check_keys(objectives.TRANSLATION, {}, tree)
     with pytest.raises(ProblemError, match=r"optimise\.axis: only applies to objective = 'rotation'"):
-        objectives.check_keys(objectives.TRANSLATION, {"direction": (1, 0, 0), "axis": (0, 0, 1)}, tree)
+        objective_words.check_keys(objectives.TRANSLATION, {"direction": (1, 0, 0), "axis": (0, 0, 1)}, tree)
     with pytest.raises(ProblemError, match=r"optimise\.direction: applies to tree swimmers only"):
-        objectives.check_keys(objectives.VELOCITY, {"direction": (1, 0, 0)}, line)
+        objective_words.check_keys(objectives.VELOCITY, {"direction": (1, 0, 0)}, line)
     with pytest.raises(ProblemError, match=r"optimise\.objective: 'rotation' needs a tree swimmer"):
-        objectives.check_keys(objectives.ROTATION, {"axis": (0, 0, 1)}, line)
+        objective_words.check_keys(objectives.ROTATION, {"axis": (0, 0, 1)}, line)
     with pytest.raises(ProblemError, match=r"optimise\.objective: 'velocity' does not apply to a tree swimmer"):
-        objectives.check_keys(objectives.VELOCITY, {}, tree)
+        objective_words.check_keys(objectives.VELOCITY, {}, tree)
     with pytest.raises(ProblemError, match=r"target is optimise\.target_twist"):
-        objectives.check_keys(objectives.POWER, {"target_velocity": 0.1, "target_twist": (1, 0, 0, 0, 0, 0)}, tree)
+        objective_words.check_keys(objectives.POWER, {"target_velocity": 0.1, "target_twist": (1, 0, 0, 0, 0, 0)}, tree)

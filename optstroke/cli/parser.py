@@ -15,7 +15,7 @@ from optstroke.cli.commands import (
     cmd_solve,
     cmd_sweep,
 )
-from optstroke.optimise.core import objectives
+from optstroke.optimise.core.objective_words import help_text
 from optstroke.version import __version__
 
 EPILOG_MAIN = """examples:
@@ -99,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
         " the velocity, an interior point for the efficiency and least power, IPOPT (CasADi) where they do not"
         " apply and as their check; multistart and continuation in K; cvxpy block ascent and the exact"
         " eigenvalue bound as cross-checks)."
-        f" Objectives (optimise.objective): {objectives.help_text()}, see docs/problem-files.md."
+        f" Objectives (optimise.objective): {help_text()}, see docs/problem-files.md."
         " A [stroke] table is the first start. Writes"
         " result.json, stroke.csv and figures to --out; a progress bar is shown on a terminal.",
         epilog="example:\n  optimise-stroke solve problems/two-over-pi-K15.toml --out runs/k15\n"

@@ -11,7 +11,8 @@ from typing import Any
 
 from optstroke.errors import ProblemError
 from optstroke.optimise.core import objectives
-from optstroke.optimise.core.objectives import check_keys, has_twist
+from optstroke.optimise.core.objective_words import check_keys
+from optstroke.optimise.core.objectives import has_twist
 from optstroke.optimise.core.result import OptimisationResult
 from optstroke.optimise.core.scaling import scaled_problem, unit_of, unscaled_result
 from optstroke.optimise.core.settings import OptimiseSettings

@@ -5,11 +5,11 @@ its forms: twist couplings or not), the model, phase-only strokes, a power budge
 and a co-design. ``accepts(features)`` returns None, or the reason it does not, as a one-line ProblemError naming
 the key and the fix, in the manner of solvers that declare the program features they support.
 
-The rule (docs/solver.md, "Formulations"): the first formulation of :data:`FORMULATIONS` that accepts a problem solves
-it (the order is the priority; today no two accept the same problem); when none accepts it, the refusal is that of
-the first formulation whose domain covers the problem, each checking first that the objective applies to the swimmer.
-Before them, :func:`optstroke.optimise.dispatch.optimise` refuses a key the objective needs and lacks, or does not
-take.
+The rule (docs/solver.md, "Which formulation solves a problem"): the first formulation of :data:`FORMULATIONS` that
+accepts a problem solves it (the order is the priority; today no two accept the same problem); when none accepts it,
+the refusal is that of the first formulation whose domain covers the problem, each checking first that the objective
+applies to the swimmer. Before them, :func:`optstroke.optimise.dispatch.optimise` refuses a key the objective needs
+and lacks, or does not take.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from typing import Any
 
 from optstroke.errors import IgnoredSettingWarning, ProblemError
 from optstroke.optimise.core import objectives
+from optstroke.optimise.core.objective_words import not_applicable
 from optstroke.optimise.core.objectives import Shape, budget_refused, has_twist, phases_refused
 from optstroke.optimise.core.result import OptimisationResult
 from optstroke.optimise.core.settings import PHASES_ARE_HARMONIC, OptimiseSettings, ill_posed
@@ -147,7 +148,7 @@ class Formulation:
             return ProblemError("optimise", f"the {self.name} formulation solves {self.domain_text} only")
         objective = objectives.named(features.objective)
         if not objective.applies(features.twist):  # first, in every formulation: the objective's own refusal
-            return ProblemError("optimise.objective", objectives.not_applicable(objective, features.twist))
+            return ProblemError("optimise.objective", not_applicable(objective, features.twist))
         for check in self.checks:
             refusal = check(features)
             if refusal is not None:

@@ -9,7 +9,7 @@ from typing import Any
 from optstroke.errors import ProblemError
 from optstroke.io.problem.values import number, unknown_keys
 from optstroke.optimise.core import objectives
-from optstroke.optimise.core.objectives import check_keys
+from optstroke.optimise.core.objective_words import check_keys
 from optstroke.optimise.core.settings import OptimiseSettings, check_certifiable, check_per_arm
 
 OPTIMISE_KEYS = (
@@ -45,7 +45,7 @@ def _twist_keys(table: dict[str, Any], objective: str, tree: bool) -> dict[str, 
     """``direction``, ``axis`` and ``target_twist`` of a tree swimmer's objective (docs/tree-optimisation.md).
 
     Which keys an objective needs on which swimmer is the objective registry's
-    (:func:`optstroke.optimise.core.objectives.check_keys`); here the vectors are read and checked.
+    (:func:`optstroke.optimise.core.objective_words.check_keys`); here the vectors are read and checked.
     """
     out: dict[str, tuple[float, ...] | None] = {"direction": None, "axis": None, "target_twist": None}
     check_keys(objectives.named(objective), table, tree)

@@ -1,12 +1,8 @@
 """The objective registry: one object per objective, and the only place that knows what each objective is.
 
-An objective is a function ``f(v, p, rho)`` of the leading-order coupling form ``v`` (the forms' coupling, or for a
-swimmer with twist couplings its projection on the objective's direction or axis), the power ``p`` and the drag
-``rho``. Its object carries the rest: sense, scaling degree in the stroke amplitude, the swimmers it applies to (by
-the capability of their forms), the settings keys it needs, value and gradient on the coefficient vector, the
-CasADi expression, and the words of its outputs. ``named(name)`` refuses an unknown name with the list of names and
-a close-match hint. How to add one: docs/contributing.md, "Add an objective"; every objective passes
-:func:`optstroke.app.objective_conformance.check_objective`.
+An objective is ``f(v, p, rho)`` of the forms' coupling ``v`` (on a tree, projected on its direction or axis), the
+power ``p`` and the drag ``rho``; its object carries sense, degree, swimmers, keys, value, gradient, CasADi
+expression and words. Recipe: docs/contributing.md, "Add an objective"; conformance: app/objective_conformance.py.
 """
 
 from __future__ import annotations
@@ -21,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from optstroke.errors import ProblemError
+from optstroke.optimise.core.vector_objectives import QuadraticObjective, RatioObjective, VectorObjective
 from optstroke.physics.forms import Forms, StrokeForms
 from optstroke.physics.line.leading_order import (
     efficiency_coefficient,
@@ -265,7 +262,8 @@ class Objective:
 
 
 class Velocity(Objective):
-    """``v``: the velocity coefficient of a line swimmer (``V0 = eps^2 delta v``)."""
+    """``v``, the forms' coupling itself: a line's velocity coefficient (``V0 = eps^2 delta v``), or on a tree the
+    twist coefficient along a unit direction (translation) or about a unit axis (rotation), ``w . t``."""
 
     def combine(self, v: Any, p: Any, rho: Any) -> Any:
         """``v``."""
@@ -282,10 +280,6 @@ class Velocity(Objective):
     def on_forms(self, q: Any, qp: Any, rho: float) -> VectorObjective:
         """With the exact line search of the quadratic."""
         return QuadraticObjective(self, q, qp, rho)
-
-    def model_value(self, velocity: Any, power: Any, rho: Any, eps: float, delta: float) -> Any:
-        """``V / (eps^2 delta)``."""
-        return velocity / (eps**2 * delta)
 
 
 class Efficiency(Objective):
@@ -364,100 +358,6 @@ class LeastPower(Objective):
         return f"minimise the power for v >= {float(target):.4g}"
 
 
-class TwistComponent(Objective):
-    """``w . t``: the twist coefficient along a unit direction (translation) or about a unit axis (rotation)."""
-
-    def combine(self, v: Any, p: Any, rho: Any) -> Any:
-        """``v``, the projected coupling form ``w . t``."""
-        return v
-
-    def partials(self, v: float, p: float, rho: float) -> tuple[float, float]:
-        """``(1, 0)``."""
-        return 1.0, 0.0
-
-    def coefficient(self, forms: Forms, stroke: FourierStroke) -> Any:
-        """:func:`~optstroke.physics.line.leading_order.velocity_coefficient` of the projected forms."""
-        return velocity_coefficient(forms, stroke)
-
-    def on_forms(self, q: Any, qp: Any, rho: float) -> VectorObjective:
-        """With the exact line search of the quadratic."""
-        return QuadraticObjective(self, q, qp, rho)
-
-
-class VectorObjective:
-    """An objective on the coefficient vector given ``Q_v``, ``Q_p`` and ``rho``: what the sequential LP ascends.
-
-    ``line_maximum`` is None here (a bounded scalar search is used); the built-in shapes give it in closed form.
-    """
-
-    #: The sequential LP's IPOPT fallback always finishes the ascent (its optima lie on faces, where it zigzags).
-    finish_with_fallback = False
-
-    def __init__(self, objective: Objective, q: Any, qp: Any, rho: float) -> None:
-        self.objective, self.q, self.qp, self.rho = objective, q, qp, rho
-
-    def value(self, x: np.ndarray) -> float:
-        """``f(x^T Q_v x, x^T Q_p x, rho)``."""
-        return float(self.objective.combine(float(x @ (self.q @ x)), float(x @ (self.qp @ x)), self.rho))
-
-    def gradient(self, x: np.ndarray) -> np.ndarray:
-        """Its gradient."""
-        gv, gp = 2.0 * (self.q @ x), 2.0 * (self.qp @ x)
-        dv, dp = self.objective.partials(0.5 * float(x @ gv), 0.5 * float(x @ gp), self.rho)
-        return np.asarray(dv * gv + dp * gp, float)
-
-    def line_maximum(self, x: np.ndarray, d: np.ndarray, gap: float) -> float | None:
-        """The ``t`` in [0, 1] that maximises the objective along ``x + t d``, if known in closed form."""
-        return None
-
-
-class QuadraticObjective(VectorObjective):
-    """``v = x^T Q_v x``, with the exact line search of the quadratic."""
-
-    def value(self, x: np.ndarray) -> float:
-        """``x^T Q_v x``."""
-        return float(x @ (self.q @ x))
-
-    def gradient(self, x: np.ndarray) -> np.ndarray:
-        """``2 Q_v x``."""
-        return np.asarray(2.0 * (self.q @ x))
-
-    def line_maximum(self, x: np.ndarray, d: np.ndarray, gap: float) -> float | None:
-        """``v(t) = v + t gap + t^2 cv``: 1 if convex along ``d``, else the vertex, at most 1."""
-        cv = float(d @ (self.q @ d))
-        return 1.0 if cv >= 0 else min(1.0, gap / (-2.0 * cv))
-
-
-class RatioObjective(VectorObjective):
-    """``e = rho v^2 / p``, with the exact line search of the rational function."""
-
-    finish_with_fallback = True
-
-    def value(self, x: np.ndarray) -> float:
-        """``rho v^2 / p`` (0 at rest)."""
-        v = float(x @ (self.q @ x))
-        p = float(x @ (self.qp @ x))
-        return self.rho * v * v / p if p > 0 else 0.0
-
-    def gradient(self, x: np.ndarray) -> np.ndarray:
-        """``rho (2 v grad v / p - v^2 grad p / p^2)``."""
-        gv = 2.0 * (self.q @ x)
-        v, p = float(x @ (self.q @ x)), float(x @ (self.qp @ x))
-        return np.asarray(self.rho * (2.0 * v * gv / p - v * v * 2.0 * (self.qp @ x) / p**2))
-
-    def line_maximum(self, x: np.ndarray, d: np.ndarray, gap: float) -> float | None:
-        """The best of the ends of [0, 1] and the real roots of ``e'(t) = 0`` (a cubic) and of ``v(t) = 0``."""
-        cv = float(d @ (self.q @ d))  # v(t) = v0 + t bv + t^2 cv
-        v0, bv = float(x @ (self.q @ x)), 2.0 * float(x @ (self.q @ d))
-        p0, bp, cp = float(x @ (self.qp @ x)), 2.0 * float(x @ (self.qp @ d)), float(d @ (self.qp @ d))
-        vpoly, ppoly = np.array([cv, bv, v0]), np.array([cp, bp, p0])
-        cubic = np.polysub(2.0 * np.polymul(np.polyder(vpoly), ppoly), np.polymul(vpoly, np.polyder(ppoly)))
-        roots = np.concatenate([np.roots(cubic), np.roots(vpoly)]) if np.any(cubic) else np.roots(vpoly)
-        ts = [0.0, 1.0] + [float(r.real) for r in roots if abs(r.imag) < 1e-12 and 0.0 < r.real < 1.0]
-        values = [self.value(x + t * d) for t in ts]
-        return ts[int(np.argmax(values))]
-
-
 # ---------------------------------------------------------------------- the registry
 
 VELOCITY = Velocity(
@@ -509,7 +409,7 @@ POWER = LeastPower(
     tree_symbol="p",
     tree_meaning="p: power coefficient (mean power over eps^2, units 6 pi mu Rbar omega^2 L^2)",
 )
-TRANSLATION = TwistComponent(
+TRANSLATION = Velocity(
     "translation",
     "along optimise.direction",
     shape=Shape.QUADRATIC,
@@ -524,7 +424,7 @@ TRANSLATION = TwistComponent(
     tree_meaning="d . t: velocity of the reference point along the unit direction d over eps^2 (units omega L)",
     tree_label="translation along ({v})",
 )
-ROTATION = TwistComponent(
+ROTATION = Velocity(
     "rotation",
     "about optimise.axis",
     shape=Shape.QUADRATIC,
@@ -601,79 +501,3 @@ def misplaced(key: str, twist: bool) -> str:
             return f"applies to line swimmers only (for objective = {' or '.join(map(repr, other))}); drop it"
         return "applies to tree swimmers only (swimmer.parents and directions)"
     return f"only applies to objective = {' or '.join(map(repr, users))}; drop it or change objective"
-
-
-def check_keys(objective: Objective, given: Mapping[str, Any], twist: bool) -> None:
-    """Refuse a swimmer the objective does not apply to, a key it needs that is missing, and a key it does not take.
-
-    ``given``: the keys given, with their values (None for a key not given).
-    """
-    if not objective.applies(twist):
-        raise ProblemError("optimise.objective", not_applicable(objective, twist))
-    needed = objective.keys(twist)
-    for key in KEYS:
-        if given.get(key) is not None and key not in needed:
-            if twist and key == "target_velocity" and objective.target_key(True):
-                target = objective.target_key(True)
-                raise ProblemError(
-                    "optimise.target_velocity", f"a tree swimmer's target is optimise.{target}; use it instead"
-                )
-            raise ProblemError(f"optimise.{key}", misplaced(key, twist))
-    for key in needed:
-        if given.get(key) is None:
-            where = " of a tree swimmer" if twist else ""
-            raise ProblemError(f"optimise.{key}", f"objective = {objective.name!r}{where} needs {KEYS[key]}; add it")
-
-
-def not_applicable(objective: Objective, twist: bool) -> str:
-    """Why an objective does not apply to this kind of swimmer, and which objectives do."""
-    if twist:
-        offers = [
-            f"{o.name!r}" + (f" (with {', '.join(o.tree_keys)})" if o.tree_keys else "")
-            for o in REGISTRY.values()
-            if o.on_tree
-        ]
-        return f"{objective.name!r} does not apply to a tree swimmer; use one of {', '.join(offers)}"
-    lines = ", ".join(repr(o.name) for o in REGISTRY.values() if o.on_line)
-    return f"{objective.name!r} needs a tree swimmer (swimmer.parents and swimmer.directions); for the line use {lines}"
-
-
-# ---------------------------------------------------------------------- words for the help and the docs
-
-
-def help_text() -> str:
-    """The objectives in the command line's help: ``velocity (maximise v), ...; tree swimmers also ...``."""
-    line = [f"{o.name} ({o.summary})" for o in REGISTRY.values() if o.on_line]
-    tree = [f"{o.name} ({o.summary})" for o in REGISTRY.values() if o.on_tree and not o.on_line]
-    text = ", ".join(line)
-    if tree:
-        text += "; tree swimmers also " + (", ".join(tree[:-1]) + " and " if len(tree) > 1 else "") + tree[-1]
-    return text
-
-
-def tree_table() -> str:
-    """The table of docs/tree-optimisation.md, "Objectives": the objectives of a tree, the key each needs, its value."""
-    rows = ["| objective | key | value reported |", "|---|---|---|"]
-    for o in REGISTRY.values():
-        if o.on_tree:
-            keys = ", ".join(f"`{k}`: {KEYS[k]}" for k in o.tree_keys) or "none"
-            rows.append(f"| `{o.name}` | {keys} | `{o.tree_symbol}`: {o.tree_meaning.split(': ', 1)[-1]} |")
-    return "\n".join(rows)
-
-
-def markdown_table() -> str:
-    """The table of docs/problem-files.md, "Objectives": every registered objective with its data."""
-    rows = [
-        "| objective | sense | swimmers | keys (line; tree) | value | degree in the amplitude |",
-        "|---|---|---|---|---|---|",
-    ]
-    for o in REGISTRY.values():
-        swimmers = " and ".join(k for k, on in (("line", o.on_line), ("tree", o.on_tree)) if on)
-        keys = "; ".join(
-            ", ".join(f"`{k}`" for k in o.keys(t)) or "none" for t, on in ((False, o.on_line), (True, o.on_tree)) if on
-        )
-        symbols = [s for s in (o.symbol if o.on_line else "", o.tree_symbol if o.on_tree else "") if s]
-        value = "; ".join(f"`{s}`" for s in dict.fromkeys(symbols))
-        sense = "maximise" if o.sense > 0 else "minimise"
-        rows.append(f"| {o.name} | {sense} | {swimmers} | {keys} | {value} | {o.degree} |")
-    return "\n".join(rows)

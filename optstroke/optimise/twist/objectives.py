@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from optstroke.optimise.core import objectives
-from optstroke.optimise.core.objectives import check_keys
+from optstroke.optimise.core.objective_words import check_keys
 from optstroke.optimise.core.result import OptimisationResult
 from optstroke.optimise.core.settings import OptimiseSettings
 from optstroke.optimise.leading.fourier import optimise_fourier
