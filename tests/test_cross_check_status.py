@@ -60,6 +60,8 @@ def test_co_design_reports_at_least_the_fixed_geometry_optimum(monkeypatch):
     real, calls = dispatch.optimise, []
 
     def optimise(*args, **kwargs):  # the fixed-geometry run (second call) ends not converged, its stroke better
+        if kwargs.get("design") is not None:  # the co-design itself, which makes the two calls
+            return real(*args, **kwargs)
         result = real(*args, **kwargs)
         calls.append(result)
         return replace(result, status=Status.NOT_CONVERGED) if len(calls) == 2 else result
