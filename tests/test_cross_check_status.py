@@ -8,8 +8,9 @@ import pytest
 from optstroke import OptimiseSettings, Swimmer
 from optstroke.app import solve as solve_module
 from optstroke.io.problem import problem_from_dict
-from optstroke.optimise.design.codesign import objective_value, optimise_design
+from optstroke.optimise.design.codesign import objective_value
 from optstroke.optimise.design.settings import DesignSettings
+from optstroke.optimise.dispatch import optimise_design
 
 RAW = {
     "swimmer": {"radii": [1.0, 1.4, 0.8, 1.1], "arms": [1.0, 1.2, 0.9]},
@@ -59,6 +60,8 @@ def test_co_design_reports_at_least_the_fixed_geometry_optimum(monkeypatch):
     real, calls = dispatch.optimise, []
 
     def optimise(*args, **kwargs):  # the fixed-geometry run (second call) ends not converged, its stroke better
+        if kwargs.get("design") is not None:  # the co-design itself, which makes the two calls
+            return real(*args, **kwargs)
         result = real(*args, **kwargs)
         calls.append(result)
         return replace(result, status=Status.NOT_CONVERGED) if len(calls) == 2 else result
