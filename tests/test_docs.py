@@ -285,8 +285,10 @@ def test_architecture_names_every_module_and_only_modules_that_exist():
     actual = {
         str(p.relative_to(ROOT / "optstroke"))
         for p in (ROOT / "optstroke").rglob("*.py")
-        if not (p.name == "__init__.py" and p.parent != ROOT / "optstroke" and p.parent.name != "problem")
-        and p.name != "__main__.py"
+        if (
+            not (p.name == "__init__.py" and p.parent != ROOT / "optstroke" and p.parent.name != "problem")
+            and p.name != "__main__.py"
+        )
         or p.parent.name == "cli"
     }
     listed = architecture_tree()
