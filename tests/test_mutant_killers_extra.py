@@ -16,15 +16,15 @@ import numpy as np
 import pytest
 
 from optstroke import OptimiseSettings, Swimmer, optimise
+from optstroke.app import solve as solve_module
 from optstroke.io.output import MARKER, ownership, remove_owned, write_marker, write_text_atomic
 from optstroke.io.problem import problem_from_dict
-from optstroke.optimise.limits import Limits, linear_constraints
-from optstroke.optimise.result import FINE_FACTOR
-from optstroke.optimise.slp import SequentialLP
-from optstroke.optimise.status import Status
-from optstroke.physics.finite_amplitude import model_validity
+from optstroke.optimise.core.limits import Limits, linear_constraints
+from optstroke.optimise.core.result import FINE_FACTOR
+from optstroke.optimise.core.status import Status
+from optstroke.optimise.leading.slp import SequentialLP
+from optstroke.physics.line.exact import model_validity
 from optstroke.physics.stroke import FourierStroke, harmonic_stroke
-from optstroke.studies import solve as solve_module
 
 # N = 3 equal spheres, unit arms: W_12 = 2 R^3 (1/L_12^2 + 1/L_23^2 - 1/L_13^2) / rho^2 = 2 (1 + 1 - 1/4) / 9
 W12_EQUAL_THREE = 2 * (1 + 1 - 1 / 4) / 9
