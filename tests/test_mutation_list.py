@@ -6,7 +6,6 @@ its list, and of the runner on a toy project, are.
 
 from __future__ import annotations
 
-import importlib.util
 import re
 import sys
 import textwrap
@@ -15,19 +14,8 @@ import tomllib
 import pytest
 from clihelp import ROOT
 
-RUNNER = ROOT / "tests" / "mutation" / "mutate.py"
-
-
-def _runner():
-    spec = importlib.util.spec_from_file_location("optstroke_mutate", RUNNER)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up while the class is built
-    spec.loader.exec_module(module)
-    return module
-
-
-mutate = _runner()
+sys.path.insert(0, str(ROOT / "tests" / "mutation"))  # the runner and its list are modules there, not tests
+import mutate
 
 
 def test_every_snippet_occurs_once_and_every_listed_test_exists():
