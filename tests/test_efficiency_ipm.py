@@ -156,3 +156,17 @@ def test_ipopt_check_confirms_the_optimum_and_flags_a_worse_stroke():
     # IPOPT's grid optimum scaled into the limits at every time: near the reported optimum, and not above it
     assert result.value * (1 - 1e-3) <= flagged["value"] <= result.value * (1 + 1e-6)
     assert continuous_scale(from_vector(flagged["x"], 3), limits) >= 1 - 1e-12
+
+
+@pytest.mark.parametrize("scale", [1e-3, 1.0, 1e4])
+def test_ipopt_agreement_is_relative_to_the_value_at_any_scale(scale):
+    """``agrees``: IPOPT's stroke is no better than the solver's by more than 1e-6 relative, whatever the value's
+    scale (a velocity or an efficiency may be 1e-3 or 1e4): 5e-7 better agrees, 2e-6 better does not."""
+    from optstroke.optimise.ipm_check import ipopt_verdict
+    from optstroke.optimise.status import Status
+
+    solved = (np.zeros(2), Status.OPTIMAL, "Solve_Succeeded", 3, 0.01)
+    for better, agrees in ((5e-7, True), (2e-6, False), (-0.5, True)):
+        verdict = ipopt_verdict(scale * (1 + better), scale, solved, 1e-12)
+        assert verdict["relative_difference"] == pytest.approx(better, rel=1e-9)
+        assert verdict["agrees"] is agrees and verdict["improves"] is (better > 0)

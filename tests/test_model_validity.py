@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from test_mobility_3d import mobility_3d
+from test_mobility_3d import MU, mobility_3d
 
 from optstroke import ProblemError, Swimmer
 from optstroke.optimise.finite_amplitude import optimise_exact
@@ -67,6 +67,40 @@ def test_evaluate_flags_a_model_outside_its_valid_region():
     # rest is valid: the flag depends on the stroke, not only on delta
     rest = FourierStroke(np.zeros((3, 1)), np.zeros((3, 1)))
     assert model_validity(Swimmer.equal(4, 0.3, 0.2), rest, "friction").valid
+
+
+def test_a_tree_reports_the_smallest_eigenvalue_of_its_normalised_3d_mobility_along_the_stroke():
+    """A V of three spheres at delta = 0.45, arms from 0.7 to 1.3 (gaps down to 0.1 L): its reported smallest
+    eigenvalue is the textbook 3D tensors' (``D^1/2 M D^1/2``, ``D = 6 pi mu a``), minimised over the same times."""
+    from optstroke.io.problem import problem_from_dict
+    from optstroke.studies.evaluation import evaluate_problem
+
+    directions = np.array([[0.5, 0.8660254037844386, 0.0], [0.5, -0.8660254037844386, 0.0]])
+    raw = {
+        "swimmer": {
+            "radii": [1.0, 1.0, 1.0],
+            "arms": [1.0, 1.0],
+            "parents": [0, 0],
+            "directions": directions.tolist(),
+            "delta": 0.45,
+            "eps": 0.3,
+        },
+        "stroke": {"cos": [[1.0], [0.0]], "sin": [[0.0], [1.0]]},
+    }
+    data = evaluate_problem(problem_from_dict(raw))["exact"]
+    tau = sample_times(data["samples"])
+    lengths = 1.0 + 0.3 * np.array([np.cos(tau), np.sin(tau)])
+    centres = np.zeros((tau.size, 3, 3))  # node 0 at the origin, node i at l_i d_i
+    centres[:, 1], centres[:, 2] = lengths[0][:, None] * directions[0], lengths[1][:, None] * directions[1]
+    a = np.full(3, 2 * 0.45 / 3)
+    root = np.repeat(np.sqrt(6 * np.pi * MU * a), 3)
+    for model in ("oseen", "rpy"):
+        lam = np.linalg.eigvalsh(root[:, None] * mobility_3d(centres, a, model) * root[None, :])[:, 0]
+        block = data[model]
+        assert block["smallest_eigenvalue"] == pytest.approx(lam.min(), rel=1e-12)
+        assert lam.min() < 0.5  # far from 1: the interactions matter here
+        assert block["model_valid"] is bool(lam.min() > VALIDITY_THRESHOLD[model])
+    assert data["rpy"]["at_tau"] == pytest.approx(tau[np.argmin(lam)], abs=1e-12)
 
 
 def test_finite_amplitude_solve_stays_inside_the_valid_region():

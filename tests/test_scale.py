@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 from test_fuzz import run_main
 
@@ -16,6 +17,7 @@ CASES = {
     "efficiency": {"objective": "efficiency", "harmonics": 1},
     "power": {"objective": "power", "harmonics": 2, "rate": 1.2, "target_velocity": 0.25},
     "phase-only": {"objective": "velocity", "phase_only": True},
+    "power-budget": {"objective": "velocity", "harmonics": 1, "power": 0.05},
 }
 
 
@@ -28,16 +30,27 @@ def test_value_and_stroke_scale_exactly_with_the_amplitude(name):
         for key in ("rate",):
             if key in settings:
                 settings[key] = settings[key] * a
-        if "target_velocity" in settings:
-            settings["target_velocity"] = settings["target_velocity"] * a**2
+        for key in ("target_velocity", "power"):  # quadratic in the stroke
+            if key in settings:
+                settings[key] = settings[key] * a**2
         # eps / a keeps the physical stroke eps lt, and so the no-contact bound (lt >= -1.05 a here), the same
         r = optimise(Swimmer(RADII, ARMS, 0.5 / a, 0.3), OptimiseSettings(**settings), workers=1)
         assert r.status.success, (a, r.status)
         values[a], strokes[a] = r.value / a**2, r.stroke.scaled(1 / a)
+        # the result's limits are the ones given: a power budget scales like a^2, a rate like a
         assert r.limits.amplitude.tolist() == pytest.approx([0.9 * a] * 3, rel=1e-15)
+        if "rate" in settings:
+            assert r.limits.rate.tolist() == pytest.approx([settings["rate"]] * 3, rel=1e-15)
+        assert (r.limits.power is None) is ("power" not in settings)
+        if "power" in settings:
+            assert r.limits.power == pytest.approx(settings["power"], rel=1e-15)
     for a in (1e-12, 3e13):
         assert values[a] == pytest.approx(values[1.0], rel=1e-12), (a, values)
-        assert math.dist(strokes[a].cos.ravel(), strokes[1.0].cos.ravel()) < 1e-12
+        if "power" in given:  # a power budget alone leaves the time origin free: compare z z^H, z = cos - i sin
+            z, z1 = strokes[a].cos - 1j * strokes[a].sin, strokes[1.0].cos - 1j * strokes[1.0].sin
+            assert np.abs(z @ z.conj().T - z1 @ z1.conj().T).max() < 1e-12
+        else:
+            assert math.dist(strokes[a].cos.ravel(), strokes[1.0].cos.ravel()) < 1e-12
 
 
 def test_amplitudes_beyond_double_precision_are_refused(tmp_path):

@@ -171,6 +171,37 @@ def test_power_bound_is_the_engine_eigen_bound():
         assert stroke_power(sw, sup.curve) == pytest.approx(0.05, rel=1e-4)
 
 
+@pytest.mark.parametrize("broken", ["amplitude", "rate"])
+def test_a_power_limited_loop_that_breaks_another_limit_is_only_an_upper_bound(broken):
+    """Power binds: the optimum is the ellipse ``lt = sqrt(P) M^-1 (cos, sin)``, ``M^T M = G``, whose peaks of
+    ``|lt_a|`` and ``|dlt_a/dtau|`` are both ``sqrt(P (G^-1)_aa)`` (closed form). Limits at that peak hold; 5e-5
+    below it (above the 720 samples' 1e-5 error), the other limit breaks and the supremum is an upper bound only."""
+    sw, power = Swimmer((0.7, 1.3, 1.0), (1.2, 0.8)), 0.05
+    peak = np.sqrt(power * np.diag(np.linalg.inv(sw.gram_matrix)))
+    for factor, holds in ((1.0, True), (1 - 5e-5, False)):
+        amp, rate = (factor * peak, 3 * peak) if broken == "amplitude" else (3 * peak, factor * peak)
+        sup = velocity_supremum(sw, amp, rate, power)
+        assert sup.limited_by == "power" and sup.value == pytest.approx(power_per_velocity_bound(sw) * power, rel=1e-12)
+        assert sup.exact is holds, (factor, sup.note)
+        assert ("breaks the amplitude and rate limits" in sup.note) is not holds
+
+
+def test_a_rate_limited_loop_beyond_the_power_budget_is_only_an_upper_bound():
+    """Rate binds at ``r = 4A/pi``: the optimum is the whole box run once, one arm at a time at full speed for a
+    quarter period each, so its power is ``(G_11 r_1^2 + G_22 r_2^2) / 2`` (closed form). A budget of exactly that
+    holds; 1e-8 below it (the check allows 1e-9 for rounding) the loop breaks it."""
+    sw, amp = Swimmer((0.7, 1.3, 1.0), (1.2, 0.8)), np.array([1.0, 0.6])
+    rate = 4 * amp / np.pi
+    g = sw.gram_matrix
+    p_box = (g[0, 0] * rate[0] ** 2 + g[1, 1] * rate[1] ** 2) / 2
+    for factor, holds in ((1.0, True), (1 - 1e-8, False)):
+        sup = velocity_supremum(sw, amp, rate, p_box * factor)
+        assert sup.limited_by == "rate" and "whole amplitude box" in sup.loop
+        assert sup.value == pytest.approx(sw.coupling_matrix[0, 1] * 2 * amp[0] * amp[1] / np.pi, rel=1e-12)
+        assert sup.exact is holds, (factor, sup.note)
+        assert ("breaks the power budget" in sup.note) is not holds
+
+
 def test_velocity_under_amplitude_alone_is_unbounded():
     sup = velocity_supremum(Swimmer.equal(3), np.ones(2))
     assert sup.value is None and sup.ratio(0.2) is None and "rate" in sup.note

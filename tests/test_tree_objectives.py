@@ -4,6 +4,7 @@ chain's twist forms. Least power for a twist reaches the target and never beats 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -152,6 +153,108 @@ def test_planar_swimmer_spans_three_twists_and_refuses_the_others():
         )
     with pytest.raises(ProblemError, match=r"optimise\.axis"):
         optimise_twist(forms, OptimiseSettings(objective="rotation", harmonics=1, amplitude=(1.0,) * 3))
+
+
+@pytest.mark.parametrize("scale", [1e-6, 1e3])
+def test_a_target_is_out_of_reach_by_its_relative_excess_over_the_span(scale):
+    """A planar swimmer reaches no Uz (by construction). A target whose Uz is 2e-8 of its norm is refused, one at
+    5e-9 is reached to that residual: relative to the target (edge 1e-8), whatever its scale."""
+    forms = synthetic(3, 6, planar=True)
+    inside = np.array([1.0, -0.4, 0.0, 0.0, 0.0, 0.5])
+    for excess, refused in ((2e-8, True), (5e-9, False)):
+        target = scale * (inside + excess * np.linalg.norm(inside) * np.eye(6)[2])
+        settings = OptimiseSettings(
+            objective="power", target_twist=tuple(target), harmonics=1, amplitude=(1e3 * np.sqrt(scale),) * 3, starts=1
+        )
+        if refused:
+            with pytest.raises(ProblemError, match=r"out of reach.*spans only 3 of the 6.*\(in Uz\)"):
+                optimise_twist(forms, settings)
+            continue
+        r = optimise_twist(forms, settings)
+        assert r.status.success
+        miss = np.linalg.norm(twist_coefficient(forms, r.stroke) - target) / np.linalg.norm(target)
+        assert miss == pytest.approx(excess, rel=1e-3)  # the in-plane part is reached, the Uz part is what is missed
+
+
+def test_a_point_off_the_target_twist_by_more_than_1e_7_is_not_reported_as_reaching_it(monkeypatch):
+    """IPOPT's points are moved off the target by hand: scaling a stroke by ``sqrt(1 + r)`` scales its twist by
+    ``1 + r`` (a quadratic form). Off by 5e-8 (relative) the target counts as reached; off by 2e-7 it does not."""
+    from optstroke.optimise import twist_power
+
+    forms = synthetic(3, 6, planar=True)
+    target = np.array([1.0, -0.4, 0.0, 0.0, 0.0, 0.5])
+    settings = OptimiseSettings(objective="power", target_twist=tuple(target), harmonics=1, amplitude=(1e3,) * 3)
+    exact = optimise_twist(forms, settings)
+    assert exact.status.success
+    real = twist_power.run_ipopt
+
+    def moved_by(off):
+        def moved(solver, x0, bounds):
+            x, *rest = real(solver, x0, bounds)
+            twist = twist_coefficient(forms, from_vector(x, 3))
+            return (x * np.sqrt((1 + off) * np.linalg.norm(target) / np.linalg.norm(twist)), *rest)
+
+        return moved
+
+    for off, reached in ((5e-8, True), (2e-7, False)):
+        monkeypatch.setattr(twist_power, "run_ipopt", moved_by(off))
+        r = optimise_twist(forms, settings)
+        assert r.feasible is reached and r.status.success is reached, off
+        if reached:
+            miss = np.linalg.norm(twist_coefficient(forms, r.stroke) - target) / np.linalg.norm(target)
+            assert miss == pytest.approx(off, rel=1e-3)
+            assert r.value == pytest.approx(exact.value * (1 + off), rel=1e-9)  # p is quadratic too
+        else:
+            assert str(r.status) == "not_converged"
+
+
+def with_singular_values(singular: list[float], seed: int = 3) -> tuple[StrokeForms, np.ndarray]:
+    """Forms of four arms whose curvature map (6 x 6 pairs) is ``U diag(singular) V^T`` (random orthogonal U, V),
+    and U."""
+    rng = np.random.default_rng(seed)
+    u, v = np.linalg.qr(rng.normal(size=(6, 6)))[0], np.linalg.qr(rng.normal(size=(6, 6)))[0]
+    f = np.zeros((6, 4, 4))
+    a, b = np.triu_indices(4, 1)
+    f[:, a, b] = u @ np.diag(singular) @ v.T
+    f[:, b, a] = -f[:, a, b]
+    h = rng.normal(size=(4, 4))
+    return StrokeForms(np.zeros((4, 4)), h @ h.T + 4 * np.eye(4), 5.0, twist_couplings=f), u
+
+
+def test_a_direction_of_the_curvature_map_counts_as_reachable_above_1e_9_of_the_largest():
+    """Singular values 2e-9 and 5e-10 of the largest straddle the rank's edge (1e-9): the first direction is
+    in the span, the second is not and a target along it is refused. Along a 1e-6 direction a target is reached."""
+    for small, rank in ((2e-9, 5), (5e-10, 4)):
+        forms, u = with_singular_values([1.0, 0.7, 0.4, 0.2, small, 0.0])
+        reach = reachable_twists(forms)
+        assert reach.rank == rank and reach.singular_values[4] == pytest.approx(small, rel=1e-6)
+    settings = OptimiseSettings(
+        objective="power", target_twist=tuple(u[:, 4] * 5e-10), harmonics=2, amplitude=(1e3,) * 4, starts=2
+    )
+    with pytest.raises(ProblemError, match=r"out of reach.*spans only 4 of the 6"):
+        optimise_twist(forms, settings)
+    forms, u = with_singular_values([1.0, 0.7, 0.4, 0.2, 1e-6, 0.0])
+    target = u[:, 4] * 1e-6  # reached by a correlation of norm 1
+    r = optimise_twist(forms, replace(settings, target_twist=tuple(target)))
+    assert r.status.success
+    assert np.linalg.norm(twist_coefficient(forms, r.stroke) - target) <= 1e-7 * np.linalg.norm(target)
+
+
+def test_the_correlation_start_reaches_the_target_when_its_harmonics_suffice():
+    """Four arms, rank 6: a generic target needs a rank-4 correlation, two harmonics. The start's twist, from its
+    correlations ``<lt_a dlt_b/dtau>`` sampled on a grid (numpy only), is the target."""
+    from optstroke.optimise.twist import correlation_start
+
+    forms = synthetic(4, 8)
+    target = np.array([0.3, -1.0, 0.2, 0.5, 0.1, -0.4])
+    stroke = from_vector(correlation_start(forms, target, 2), 4)
+    tau = np.linspace(0, 2 * np.pi, 64, endpoint=False)  # exact for degree 4 products
+    k = np.arange(1, 3)
+    lt = stroke.cos @ np.cos(np.outer(k, tau)) + stroke.sin @ np.sin(np.outer(k, tau))
+    dlt = (stroke.sin * k) @ np.cos(np.outer(k, tau)) - (stroke.cos * k) @ np.sin(np.outer(k, tau))
+    corr = lt @ dlt.T / tau.size
+    twist = np.einsum("jab,ab->j", np.triu(forms.twist_couplings, 1), corr)
+    np.testing.assert_allclose(twist, target, rtol=0, atol=1e-12 * np.linalg.norm(target))
 
 
 def test_a_target_beyond_the_limits_is_reported_infeasible_with_a_hint():

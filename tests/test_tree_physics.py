@@ -216,14 +216,32 @@ def quaternion_reference(tree: TreeSwimmer, stroke: FourierStroke, model: str) -
     return np.concatenate([sol.y[:3, -1], rotvec]) / (2 * np.pi)
 
 
-def test_magnus_integration_matches_dop853_on_quaternions_at_large_amplitude():
+@pytest.fixture(scope="module")
+def large_amplitude() -> tuple[TreeSwimmer, FourierStroke, np.ndarray]:
+    """A rotating tetrahedral swimmer at eps = 0.3, its stroke and the DOP853 reference of its mean twist."""
     tree = tetrahedral(0.3, 0.2)
     stroke = random_stroke(4, 1, seed=2, scale=0.6)
+    return tree, stroke, quaternion_reference(tree, stroke, "rpy")
+
+
+def test_magnus_integration_matches_dop853_on_quaternions_at_large_amplitude(large_amplitude):
+    tree, stroke, ref = large_amplitude
     ours = tree_exact(tree, stroke, "rpy")
-    ref = quaternion_reference(tree, stroke, "rpy")
     assert np.linalg.norm(ref[3:]) > 1e-3  # a real rotation
-    assert np.allclose(ours.mean_twist, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
-    assert ours.integration_error < 1e-9 * np.abs(ref).max()
+    # measured 1.2e-12 of the largest component: DOP853's own error at rtol 1e-11
+    assert np.allclose(ours.mean_twist, ref, rtol=0, atol=4e-12 * np.abs(ref).max())
+    assert ours.integration_error < 4e-12 * np.abs(ref).max()
+
+
+def test_integration_error_estimate_is_the_true_error_against_dop853(large_amplitude):
+    """At 32 and 64 Magnus steps the Richardson estimate of the fourth-order error is the difference from the
+    DOP853 reference: measured within 0.3 % and 0.07 %."""
+    tree, stroke, ref = large_amplitude
+    for steps in (32, 64):
+        coarse = tree_exact(tree, stroke, "rpy", steps=steps)
+        true = np.abs(coarse.mean_twist - ref).max()
+        assert true > 1e-9 * np.abs(ref).max()  # a thousand times the reference's own error (above)
+        assert coarse.integration_error == pytest.approx(true, rel=1e-2)
 
 
 # ----- symmetries -------------------------------------------------------------------------------------------------

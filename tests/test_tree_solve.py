@@ -131,6 +131,22 @@ def test_planar_reach_is_three_components():
     assert np.all(outside < 1e-9)  # Uz, Wx, Wy unreachable in the plane
 
 
+def test_the_no_contact_limit_of_each_arm_is_set_by_the_spheres_it_joins():
+    """A hub with three leaves of radii 0.6, 1.0, 1.4 (not a chain: every arm starts at node 0). At eps = 0.9 each
+    arm could close to ``L - 0.9``, closer than its end spheres allow; the optimum keeps each arm's own gap
+    ``L + eps lt - a_hub - a_leaf`` (by hand, a = 2 delta R / 3, the hub's 0) positive, and presses against it."""
+    c, s = np.cos(2 * np.pi / 3), np.sin(2 * np.pi / 3)
+    tree = TreeSwimmer((0.0, 0.6, 1.0, 1.4), (1.0,) * 3, (0, 0, 0), ((1, 0, 0), (c, s, 0), (c, -s, 0)), 0.9, 0.3)
+    settings = OptimiseSettings(
+        objective="translation", direction=(1, 0, 0), harmonics=1, amplitude=(1.0,) * 3, starts=2
+    )
+    r = optimise_twist(tree_stroke_forms(tree), settings, workers=1)
+    assert r.status.success
+    lt, _ = r.stroke.evaluate(np.linspace(0, 2 * np.pi, 4001))
+    gap = (1.0 + 0.9 * lt).min(axis=1) - 2 * 0.3 / 3 * np.array([0.6, 1.0, 1.4])
+    assert np.all(gap > 0) and np.all(gap < 1e-2), gap  # measured 1.0e-3 on every arm: the limit is active
+
+
 def test_contact_between_arms_is_an_infeasible_status_not_a_stroke(tmp_path):
     """The limits keep each arm's end spheres apart; a narrow V whose outer spheres meet is reported infeasible."""
     problem = tmp_path / "p.toml"
