@@ -97,6 +97,29 @@ def test_one_sweep_of_the_block_ascent_flags_a_worse_stroke(problem, full, monke
         if velocity_coefficient(sw, bad) < 0:
             bad = FourierStroke(bad.cos, -bad.sin)
     result, value = worse(full, bad, sw)
-    assert value < full.value * (1 - 1e-3)
+    assert value < full.value * (1 - 1e-2)
     check = solve_module.cross_checks(problem, result)["block_ascent"]
-    assert check["sweeps"] == 1 and not check["agrees"] and check["gain_over_reported"] > 1e-6
+    assert check["sweeps"] == 1 and not check["agrees"]
+    # one sweep, scaled into the limits at every time, never passes the optimum (confirmed by IPOPT above) and from
+    # near it ends near it: measured 2.4e-3 and 3.7e-3 below (the collocation grid's overshoot scaled away), 23 % from
+    # the random stroke. So this check resolves shortfalls of about 1e-2 here, not its 1e-6 (see the test below).
+    assert check["value_within_limits"] <= full.value * (1 + 1e-9)
+    assert check["value_within_limits"] >= full.value * (1 - (0.5 if case == "random" else 1e-2))
+
+
+@pytest.mark.parametrize("short, agrees", [(5e-7, True), (2e-6, False)])
+def test_one_sweep_flags_a_reported_stroke_2e_6_short_of_its_collocation_optimum(monkeypatch, short, agrees):
+    """Three spheres, K = 2, rate-limited: one sweep from the solver's collocation optimum ends on the optimum to
+    1e-15 (measured), so a reported stroke ``short`` of it (scaled by ``sqrt(1 - short)``) straddles the 1e-6 edge."""
+    monkeypatch.setattr(convex, "ONE_SWEEP_ABOVE", 4)
+    raw = {
+        "swimmer": {"radii": [1.0, 1.4, 0.8], "arms": [1.0, 1.2]},
+        "optimise": {"objective": "velocity", "harmonics": 2, "amplitude": 1.0, "rate": 1.0, "starts": 2},
+    }
+    problem = problem_from_dict(raw)
+    full = optimise(problem.swimmer, problem.require_optimise(), workers=1)
+    stroke = full.stroke.scaled(np.sqrt(1 - short))
+    result = replace(full, stroke=stroke, value=float(velocity_coefficient(problem.swimmer, stroke)))
+    check = solve_module.cross_checks(problem, result)["block_ascent"]
+    assert check["sweeps"] == 1 and check["agrees"] is agrees
+    assert check["gain_over_reported"] == pytest.approx(short / (1 - short), abs=1e-12)

@@ -3,6 +3,9 @@ less than a stroke it has found."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+import numpy as np
 import pytest
 
 from optstroke import OptimiseSettings, Swimmer
@@ -11,23 +14,43 @@ from optstroke.optimise.design import objective_value, optimise_design
 from optstroke.optimise.design_settings import DesignSettings
 from optstroke.studies import solve as solve_module
 
+SWIMMER = {"radii": [1.0, 1.4, 0.8], "arms": [1.0, 1.2]}
+# three spheres, K = 1: from the solver's own collocation optimum the block ascent and the block descent end within
+# 1e-15 of the reported optimum (measured), so a reported stroke 5e-7 or 2e-6 short of it straddles the edge (1e-6)
 RAW = {
-    "swimmer": {"radii": [1.0, 1.4, 0.8, 1.1], "arms": [1.0, 1.2, 0.9]},
-    "optimise": {"objective": "velocity", "harmonics": 1, "amplitude": 0.7, "starts": 1},
+    "velocity": {"swimmer": SWIMMER, "optimise": {"objective": "velocity", "harmonics": 1, "amplitude": 0.7}},
+    "power": {
+        "swimmer": SWIMMER,
+        "optimise": {"objective": "power", "harmonics": 1, "amplitude": 1.0, "target_velocity": 0.17},
+    },
 }
 
 
-@pytest.mark.parametrize("gain, disagrees", [(5e-7, False), (2e-6, True), (3e-3, True)])
-def test_a_block_ascent_that_gains_beyond_its_tolerance_makes_the_status_inaccurate(monkeypatch, gain, disagrees):
-    real = solve_module.cross_checks
+def stopped_short(real, objective: str, short: float):
+    """The real optimiser, its collocation optimum kept, as if the stroke it reports were ``short`` (relative) of
+    its optimum: the velocity's stroke scaled by ``sqrt(1 - short)`` (v is quadratic), or the least power reported
+    ``short`` above its stroke's."""
 
-    def checks(problem, result):  # the real checks, with the block ascent's gain set at the tolerance's edge
-        out = real(problem, result)
-        out["block_ascent"] = {**out["block_ascent"], "relative_gain": gain, "agrees": bool(gain <= 1e-6)}
-        return out
+    def optimise(*args, **kwargs):
+        result = real(*args, **kwargs)
+        if objective == "power":
+            return replace(result, value=result.value * (1 + short))
+        return replace(result, stroke=result.stroke.scaled(np.sqrt(1 - short)), value=result.value * (1 - short))
 
-    monkeypatch.setattr(solve_module, "cross_checks", checks)
-    data, result = solve_module.solve_problem(problem_from_dict(RAW), workers=1)
+    return optimise
+
+
+@pytest.mark.parametrize("objective", ["velocity", "power"])
+@pytest.mark.parametrize("short, disagrees", [(0.0, False), (5e-7, False), (2e-6, True)])
+def test_a_cross_check_that_improves_on_the_solver_beyond_1e_6_makes_the_status_inaccurate(
+    monkeypatch, objective, short, disagrees
+):
+    monkeypatch.setattr(solve_module, "optimise", stopped_short(solve_module.optimise, objective, short))
+    data, result = solve_module.solve_problem(problem_from_dict(RAW[objective]), workers=1)
+    check = data["cross_checks"]["block_ascent" if objective == "velocity" else "block_descent"]
+    gain = check["gain_over_reported" if objective == "velocity" else "relative_gain"]
+    assert gain == pytest.approx(short / (1 - short) if objective == "velocity" else short / (1 + short), abs=1e-12)
+    assert check["agrees"] is not disagrees
     assert (data["status"] == "optimal_inaccurate") is disagrees and str(result.status) == data["status"]
     text = solve_module.format_solution(data, solve_module.Path("out"))
     if disagrees:
@@ -36,6 +59,23 @@ def test_a_block_ascent_that_gains_beyond_its_tolerance_makes_the_status_inaccur
         assert "cross-check disagrees (status optimal_inaccurate)" in text
     else:
         assert "cross_check_disagreements" not in data and "disagrees" not in text
+
+
+def test_a_v_over_p_above_its_eigen_bound_beyond_rounding_is_named_inconsistent():
+    """Least power with no active limit is the eigen stroke: its v/p is the bound ``W_12 / (2 sqrt(det G))`` (three
+    spheres, closed form) to rounding, and agrees. A ratio 1e-8 above the bound is inconsistent; 1e-10 is rounding."""
+    raw = {**RAW["power"], "optimise": {**RAW["power"]["optimise"], "target_velocity": 0.05}}
+    data, _ = solve_module.solve_problem(problem_from_dict(raw), workers=1)
+    cc = data["cross_checks"]
+    sw = Swimmer(tuple(SWIMMER["radii"]), tuple(SWIMMER["arms"]))
+    closed = sw.coupling_matrix[0, 1] / (2 * np.sqrt(np.linalg.det(sw.gram_matrix)))
+    assert cc["velocity_per_power_bound"] == pytest.approx(closed, rel=1e-12)
+    assert cc["velocity_per_power"] == pytest.approx(closed, rel=1e-12)
+    assert data["status"] == "optimal" and solve_module.disagreements(data) == []
+    for above, inconsistent in ((1e-10, False), (1e-8, True)):
+        cc["velocity_per_power"] = closed * (1 + above)
+        verdicts = solve_module.disagreements(data)
+        assert len(verdicts) == inconsistent and all("v/p exceeds its exact eigenvalue bound" in v for v in verdicts)
 
 
 def test_an_unconfirmed_sequential_lp_optimum_is_named():

@@ -164,6 +164,33 @@ def test_force_replaces_a_folder_optstroke_wrote_and_removes_its_partial(tmp_pat
     assert ownership(out) is None  # and the new folder may itself be replaced
 
 
+@pytest.mark.parametrize(
+    "command, module, writer",
+    [
+        (["solve", "--no-cross-check", "--no-figures"], "solve", "write_solution"),
+        (["sweep"], "sweep_report", "write_sweep"),
+        (["frontier", "--points", "3"], "frontier", "write_frontier"),
+    ],
+)
+def test_an_interrupt_while_out_is_written_keeps_the_earlier_partial(
+    tmp_path, problem, monkeypatch, command, module, writer
+):
+    """A finished run removes ``OUT.partial`` only once ``OUT`` is written: stopped while writing it (the signal
+    lands in the writer), the earlier interrupted run's folder is still there, whole."""
+    import importlib
+
+    def stopped(*args, **kwargs):
+        raise KeyboardInterrupt  # what the signal handler raises when the signal lands here
+
+    monkeypatch.setattr(importlib.import_module(f"optstroke.studies.{module}"), writer, stopped)
+    if command[0] == "frontier":
+        problem.write_text(problem.read_text().replace('objective = "velocity"', 'objective = "power"'))
+    partial = _owned(tmp_path / "out.partial", {"result.json": '{"status": "interrupted"}'})
+    code, _, stderr = run_main([command[0], str(problem), "--out", str(tmp_path / "out"), *command[1:]])
+    assert code == 130, stderr
+    assert (partial / "result.json").read_text() == '{"status": "interrupted"}' and ownership(partial) is None
+
+
 def test_a_foreign_partial_folder_is_refused_and_kept(tmp_path, problem, no_work):
     partial = tmp_path / "out.partial"
     partial.mkdir()
