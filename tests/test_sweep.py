@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import time
 
 import numpy as np
 import pytest
@@ -99,12 +100,16 @@ def test_reports_and_figures_are_written(tmp_path, n, extra):
 
 def test_sweep_cli_json(tmp_path):
     out = tmp_path / "s"
+    t0 = time.perf_counter()
     proc = run_cli("sweep", "problems/paper-sweep-N4.toml", "--out", str(out), "--json")
+    elapsed = time.perf_counter() - t0
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
     assert set(data["maxima"]) == {"velocity", "efficiency"}
     assert {"value", "phase_differences"} <= set(data["maxima"]["velocity"])
-    assert data["seconds"] >= 0
+    # the grid's and the refinement's seconds (timed apart) lie within the sweep's, which lies within this call's
+    assert 0 < data["seconds"] and 0 < data["refine_seconds"]
+    assert data["seconds"] + data["refine_seconds"] <= data["seconds_total"] <= elapsed
     assert data == json.loads((out / "result.json").read_text())
 
 

@@ -16,16 +16,34 @@ from optstroke.optimise.eigen import velocity_per_power_bound
 from optstroke.optimise.limits import Limits, continuous_scale
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.physics.leading_order import efficiency_coefficient, velocity_coefficient
-from optstroke.physics.plane_loops import best_loops, clipped_diamond_area, signed_area
+from optstroke.physics.plane_loops import best_loops, clipped_diamond_area
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.swimmer import Swimmer
 from optstroke.physics.three_sphere_limits import (
     curve_rates,
     efficiency_supremum,
     power_per_velocity_bound,
-    stroke_power,
     velocity_supremum,
 )
+
+
+def shoelace(curve: np.ndarray) -> float:
+    """Signed area of a closed polygon (2, M), counter-clockwise positive (numpy only)."""
+    x, y = curve
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def polygon_power(g: np.ndarray, curve: np.ndarray) -> float:
+    """``<dlt^T G dlt>`` of a polygon run at constant speed on each of its M equal time steps (numpy only)."""
+    d = (np.roll(curve, -1, axis=1) - curve) * (curve.shape[1] / (2 * np.pi))
+    return float(np.mean(np.einsum("im,ij,jm->m", d, g, d)))
+
+
+def cut_box(rate: float) -> float:
+    """Closed form of the equal three-sphere supremum under ``|lt| <= 1``, ``|dlt/dtau| <= rate < 4/pi``: the square
+    cut by the diamond ``|lt_1| + |lt_2| <= rate pi / 2`` (its max-norm perimeter 4 c in time units is the period)
+    run once, area ``4 - 2 (2 - rate pi / 2)^2``, times ``W_12 / (2 pi)`` with ``W_12 = 2 (1 + 1 - 1/4) / 9 = 7/18``."""
+    return 7 / 18 * (4 - 2 * (2 - rate * np.pi / 2) ** 2) / (2 * np.pi)
 
 
 def random_case(rng: np.random.Generator) -> tuple[Swimmer, np.ndarray, np.ndarray]:
@@ -140,8 +158,9 @@ def test_loop_of_the_supremum_meets_the_limits_and_has_its_value():
         assert np.all(np.abs(curve) <= amp[:, None] * (1 + 1e-12))
         assert np.all(curve_rates(curve) <= rate * (1 + 1e-9))
         assert np.allclose(curve.mean(axis=1), 0.0, atol=1e-12)
-        corr = signed_area(curve) / (2 * np.pi)
-        assert sw.coupling_matrix[0, 1] * corr == pytest.approx(sup.value, rel=2e-2)  # corners between samples
+        v = sw.coupling_matrix[0, 1] * shoelace(curve) / (2 * np.pi)
+        # the 720 samples inscribe the loop: below it by the corners cut between samples (measured up to 1.24e-4)
+        assert sup.value * (1 - 3e-4) <= v <= sup.value * (1 + 1e-12)
 
 
 def test_multi_loop_split_against_dynamic_programming():
@@ -168,7 +187,11 @@ def test_power_bound_is_the_engine_eigen_bound():
         assert power_per_velocity_bound(sw) == pytest.approx(velocity_per_power_bound(sw).velocity_per_power, rel=1e-10)
         sup = velocity_supremum(sw, amp, None, 0.05)
         assert sup.value == pytest.approx(0.05 * power_per_velocity_bound(sw), rel=1e-12)
-        assert stroke_power(sw, sup.curve) == pytest.approx(0.05, rel=1e-4)
+        # the ellipse sampled on M points at constant speed: finite differences scale its speed by sin(h/2)/(h/2)
+        h = 2 * np.pi / sup.curve.shape[1]
+        assert polygon_power(sw.gram_matrix, sup.curve) == pytest.approx(
+            0.05 * (np.sin(h / 2) / (h / 2)) ** 2, rel=1e-10
+        )
 
 
 @pytest.mark.parametrize("broken", ["amplitude", "rate"])
@@ -218,11 +241,13 @@ def test_efficiency_supremum_matches_polygon_cheeger_ratio(radii, arms, amp):
     coarse, fine = polar_cheeger_ratio(amp, g, 128), polar_cheeger_ratio(amp, g, 256)
     ratio = sup.details["cheeger_radius"] / np.sqrt(np.linalg.det(g))  # the closed form of area / G-length
     assert coarse <= fine <= ratio * (1 + 1e-9)  # polygons are lower bounds
-    assert (4 * fine - coarse) / 3 == pytest.approx(ratio, rel=1e-4)  # O(1/n^2) error, Richardson
+    assert (4 * fine - coarse) / 3 == pytest.approx(ratio, rel=1e-5)  # O(1/n^2) error, Richardson (measured 2.8e-6)
     assert sw.rho * sw.coupling_matrix[0, 1] ** 2 * ratio**2 == pytest.approx(sup.value, rel=1e-12)
-    curve = sup.curve  # its loop, sampled, gives e within the sampling error
-    e = sw.rho * (sw.coupling_matrix[0, 1] * signed_area(curve) / (2 * np.pi)) ** 2 / stroke_power(sw, curve)
-    assert e == pytest.approx(sup.value, rel=1e-4) and e <= sup.value
+    curve = sup.curve  # its loop, sampled, gives e within the sampling error (measured 1.6e-5), numpy only
+    e = sw.rho * (sw.coupling_matrix[0, 1] * shoelace(curve) / (2 * np.pi)) ** 2 / polygon_power(g, curve)
+    assert e == pytest.approx(sup.value, rel=4e-5) and e <= sup.value
+    # and the polygons' ratio, extrapolated, gives e too (measured 5.6e-6)
+    assert sw.rho * (sw.coupling_matrix[0, 1] * (4 * fine - coarse) / 3) ** 2 == pytest.approx(sup.value, rel=1.5e-5)
 
 
 def jackson(curve: np.ndarray, harmonics: int) -> FourierStroke:
@@ -286,7 +311,9 @@ def test_no_engine_optimum_exceeds_the_supremum(objective, k):
         sup = velocity_supremum(sw, amp, rate) if rates else efficiency_supremum(sw, amp)
         assert result.status.success
         assert result.value <= sup.value * (1 + 1e-9)
-        assert result.value >= 0.5 * sup.value  # and it is a meaningful bound, not a loose one
+        # and it is a meaningful bound, not a loose one: measured 0.774 and 0.809 (velocity, K = 3), 0.891 and 0.876
+        # (efficiency, K = 2) of it
+        assert result.value >= (0.76 if objective == "velocity" else 0.86) * sup.value
 
 
 def test_solve_evaluate_and_certificate_report_the_supremum(tmp_path):
@@ -307,13 +334,13 @@ def test_solve_evaluate_and_certificate_report_the_supremum(tmp_path):
         },
     }
     data, _ = solve_problem(problem_from_dict(raw), cross_check=False)
-    sup = velocity_supremum(Swimmer.equal(3), np.ones(2), np.full(2, 0.9))
+    sup = cut_box(0.9)  # closed form
     block = data["supremum"]
-    assert block["value"] == pytest.approx(sup.value) and block["exact"]
-    assert block["ratio"] == pytest.approx(data["value"] / sup.value)
+    assert block["value"] == pytest.approx(sup, rel=1e-12) and block["exact"]
+    assert block["ratio"] == pytest.approx(data["value"] / sup, rel=1e-12)
     cert = data["certificate"]
-    assert cert["all_k_upper_bound"] == pytest.approx(sup.value)
-    assert cert["tighter_bound"] == ("supremum" if sup.value < cert["upper_bound"] else "k_harmonic")
+    assert cert["all_k_upper_bound"] == pytest.approx(sup, rel=1e-12)
+    assert cert["tighter_bound"] == ("supremum" if sup < cert["upper_bound"] else "k_harmonic")
     text = format_solution(data, tmp_path)
     assert "supremum of the velocity over every K" in text and "all-K upper bound" in text
     stroke = {"cos": data["stroke"]["cos"], "sin": data["stroke"]["sin"]}
@@ -343,9 +370,7 @@ def test_reproduction_logic_on_cheap_settings(tmp_path):
     assert {p.name for p in out.iterdir()} >= {"result.json", "README.md", "velocity-vs-rate.png", "gap-vs-K.png"}
     data = json.loads((out / "result.json").read_text())
     velocity, efficiency = data["cases"]
-    assert velocity["supremum"]["value"] == pytest.approx(
-        velocity_supremum(Swimmer.equal(3), np.ones(2), np.ones(2)).value
-    )
+    assert velocity["supremum"]["value"] == pytest.approx(cut_box(1.0), rel=1e-12)  # closed form
     assert [o["harmonics"] for o in velocity["optima"]] == [1, 3] and [
         o["harmonics"] for o in efficiency["optima"]
     ] == [1]

@@ -13,6 +13,8 @@ from clihelp import ROOT, assert_refused, run_cli
 
 from optstroke import cli
 from optstroke.io.problem import problem_from_dict
+from optstroke.physics.stroke import FourierStroke
+from optstroke.physics.tree.exact import tree_exact
 from optstroke.physics.tree.geometry import TreeSwimmer
 
 TETRA = [[0.9428, 0.0, -0.3333], [-0.4714, -0.8165, -0.3333], [-0.4714, 0.8165, -0.3333], [0.0, 0.0, 1.0]]
@@ -67,17 +69,31 @@ def evaluate_json(tmp_path, problem: dict, name: str = "p.toml") -> dict:
 def test_evaluate_reports_the_mean_twist_and_power_of_a_tree(tmp_path):
     data = evaluate_json(tmp_path, TREE)
     a = data["asymptotic"]
+    sw, st = TREE["swimmer"], TREE["stroke"]
     assert a["model"] == "rpy" and a["delta"] == 0.05
     assert len(a["twist_coefficient"]) == 6 and len(a["mean_twist"]) == 6
-    assert np.allclose(a["mean_twist"], 0.05**2 * np.asarray(a["twist_coefficient"]), rtol=1e-14)
-    assert a["power_coefficient"] > 0 and a["power"] == pytest.approx(0.05**2 * a["power_coefficient"])
+    # the leading order is what the finite-amplitude integration tends to: f(eps) = mean twist / eps^2 at eps = 0.01
+    # and 0.005, extrapolated to 2 f(0.005) - f(0.01) (O(eps^2) left: measured 6.2e-6 of the largest component; the
+    # power's 5.3e-7)
+    twist, power = {}, {}
+    for eps in (0.01, 0.005):
+        tree = TreeSwimmer(
+            tuple(sw["radii"]), tuple(sw["arms"]), tuple(sw["parents"]), tuple(map(tuple, sw["directions"])), eps, 0.05
+        )
+        exact = tree_exact(tree, FourierStroke(np.array(st["cos"]), np.array(st["sin"])), "rpy")
+        twist[eps], power[eps] = exact.mean_twist / eps**2, exact.power / eps**2
+    limit = 2 * twist[0.005] - twist[0.01]
+    np.testing.assert_allclose(a["twist_coefficient"], limit, rtol=0, atol=1.5e-5 * np.abs(limit).max())
+    np.testing.assert_allclose(a["mean_twist"], 0.05**2 * limit, rtol=0, atol=1.5e-5 * 0.05**2 * np.abs(limit).max())
+    assert a["power_coefficient"] == pytest.approx(2 * power[0.005] - power[0.01], rel=1.5e-6)
+    assert a["power"] == pytest.approx(0.05**2 * (2 * power[0.005] - power[0.01]), rel=1.5e-6)
     assert a["reachable_rank"] == 6  # the tetrahedral swimmer reaches every twist
     assert data["exact"]["friction"]["applies"] is False
     for model in ("oseen", "rpy"):
         block = data["exact"][model]
         assert len(block["mean_twist"]) == 6 and block["power"] > 0 and block["model_valid"] is True
         # small eps: the finite amplitude is near the leading order
-        assert block["relative_difference_to_leading_order"]["mean_twist"] < 0.1
+        assert block["relative_difference_to_leading_order"]["mean_twist"] < 0.03  # measured 0.0133: O(eps)
     assert "velocity_coefficient" not in a  # not a line swimmer
     assert data["swimmer"]["parents"] == [0, 0, 0, 0]
     assert data["normalisation"]["direction_norms_as_given"][3] == 1.0

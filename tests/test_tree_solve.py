@@ -4,6 +4,7 @@ RPY finite-amplitude translation; one-line refusals of tree objectives."""
 from __future__ import annotations
 
 import json
+import time
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from optstroke.optimise.fourier import optimise_fourier
 from optstroke.optimise.settings import OptimiseSettings
 from optstroke.optimise.tree_exact import optimise_tree_exact
 from optstroke.optimise.tree_objectives import optimise_twist, tree_stroke_forms
+from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.exact import tree_exact
 from optstroke.physics.tree.geometry import TreeSwimmer
 
@@ -45,17 +47,33 @@ def test_solve_a_tree_writes_twists_checks_and_figures(tmp_path):
         TETRAHEDRAL
         + '[optimise]\nobjective = "rotation"\naxis = [0, 0, 2]\nharmonics = 1\namplitude = 1.0\nstarts = 2\n'
     )
+    t0 = time.perf_counter()
     code, stdout, stderr = run_main(["solve", str(problem), "--out", str(tmp_path / "out"), "--workers", "1"])
+    elapsed = time.perf_counter() - t0
     assert code == 0, stderr
     data = json.loads((tmp_path / "out" / "result.json").read_text())
     assert data["objective"] == "rotation" and data["status"] == "optimal" and data["version"]
     t = data["asymptotic"]["twist_coefficient"]
     assert data["value"] == pytest.approx(t[5], rel=1e-9)
-    assert data["asymptotic"]["mean_twist"][5] == pytest.approx(0.05**2 * t[5], rel=1e-12)
+    # the leading order is the limit of the finite-amplitude integration of the written stroke: mean twist / eps^2
+    # at eps = 0.01 and 0.005, extrapolated (O(eps^2) left, measured 6e-6 of the largest component)
+    sw, stroke = data["swimmer"], FourierStroke(np.array(data["stroke"]["cos"]), np.array(data["stroke"]["sin"]))
+    f = {}
+    for eps in (0.01, 0.005):
+        directions = tuple(map(tuple, sw["directions"]))
+        tree = TreeSwimmer(tuple(sw["radii"]), tuple(sw["arms"]), tuple(sw["parents"]), directions, eps, 0.05)
+        f[eps] = tree_exact(tree, stroke).mean_twist
+    limit = 2 * f[0.005] / 0.005**2 - f[0.01] / 0.01**2
+    np.testing.assert_allclose(t, limit, rtol=0, atol=1.5e-5 * np.abs(limit).max())
+    np.testing.assert_allclose(data["asymptotic"]["mean_twist"], 0.05**2 * limit, rtol=0, atol=4e-8 * np.abs(t).max())
     assert data["cross_checks"]["agrees"] and data["cross_checks"]["bound_holds"]
-    assert data["solver"]["seconds"] >= 0 and data["seconds_total"] > 0
-    # the finite-amplitude integration at eps = 0.05 is within O(eps) of the leading order
-    assert data["exact"]["rpy"]["relative_difference_to_leading_order"]["mean_twist"] < 0.1
+    # the solver's seconds hold its recorded parts and lie within the run's, which lies within this call's
+    s = data["solver"]
+    parts = sum(x["seconds"] for x in s["starts"]) + sum(r["refine_seconds"] or 0 for r in s["ladder"])
+    assert 0 < parts + s["method_check"]["seconds"] <= s["seconds"]
+    assert s["seconds"] + s["build_seconds"] <= data["seconds_total"] <= elapsed
+    # the finite-amplitude integration at eps = 0.05 is within O(eps) of the leading order (measured 0.0174)
+    assert data["exact"]["rpy"]["relative_difference_to_leading_order"]["mean_twist"] < 0.04
     for name in ("swimmer.png", "path.png", "arms.png", "stroke.csv"):
         assert (tmp_path / "out" / name).stat().st_size > 0, name
     assert "rotation optimum" in stdout
@@ -96,7 +114,7 @@ def test_finite_amplitude_translation_of_a_v_shape_on_rpy():
     assert r.status.success and r.value > 0
     lo = r.extra["leading_order"]
     assert r.value >= lo["value_on_model"] * (1 - 1e-9)  # never below its start
-    assert abs(r.value / lo["value"] - 1) < 0.2  # eps = 0.1: within O(eps) of the leading order
+    assert abs(r.value / lo["value"] - 1) < 0.01  # eps = 0.1: within O(eps) of the leading order (measured 0.0044)
     assert float(tree_exact(tree, r.stroke, "rpy").mean_twist[1]) / 0.01 == pytest.approx(r.value, rel=1e-9)
 
 
