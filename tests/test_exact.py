@@ -27,8 +27,9 @@ def test_models_tend_to_leading_order_at_first_order(model):
     for h in (4e-3, 2e-3, 1e-3):
         errors.append(max(abs(x - 1) for x in _ratios(model, h, h, stroke)))
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
-    assert errors[-1] < 5e-3
-    assert np.all(orders > 0.9), orders  # relative error O(eps) + O(delta)
+    # measured 2.7e-3 (friction) and 4.2e-4 (oseen, rpy) at h = 1e-3, orders 1.002-1.005
+    assert errors[-1] < (6e-3 if model == "friction" else 1e-3)
+    assert np.all(np.abs(orders - 1) < 0.02), orders  # relative error O(eps) + O(delta)
 
 
 def test_power_weights_each_sphere_by_its_radius():
@@ -37,7 +38,7 @@ def test_power_weights_each_sphere_by_its_radius():
     sw = Swimmer(*UNEQUAL, 1e-4, 1e-4)
     r = exact(sw, stroke, "friction")
     lo = leading_order(sw, stroke)
-    assert r.power / lo.power == pytest.approx(1.0, abs=1e-3)
+    assert r.power / lo.power == pytest.approx(1.0, abs=3e-5)  # measured 1.2e-5: O(eps) + O(delta) at 1e-4
     b = sw.oscillation_map
     from optstroke.physics.stroke import sample_times
 

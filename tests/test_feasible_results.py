@@ -102,7 +102,7 @@ def test_unreachable_target_writes_no_stroke_and_names_the_reachable_velocity(tm
     # independent: at K = 1 the fastest stroke under |lt| <= 0.6 is the phase-only optimum with amplitudes 0.6
     swimmer = problem_from_dict(raw).swimmer
     phases = optimise_phases(swimmer, OptimiseSettings(phase_only=True, amplitude=(0.6,) * 3, starts=8))
-    assert data["largest_reachable_velocity"] == pytest.approx(phases.value, rel=1e-3)
+    assert data["largest_reachable_velocity"] == pytest.approx(phases.value, rel=3e-6)  # measured 9.2e-7 below
     assert data["largest_reachable_velocity"] <= phases.value * (1 + 1e-9)
     assert "optimise.target_velocity" in stderr and f"{data['largest_reachable_velocity']:.6g}" in stderr
 

@@ -38,7 +38,7 @@ def test_paper_notes_evidence(tmp_path):
     assert all(v["without_sign_factor"] < 1e-12 for v in sign.values())
     assert sign[4]["with_sign_factor"] > 0.1
     w = notes["power_weighting"]
-    assert w["exact_power_over_eps2"] == pytest.approx(w["weighted_p"], rel=1e-3)
+    assert w["exact_power_over_eps2"] == pytest.approx(w["weighted_p"], rel=3e-4)  # measured 9.5e-5 (eps = 1e-4)
     assert abs(w["unweighted_p"] / w["weighted_p"] - 1) > 0.1
 
 

@@ -93,7 +93,7 @@ def test_chain_power_tends_to_the_line_power_coefficient():
     p = float(leading_order(Swimmer(LINE.radii, LINE.arms), stroke).power_coefficient)
     tree = TreeSwimmer.from_swimmer(Swimmer(LINE.radii, LINE.arms))
     assert tree_forms(tree, "rpy", 0.0).power_coefficient(stroke) == pytest.approx(p, rel=1e-12)
-    assert tree_forms(tree, "rpy", 1e-4).power_coefficient(stroke) == pytest.approx(p, rel=1e-3)
+    assert tree_forms(tree, "rpy", 1e-4).power_coefficient(stroke) == pytest.approx(p, rel=1.5e-4)  # measured 4.8e-5
 
 
 # ----- hydrodynamics ----------------------------------------------------------------------------------------------
