@@ -149,6 +149,20 @@ def test_two_over_pi_at_the_critical_rate():
         assert sup.loops == 1 and "whole amplitude box" in sup.loop
 
 
+def test_a_no_contact_bound_above_minus_a_gives_an_upper_bound_over_the_narrower_box():
+    """``lt >= -0.6`` with ``|lt| <= 1``: the box is ``[-0.6, 1]^2``, half-width 0.8; at the rate 4 (0.8) / pi its
+    whole box run once bounds v by ``W_12 2 (0.8)^2 / pi`` (the 2/pi closed form), only an upper bound since zero-mean
+    strokes cannot fill an off-centre box. A bound at -1 changes nothing."""
+    sw, amp = Swimmer((0.7, 1.3, 1.0), (1.2, 0.8)), np.ones(2)
+    for low, h, exact in ((-1.0, 1.0, True), (-0.6, 0.8, False)):
+        sup = velocity_supremum(sw, amp, np.full(2, 4 * 0.8 / np.pi), lowest=np.full(2, low))
+        if exact:  # the full box is not reachable at this rate: the value is the cut box's, above the 0.8 box's
+            assert sup.exact and sup.note == "" and sup.value > sw.coupling_matrix[0, 1] * 2 * 0.8**2 / np.pi
+        else:
+            assert sup.value == pytest.approx(sw.coupling_matrix[0, 1] * 2 * h**2 / np.pi, rel=1e-12)
+            assert not sup.exact and "no-contact limit makes the box asymmetric" in sup.note
+
+
 def test_loop_of_the_supremum_meets_the_limits_and_has_its_value():
     rng = np.random.default_rng(5)
     for _ in range(20):
@@ -223,6 +237,30 @@ def test_a_rate_limited_loop_beyond_the_power_budget_is_only_an_upper_bound():
         assert sup.value == pytest.approx(sw.coupling_matrix[0, 1] * 2 * amp[0] * amp[1] / np.pi, rel=1e-12)
         assert sup.exact is holds, (factor, sup.note)
         assert ("breaks the power budget" in sup.note) is not holds
+
+
+def test_a_cheeger_loop_that_breaks_a_rate_power_or_contact_limit_is_only_an_upper_bound():
+    """The efficiency's loop is the inner box ``|lt_a| <= i_a`` plus the ellipse ``lt^T G lt = r^2``, run once at
+    constant speed ``L_G / 2 pi`` in the power metric, ``L_G = 4 (i_1 sqrt(G_11) + i_2 sqrt(G_22)) + 2 pi r``. So its
+    power is ``(L_G / 2 pi)^2`` and, since its arcs make the whole ellipse, its peak rates
+    ``L_G / 2 pi sqrt((G^-1)_aa)`` (closed forms). Limits 1e-4 above them hold, 1e-4 below break (the 720 samples
+    are 1e-5 short); a no-contact bound above -A makes the box asymmetric."""
+    sw, amp = Swimmer((0.5, 1.5, 1.0), (1.4, 0.6)), np.array([1.0, 0.4])
+    g = sw.gram_matrix
+    free = efficiency_supremum(sw, amp)
+    assert free.exact
+    inner, r = np.array(free.details["inner_box_half_widths"]), free.details["cheeger_radius"]
+    speed = (4 * (inner[0] * np.sqrt(g[0, 0]) + inner[1] * np.sqrt(g[1, 1])) + 2 * np.pi * r) / (2 * np.pi)
+    power, rate = speed**2, speed * np.sqrt(np.diag(np.linalg.inv(g)))
+    for factor, holds in ((1 + 1e-4, True), (1 - 1e-4, False)):
+        by_rate = efficiency_supremum(sw, amp, rate=rate * factor)
+        by_power = efficiency_supremum(sw, amp, power=power * factor)
+        assert by_rate.exact is holds and ("breaks the rate limit" in by_rate.note) is not holds
+        assert by_power.exact is holds and ("breaks the power budget" in by_power.note) is not holds
+        assert by_rate.value == by_power.value == free.value
+    for lowest, holds in ((-amp, True), (-0.9 * amp, False)):
+        sup = efficiency_supremum(sw, amp, lowest=lowest)
+        assert sup.exact is holds and ("no-contact limit makes the box asymmetric" in sup.note) is not holds
 
 
 def test_velocity_under_amplitude_alone_is_unbounded():
