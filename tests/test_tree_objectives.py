@@ -183,7 +183,9 @@ def test_a_point_off_the_target_twist_by_more_than_1e_7_is_not_reported_as_reach
 
     forms = synthetic(3, 6, planar=True)
     target = np.array([1.0, -0.4, 0.0, 0.0, 0.0, 0.5])
-    settings = OptimiseSettings(objective="power", target_twist=tuple(target), harmonics=1, amplitude=(1e3,) * 3)
+    settings = OptimiseSettings(
+        objective="power", target_twist=tuple(target), harmonics=1, amplitude=(1e3,) * 3, starts=2
+    )
     exact = optimise_twist(forms, settings)
     assert exact.status.success
     real = twist_power.run_ipopt
