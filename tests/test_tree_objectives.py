@@ -231,7 +231,11 @@ def test_a_direction_of_the_curvature_map_counts_as_reachable_above_1e_9_of_the_
         reach = reachable_twists(forms)
         assert reach.rank == rank and reach.singular_values[4] == pytest.approx(small, rel=1e-6)
     settings = OptimiseSettings(
-        objective="power", target_twist=tuple(u[:, 4] * 5e-10), harmonics=2, amplitude=(1e3,) * 4, starts=2
+        objective="power",
+        target_twist=tuple(u[:, 4] * 5e-10),
+        harmonics=2,
+        amplitude=(1e3,) * 4,
+        starts=2,  # 5e-10 map
     )
     with pytest.raises(ProblemError, match=r"out of reach.*spans only 4 of the 6"):
         optimise_twist(forms, settings)
