@@ -16,16 +16,34 @@ from optstroke.optimise.core.settings import OptimiseSettings
 from optstroke.optimise.dispatch import optimise
 from optstroke.optimise.leading.eigen import velocity_per_power_bound
 from optstroke.physics.line.leading_order import efficiency_coefficient, velocity_coefficient
-from optstroke.physics.line.plane_loops import best_loops, clipped_diamond_area, signed_area
+from optstroke.physics.line.plane_loops import best_loops, clipped_diamond_area
 from optstroke.physics.line.swimmer import Swimmer
 from optstroke.physics.line.three_sphere_limits import (
     curve_rates,
     efficiency_supremum,
     power_per_velocity_bound,
-    stroke_power,
     velocity_supremum,
 )
 from optstroke.physics.stroke import FourierStroke
+
+
+def shoelace(curve: np.ndarray) -> float:
+    """Signed area of a closed polygon (2, M), counter-clockwise positive (numpy only)."""
+    x, y = curve
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def polygon_power(g: np.ndarray, curve: np.ndarray) -> float:
+    """``<dlt^T G dlt>`` of a polygon run at constant speed on each of its M equal time steps (numpy only)."""
+    d = (np.roll(curve, -1, axis=1) - curve) * (curve.shape[1] / (2 * np.pi))
+    return float(np.mean(np.einsum("im,ij,jm->m", d, g, d)))
+
+
+def cut_box(rate: float) -> float:
+    """Closed form of the equal three-sphere supremum under ``|lt| <= 1``, ``|dlt/dtau| <= rate < 4/pi``: the square
+    cut by the diamond ``|lt_1| + |lt_2| <= rate pi / 2`` (its max-norm perimeter 4 c in time units is the period)
+    run once, area ``4 - 2 (2 - rate pi / 2)^2``, times ``W_12 / (2 pi)`` with ``W_12 = 2 (1 + 1 - 1/4) / 9 = 7/18``."""
+    return 7 / 18 * (4 - 2 * (2 - rate * np.pi / 2) ** 2) / (2 * np.pi)
 
 
 def random_case(rng: np.random.Generator) -> tuple[Swimmer, np.ndarray, np.ndarray]:
@@ -131,6 +149,20 @@ def test_two_over_pi_at_the_critical_rate():
         assert sup.loops == 1 and "whole amplitude box" in sup.loop
 
 
+def test_a_no_contact_bound_above_minus_a_gives_an_upper_bound_over_the_narrower_box():
+    """``lt >= -0.6`` with ``|lt| <= 1``: the box is ``[-0.6, 1]^2``, half-width 0.8; at the rate 4 (0.8) / pi its
+    whole box run once bounds v by ``W_12 2 (0.8)^2 / pi`` (the 2/pi closed form), only an upper bound since zero-mean
+    strokes cannot fill an off-centre box. A bound at -1 changes nothing."""
+    sw, amp = Swimmer((0.7, 1.3, 1.0), (1.2, 0.8)), np.ones(2)
+    for low, h, exact in ((-1.0, 1.0, True), (-0.6, 0.8, False)):
+        sup = velocity_supremum(sw, amp, np.full(2, 4 * 0.8 / np.pi), lowest=np.full(2, low))
+        if exact:  # the full box is not reachable at this rate: the value is the cut box's, above the 0.8 box's
+            assert sup.exact and sup.note == "" and sup.value > sw.coupling_matrix[0, 1] * 2 * 0.8**2 / np.pi
+        else:
+            assert sup.value == pytest.approx(sw.coupling_matrix[0, 1] * 2 * h**2 / np.pi, rel=1e-12)
+            assert not sup.exact and "no-contact limit makes the box asymmetric" in sup.note
+
+
 def test_loop_of_the_supremum_meets_the_limits_and_has_its_value():
     rng = np.random.default_rng(5)
     for _ in range(20):
@@ -140,8 +172,9 @@ def test_loop_of_the_supremum_meets_the_limits_and_has_its_value():
         assert np.all(np.abs(curve) <= amp[:, None] * (1 + 1e-12))
         assert np.all(curve_rates(curve) <= rate * (1 + 1e-9))
         assert np.allclose(curve.mean(axis=1), 0.0, atol=1e-12)
-        corr = signed_area(curve) / (2 * np.pi)
-        assert sw.coupling_matrix[0, 1] * corr == pytest.approx(sup.value, rel=2e-2)  # corners between samples
+        v = sw.coupling_matrix[0, 1] * shoelace(curve) / (2 * np.pi)
+        # the 720 samples inscribe the loop: below it by the corners cut between samples (measured up to 1.24e-4)
+        assert sup.value * (1 - 3e-4) <= v <= sup.value * (1 + 1e-12)
 
 
 def test_multi_loop_split_against_dynamic_programming():
@@ -168,7 +201,66 @@ def test_power_bound_is_the_engine_eigen_bound():
         assert power_per_velocity_bound(sw) == pytest.approx(velocity_per_power_bound(sw).velocity_per_power, rel=1e-10)
         sup = velocity_supremum(sw, amp, None, 0.05)
         assert sup.value == pytest.approx(0.05 * power_per_velocity_bound(sw), rel=1e-12)
-        assert stroke_power(sw, sup.curve) == pytest.approx(0.05, rel=1e-4)
+        # the ellipse sampled on M points at constant speed: finite differences scale its speed by sin(h/2)/(h/2)
+        h = 2 * np.pi / sup.curve.shape[1]
+        assert polygon_power(sw.gram_matrix, sup.curve) == pytest.approx(
+            0.05 * (np.sin(h / 2) / (h / 2)) ** 2, rel=1e-10
+        )
+
+
+@pytest.mark.parametrize("broken", ["amplitude", "rate"])
+def test_a_power_limited_loop_that_breaks_another_limit_is_only_an_upper_bound(broken):
+    """Power binds: the optimum is the ellipse ``lt = sqrt(P) M^-1 (cos, sin)``, ``M^T M = G``, whose peaks of
+    ``|lt_a|`` and ``|dlt_a/dtau|`` are both ``sqrt(P (G^-1)_aa)`` (closed form). Limits at that peak hold; 5e-5
+    below it (above the 720 samples' 1e-5 error), the other limit breaks and the supremum is an upper bound only."""
+    sw, power = Swimmer((0.7, 1.3, 1.0), (1.2, 0.8)), 0.05
+    peak = np.sqrt(power * np.diag(np.linalg.inv(sw.gram_matrix)))
+    for factor, holds in ((1.0, True), (1 - 5e-5, False)):
+        amp, rate = (factor * peak, 3 * peak) if broken == "amplitude" else (3 * peak, factor * peak)
+        sup = velocity_supremum(sw, amp, rate, power)
+        assert sup.limited_by == "power" and sup.value == pytest.approx(power_per_velocity_bound(sw) * power, rel=1e-12)
+        assert sup.exact is holds, (factor, sup.note)
+        assert ("breaks the amplitude and rate limits" in sup.note) is not holds
+
+
+def test_a_rate_limited_loop_beyond_the_power_budget_is_only_an_upper_bound():
+    """Rate binds at ``r = 4A/pi``: the optimum is the whole box run once, one arm at a time at full speed for a
+    quarter period each, so its power is ``(G_11 r_1^2 + G_22 r_2^2) / 2`` (closed form). A budget of exactly that
+    holds; 1e-8 below it (the check allows 1e-9 for rounding) the loop breaks it."""
+    sw, amp = Swimmer((0.7, 1.3, 1.0), (1.2, 0.8)), np.array([1.0, 0.6])
+    rate = 4 * amp / np.pi
+    g = sw.gram_matrix
+    p_box = (g[0, 0] * rate[0] ** 2 + g[1, 1] * rate[1] ** 2) / 2
+    for factor, holds in ((1.0, True), (1 - 1e-8, False)):
+        sup = velocity_supremum(sw, amp, rate, p_box * factor)
+        assert sup.limited_by == "rate" and "whole amplitude box" in sup.loop
+        assert sup.value == pytest.approx(sw.coupling_matrix[0, 1] * 2 * amp[0] * amp[1] / np.pi, rel=1e-12)
+        assert sup.exact is holds, (factor, sup.note)
+        assert ("breaks the power budget" in sup.note) is not holds
+
+
+def test_a_cheeger_loop_that_breaks_a_rate_power_or_contact_limit_is_only_an_upper_bound():
+    """The efficiency's loop is the inner box ``|lt_a| <= i_a`` plus the ellipse ``lt^T G lt = r^2``, run once at
+    constant speed ``L_G / 2 pi`` in the power metric, ``L_G = 4 (i_1 sqrt(G_11) + i_2 sqrt(G_22)) + 2 pi r``. So its
+    power is ``(L_G / 2 pi)^2`` and, since its arcs make the whole ellipse, its peak rates
+    ``L_G / 2 pi sqrt((G^-1)_aa)`` (closed forms). Limits 1e-4 above them hold, 1e-4 below break (the 720 samples
+    are 1e-5 short); a no-contact bound above -A makes the box asymmetric."""
+    sw, amp = Swimmer((0.5, 1.5, 1.0), (1.4, 0.6)), np.array([1.0, 0.4])
+    g = sw.gram_matrix
+    free = efficiency_supremum(sw, amp)
+    assert free.exact
+    inner, r = np.array(free.details["inner_box_half_widths"]), free.details["cheeger_radius"]
+    speed = (4 * (inner[0] * np.sqrt(g[0, 0]) + inner[1] * np.sqrt(g[1, 1])) + 2 * np.pi * r) / (2 * np.pi)
+    power, rate = speed**2, speed * np.sqrt(np.diag(np.linalg.inv(g)))
+    for factor, holds in ((1 + 1e-4, True), (1 - 1e-4, False)):
+        by_rate = efficiency_supremum(sw, amp, rate=rate * factor)
+        by_power = efficiency_supremum(sw, amp, power=power * factor)
+        assert by_rate.exact is holds and ("breaks the rate limit" in by_rate.note) is not holds
+        assert by_power.exact is holds and ("breaks the power budget" in by_power.note) is not holds
+        assert by_rate.value == by_power.value == free.value
+    for lowest, holds in ((-amp, True), (-0.9 * amp, False)):
+        sup = efficiency_supremum(sw, amp, lowest=lowest)
+        assert sup.exact is holds and ("no-contact limit makes the box asymmetric" in sup.note) is not holds
 
 
 def test_velocity_under_amplitude_alone_is_unbounded():
@@ -187,11 +279,13 @@ def test_efficiency_supremum_matches_polygon_cheeger_ratio(radii, arms, amp):
     coarse, fine = polar_cheeger_ratio(amp, g, 128), polar_cheeger_ratio(amp, g, 256)
     ratio = sup.details["cheeger_radius"] / np.sqrt(np.linalg.det(g))  # the closed form of area / G-length
     assert coarse <= fine <= ratio * (1 + 1e-9)  # polygons are lower bounds
-    assert (4 * fine - coarse) / 3 == pytest.approx(ratio, rel=1e-4)  # O(1/n^2) error, Richardson
+    assert (4 * fine - coarse) / 3 == pytest.approx(ratio, rel=1e-5)  # O(1/n^2) error, Richardson (measured 2.8e-6)
     assert sw.rho * sw.coupling_matrix[0, 1] ** 2 * ratio**2 == pytest.approx(sup.value, rel=1e-12)
-    curve = sup.curve  # its loop, sampled, gives e within the sampling error
-    e = sw.rho * (sw.coupling_matrix[0, 1] * signed_area(curve) / (2 * np.pi)) ** 2 / stroke_power(sw, curve)
-    assert e == pytest.approx(sup.value, rel=1e-4) and e <= sup.value
+    curve = sup.curve  # its loop, sampled, gives e within the sampling error (measured 1.6e-5), numpy only
+    e = sw.rho * (sw.coupling_matrix[0, 1] * shoelace(curve) / (2 * np.pi)) ** 2 / polygon_power(g, curve)
+    assert e == pytest.approx(sup.value, rel=4e-5) and e <= sup.value
+    # and the polygons' ratio, extrapolated, gives e too (measured 5.6e-6)
+    assert sw.rho * (sw.coupling_matrix[0, 1] * (4 * fine - coarse) / 3) ** 2 == pytest.approx(sup.value, rel=1.5e-5)
 
 
 def jackson(curve: np.ndarray, harmonics: int) -> FourierStroke:
@@ -255,7 +349,9 @@ def test_no_engine_optimum_exceeds_the_supremum(objective, k):
         sup = velocity_supremum(sw, amp, rate) if rates else efficiency_supremum(sw, amp)
         assert result.status.success
         assert result.value <= sup.value * (1 + 1e-9)
-        assert result.value >= 0.5 * sup.value  # and it is a meaningful bound, not a loose one
+        # and it is a meaningful bound, not a loose one: measured 0.774 and 0.809 (velocity, K = 3), 0.891 and 0.876
+        # (efficiency, K = 2) of it
+        assert result.value >= (0.76 if objective == "velocity" else 0.86) * sup.value
 
 
 def test_solve_evaluate_and_certificate_report_the_supremum(tmp_path):
@@ -276,13 +372,13 @@ def test_solve_evaluate_and_certificate_report_the_supremum(tmp_path):
         },
     }
     data, _ = solve_problem(problem_from_dict(raw), cross_check=False)
-    sup = velocity_supremum(Swimmer.equal(3), np.ones(2), np.full(2, 0.9))
+    sup = cut_box(0.9)  # closed form
     block = data["supremum"]
-    assert block["value"] == pytest.approx(sup.value) and block["exact"]
-    assert block["ratio"] == pytest.approx(data["value"] / sup.value)
+    assert block["value"] == pytest.approx(sup, rel=1e-12) and block["exact"]
+    assert block["ratio"] == pytest.approx(data["value"] / sup, rel=1e-12)
     cert = data["certificate"]
-    assert cert["all_k_upper_bound"] == pytest.approx(sup.value)
-    assert cert["tighter_bound"] == ("supremum" if sup.value < cert["upper_bound"] else "k_harmonic")
+    assert cert["all_k_upper_bound"] == pytest.approx(sup, rel=1e-12)
+    assert cert["tighter_bound"] == ("supremum" if sup < cert["upper_bound"] else "k_harmonic")
     text = format_solution(data, tmp_path)
     assert "supremum of the velocity over every K" in text and "all-K upper bound" in text
     stroke = {"cos": data["stroke"]["cos"], "sin": data["stroke"]["sin"]}
@@ -312,9 +408,7 @@ def test_reproduction_logic_on_cheap_settings(tmp_path):
     assert {p.name for p in out.iterdir()} >= {"result.json", "README.md", "velocity-vs-rate.png", "gap-vs-K.png"}
     data = json.loads((out / "result.json").read_text())
     velocity, efficiency = data["cases"]
-    assert velocity["supremum"]["value"] == pytest.approx(
-        velocity_supremum(Swimmer.equal(3), np.ones(2), np.ones(2)).value
-    )
+    assert velocity["supremum"]["value"] == pytest.approx(cut_box(1.0), rel=1e-12)  # closed form
     assert [o["harmonics"] for o in velocity["optima"]] == [1, 3] and [
         o["harmonics"] for o in efficiency["optima"]
     ] == [1]

@@ -4,6 +4,7 @@ RPY finite-amplitude translation; one-line refusals of tree objectives."""
 from __future__ import annotations
 
 import json
+import time
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from optstroke.optimise.core.settings import OptimiseSettings
 from optstroke.optimise.finite.tree import optimise_tree_exact
 from optstroke.optimise.leading.fourier import optimise_fourier
 from optstroke.optimise.twist.objectives import optimise_twist, tree_stroke_forms
+from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.exact import tree_exact
 from optstroke.physics.tree.geometry import TreeSwimmer
 
@@ -45,17 +47,33 @@ def test_solve_a_tree_writes_twists_checks_and_figures(tmp_path):
         TETRAHEDRAL
         + '[optimise]\nobjective = "rotation"\naxis = [0, 0, 2]\nharmonics = 1\namplitude = 1.0\nstarts = 2\n'
     )
+    t0 = time.perf_counter()
     code, stdout, stderr = run_main(["solve", str(problem), "--out", str(tmp_path / "out"), "--workers", "1"])
+    elapsed = time.perf_counter() - t0
     assert code == 0, stderr
     data = json.loads((tmp_path / "out" / "result.json").read_text())
     assert data["objective"] == "rotation" and data["status"] == "optimal" and data["version"]
     t = data["asymptotic"]["twist_coefficient"]
     assert data["value"] == pytest.approx(t[5], rel=1e-9)
-    assert data["asymptotic"]["mean_twist"][5] == pytest.approx(0.05**2 * t[5], rel=1e-12)
+    # the leading order is the limit of the finite-amplitude integration of the written stroke: mean twist / eps^2
+    # at eps = 0.01 and 0.005, extrapolated (O(eps^2) left, measured 6e-6 of the largest component)
+    sw, stroke = data["swimmer"], FourierStroke(np.array(data["stroke"]["cos"]), np.array(data["stroke"]["sin"]))
+    f = {}
+    for eps in (0.01, 0.005):
+        directions = tuple(map(tuple, sw["directions"]))
+        tree = TreeSwimmer(tuple(sw["radii"]), tuple(sw["arms"]), tuple(sw["parents"]), directions, eps, 0.05)
+        f[eps] = tree_exact(tree, stroke).mean_twist
+    limit = 2 * f[0.005] / 0.005**2 - f[0.01] / 0.01**2
+    np.testing.assert_allclose(t, limit, rtol=0, atol=1.5e-5 * np.abs(limit).max())
+    np.testing.assert_allclose(data["asymptotic"]["mean_twist"], 0.05**2 * limit, rtol=0, atol=4e-8 * np.abs(t).max())
     assert data["cross_checks"]["agrees"] and data["cross_checks"]["bound_holds"]
-    assert data["solver"]["seconds"] >= 0 and data["seconds_total"] > 0
-    # the finite-amplitude integration at eps = 0.05 is within O(eps) of the leading order
-    assert data["exact"]["rpy"]["relative_difference_to_leading_order"]["mean_twist"] < 0.1
+    # the solver's seconds hold its recorded parts and lie within the run's, which lies within this call's
+    s = data["solver"]
+    parts = sum(x["seconds"] for x in s["starts"]) + sum(r["refine_seconds"] or 0 for r in s["ladder"])
+    assert 0 < parts + s["method_check"]["seconds"] <= s["seconds"]
+    assert s["seconds"] + s["build_seconds"] <= data["seconds_total"] <= elapsed
+    # the finite-amplitude integration at eps = 0.05 is within O(eps) of the leading order (measured 0.0174)
+    assert data["exact"]["rpy"]["relative_difference_to_leading_order"]["mean_twist"] < 0.04
     for name in ("swimmer.png", "path.png", "arms.png", "stroke.csv"):
         assert (tmp_path / "out" / name).stat().st_size > 0, name
     assert "rotation optimum" in stdout
@@ -96,7 +114,7 @@ def test_finite_amplitude_translation_of_a_v_shape_on_rpy():
     assert r.status.success and r.value > 0
     lo = r.extra["leading_order"]
     assert r.value >= lo["value_on_model"] * (1 - 1e-9)  # never below its start
-    assert abs(r.value / lo["value"] - 1) < 0.2  # eps = 0.1: within O(eps) of the leading order
+    assert abs(r.value / lo["value"] - 1) < 0.01  # eps = 0.1: within O(eps) of the leading order (measured 0.0044)
     assert float(tree_exact(tree, r.stroke, "rpy").mean_twist[1]) / 0.01 == pytest.approx(r.value, rel=1e-9)
 
 
@@ -129,6 +147,22 @@ def test_planar_reach_is_three_components():
     assert reach.rank <= 3
     outside = np.abs(reach.basis[[2, 3, 4]])
     assert np.all(outside < 1e-9)  # Uz, Wx, Wy unreachable in the plane
+
+
+def test_the_no_contact_limit_of_each_arm_is_set_by_the_spheres_it_joins():
+    """A hub with three leaves of radii 0.6, 1.0, 1.4 (not a chain: every arm starts at node 0). At eps = 0.9 each
+    arm could close to ``L - 0.9``, closer than its end spheres allow; the optimum keeps each arm's own gap
+    ``L + eps lt - a_hub - a_leaf`` (by hand, a = 2 delta R / 3, the hub's 0) positive, and presses against it."""
+    c, s = np.cos(2 * np.pi / 3), np.sin(2 * np.pi / 3)
+    tree = TreeSwimmer((0.0, 0.6, 1.0, 1.4), (1.0,) * 3, (0, 0, 0), ((1, 0, 0), (c, s, 0), (c, -s, 0)), 0.9, 0.3)
+    settings = OptimiseSettings(
+        objective="translation", direction=(1, 0, 0), harmonics=1, amplitude=(1.0,) * 3, starts=2
+    )
+    r = optimise_twist(tree_stroke_forms(tree), settings, workers=1)
+    assert r.status.success
+    lt, _ = r.stroke.evaluate(np.linspace(0, 2 * np.pi, 4001))
+    gap = (1.0 + 0.9 * lt).min(axis=1) - 2 * 0.3 / 3 * np.array([0.6, 1.0, 1.4])
+    assert np.all(gap > 0) and np.all(gap < 1e-2), gap  # measured 1.0e-3 on every arm: the limit is active
 
 
 def test_contact_between_arms_is_an_infeasible_status_not_a_stroke(tmp_path):
