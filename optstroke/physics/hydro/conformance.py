@@ -13,6 +13,11 @@ the registry, and a contributor runs it on a new model before registering it (do
 * one formula for every path: numpy batched over samples, number by number, complex (the complex step), CasADi
   SX and MX agree to rounding;
 * the complex-step derivative of the 3D grand matrix matches a central difference.
+
+``check_environment(environment)`` checks an environment (docs/contributing.md, "Add an environment"): its name,
+``keeps_lines`` and one-line refusals, its blocks (shape, real for real positions, the same batched as one at a
+time), and every check above for each registered model it accepts, at configurations in its fluid that its
+caller may place close to its boundaries (``sample``).
 """
 
 from __future__ import annotations
@@ -73,7 +78,13 @@ def _relative(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(np.asarray(a) - np.asarray(b)))) / scale
 
 
-def check_declaration(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
+#: ``(rng, count) -> (radii R (s,), positions (count, s, 3))``: the non-overlapping configurations a check runs on.
+Sampler = Callable[[Generator, int], tuple[np.ndarray, np.ndarray]]
+
+
+def check_declaration(
+    model: HydroModel, rng: Generator, environment: Environment, sample: Sampler = configurations
+) -> str | None:
     """Name, label, summary, kind and validity threshold."""
     if not isinstance(model.name, str) or not re.match(r"^[a-z][a-z0-9_]*$", model.name) or model.name == "leading":
         return f"name {model.name!r} must be lower-case letters, digits and _, and not 'leading'"
@@ -91,7 +102,9 @@ def check_declaration(model: HydroModel, rng: Generator, environment: Environmen
     return None
 
 
-def check_far_field(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
+def check_far_field(
+    model: HydroModel, rng: Generator, environment: Environment, sample: Sampler = configurations
+) -> str | None:
     """The normalised grand matrix is the identity at infinite separation (1e8 arms: within 1e-6); free space only."""
     if environment is not FREE_SPACE:
         return None
@@ -103,9 +116,11 @@ def check_far_field(model: HydroModel, rng: Generator, environment: Environment)
     return None
 
 
-def check_symmetry(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
+def check_symmetry(
+    model: HydroModel, rng: Generator, environment: Environment, sample: Sampler = configurations
+) -> str | None:
     """The grand matrix is symmetric (the pair term is symmetric in the two spheres)."""
-    radii, xs = configurations(rng, 16)
+    radii, xs = sample(rng, 16)
     b = normalised_grand(model, xs, radii, DELTA, environment)
     gap = _relative(b, np.swapaxes(b, -1, -2))
     if not gap <= ROUNDING:
@@ -116,11 +131,13 @@ def check_symmetry(model: HydroModel, rng: Generator, environment: Environment) 
     return None
 
 
-def check_positive_definite(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
+def check_positive_definite(
+    model: HydroModel, rng: Generator, environment: Environment, sample: Sampler = configurations
+) -> str | None:
     """A model that claims it is positive definite at every non-overlapping configuration, close contact included."""
     if not model.positive_definite:
         return None
-    radii, xs = configurations(rng, 400)
+    radii, xs = sample(rng, 400)
     lam = np.linalg.eigvalsh(normalised_grand(model, xs, radii, DELTA, environment))[:, 0]
     if not np.min(lam) > 0.0:
         return (
@@ -130,7 +147,9 @@ def check_positive_definite(model: HydroModel, rng: Generator, environment: Envi
     return None
 
 
-def check_line_reduction(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
+def check_line_reduction(
+    model: HydroModel, rng: Generator, environment: Environment, sample: Sampler = configurations
+) -> str | None:
     """On a line along ``e`` the line's matrices equal ``e . B_ij . e`` of the 3D blocks (where lines stay lines)."""
     import casadi as ca
 
@@ -198,7 +217,9 @@ def _on_casadi(kind: Any, model: HydroModel, r2: np.ndarray, a_i: np.ndarray, a_
     return np.array([[float(v) for v in f(p, q, w)] for p, q, w in zip(r2, a_i, a_j, strict=True)]).T
 
 
-def check_one_formula(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
+def check_one_formula(
+    model: HydroModel, rng: Generator, environment: Environment, sample: Sampler = configurations
+) -> str | None:
     """numpy (batched), numbers, complex, CasADi SX and MX give the same pair coefficients to rounding."""
     import casadi as ca
 
@@ -221,9 +242,11 @@ def check_one_formula(model: HydroModel, rng: Generator, environment: Environmen
     return None
 
 
-def check_complex_step(model: HydroModel, rng: Generator, environment: Environment) -> str | None:
+def check_complex_step(
+    model: HydroModel, rng: Generator, environment: Environment, sample: Sampler = configurations
+) -> str | None:
     """The complex-step derivative of the 3D grand matrix along a random motion matches a central difference."""
-    radii, xs = configurations(rng, 6)
+    radii, xs = sample(rng, 6)
     v = rng.normal(size=xs.shape)
     h = 1e-30
     step = normalised_grand(model, xs + 1j * h * v, radii, DELTA, environment).imag / h
@@ -242,7 +265,7 @@ def check_complex_step(model: HydroModel, rng: Generator, environment: Environme
 
 
 #: Every check, in the order they run.
-CHECKS: tuple[Callable[[HydroModel, Generator, Environment], str | None], ...] = (
+CHECKS: tuple[Callable[[HydroModel, Generator, Environment, Sampler], str | None], ...] = (
     check_declaration,
     check_far_field,
     check_symmetry,
@@ -253,12 +276,18 @@ CHECKS: tuple[Callable[[HydroModel, Generator, Environment], str | None], ...] =
 )
 
 
-def failures(model: HydroModel, seed: int = 0, environment: Environment = FREE_SPACE) -> list[str]:
-    """The message of every check the model fails in the environment (empty when it conforms)."""
+def failures(
+    model: HydroModel, seed: int = 0, environment: Environment = FREE_SPACE, sample: Sampler | None = None
+) -> list[str]:
+    """The message of every check the model fails in the environment (empty when it conforms).
+
+    ``sample`` gives the configurations of the symmetry, positive-definiteness and complex-step checks (default
+    :func:`configurations`); an environment with boundaries passes configurations in its fluid, close to them.
+    """
     found = []
     for check in CHECKS:
         try:
-            message = check(model, np.random.default_rng(seed), environment)
+            message = check(model, np.random.default_rng(seed), environment, sample or configurations)
         except Exception as exc:
             message = f"{check.__name__.removeprefix('check_')}: raised {type(exc).__name__}: {exc}"
         if message:
@@ -268,19 +297,97 @@ def failures(model: HydroModel, seed: int = 0, environment: Environment = FREE_S
     return found
 
 
-def check_model(model: HydroModel, seed: int = 0, environment: Environment = FREE_SPACE) -> None:
+def check_model(
+    model: HydroModel, seed: int = 0, environment: Environment = FREE_SPACE, sample: Sampler | None = None
+) -> None:
     """Run every check on ``model``, in free space or in another environment.
 
     In an environment other than free space the far-field check is skipped (the self blocks need not tend to
     ``I``), and so is the line reduction where lines do not stay lines; symmetry, positive definiteness (where
-    the model claims it) and the complex step are checked on the environment's blocks.
+    the model claims it) and the complex step are checked on the environment's blocks, at the configurations
+    of ``sample`` (:func:`failures`).
 
     Raises
     ------
     ConformanceError
         Naming the model (and the environment) and every check it fails.
     """
-    found = failures(model, seed, environment)
+    found = failures(model, seed, environment, sample)
     if found:
         where = "" if environment is FREE_SPACE else f" in {environment.name}"
         raise ConformanceError(f"model {getattr(model, 'name', model)!r}{where} does not conform: " + "; ".join(found))
+
+
+def check_blocks(model: HydroModel, rng: Generator, environment: Environment, sample: Sampler) -> str | None:
+    """The environment's blocks have the shape (..., s, s, 3, 3), are real for real positions, and the same
+    batched as one configuration at a time."""
+    radii, xs = sample(rng, 6)
+    a = arm_unit_radii(radii, DELTA)
+    s = xs.shape[-2]
+    batched = np.asarray(environment.blocks(model, xs, a))
+    if batched.shape != (*xs.shape[:-2], s, s, 3, 3):
+        return f"blocks: shape {batched.shape} for positions {xs.shape}; must be (..., s, s, 3, 3)"
+    if np.iscomplexobj(batched) and np.max(np.abs(batched.imag)) > 0.0:
+        return "blocks: real positions gave an imaginary part"
+    single = np.array([environment.blocks(model, x, a) for x in xs])
+    gap = _relative(batched.real, single.real)
+    if not gap <= ROUNDING:
+        return f"blocks: batched over configurations they differ from one at a time by {gap:.3g} (relative)"
+    return None
+
+
+def environment_failures(environment: Environment, seed: int = 0, sample: Sampler | None = None) -> list[str]:
+    """The message of every check the environment fails (empty when it conforms): its declaration, one-line
+    refusals, and for each registered model it accepts, :func:`check_blocks` and every check of :func:`failures`."""
+    from optstroke.physics.hydro import registry
+
+    found = []
+    name = getattr(environment, "name", None)
+    if not isinstance(name, str) or not name.strip():
+        found.append("name is empty: outputs need words for the environment")
+    if not isinstance(getattr(environment, "keeps_lines", None), bool):
+        found.append("keeps_lines must be True or False (whether spheres on a line stay on it)")
+    accepted = []
+    for model in registry.models():
+        reason = environment.refusal(model)
+        if reason is None:
+            accepted.append(model)
+        elif not isinstance(reason, str) or not reason.strip() or "\n" in reason:
+            found.append(f"refusal of {model.name}: must be None or one line saying why and what to use instead")
+    if not accepted:
+        found.append("it accepts no registered model")
+    for model in accepted:
+        try:
+            message = check_blocks(model, np.random.default_rng(seed), environment, sample or configurations)
+        except Exception as exc:
+            message = f"blocks: raised {type(exc).__name__}: {exc}"
+        found += [
+            f"{model.name}: {m}" for m in ([message] if message else []) + failures(model, seed, environment, sample)
+        ]
+    return found
+
+
+def check_environment(environment: Environment, seed: int = 0, sample: Sampler | None = None) -> None:
+    """Run every environment check (:func:`environment_failures`).
+
+    Parameters
+    ----------
+    environment
+        The environment (docs/contributing.md, "Add an environment").
+    seed
+        Seed of the random configurations.
+    sample
+        Configurations in the environment's fluid; one with boundaries passes configurations close to them (a
+        wall: spheres nearly touching it and each other), so that positive definiteness is tested where it is
+        hardest. Default :func:`configurations`.
+
+    Raises
+    ------
+    ConformanceError
+        Naming the environment and every check it fails.
+    """
+    found = environment_failures(environment, seed, sample)
+    if found:
+        raise ConformanceError(
+            f"environment {getattr(environment, 'name', environment)!r} does not conform: " + "; ".join(found)
+        )
