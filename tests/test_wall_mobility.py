@@ -358,7 +358,7 @@ def test_far_from_the_wall_every_block_tends_to_free_space_as_one_over_the_heigh
     # the leading term: Blake's self term -(9/16)(a/h)(I + n n^T), for every block (the spheres are as one point)
     leading = -9 / 16 * np.sqrt(a[:, None] * a[None, :])[:, :, None, None] * (EYE + np.outer(n, n))
     for h, c in zip(heights, change, strict=True):
-        assert np.abs(h * c - leading).max() < 3 / h * np.abs(leading).max()  # the next order: size / h
+        assert np.abs(h * c - leading).max() < 0.3 / h * np.abs(leading).max()  # the next order (0.255 / h)
     gaps = np.abs(change).max(axis=(1, 2, 3, 4))
     assert fitted_exponent(heights, gaps) == pytest.approx(-1.0, abs=1e-3)
 
