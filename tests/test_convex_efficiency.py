@@ -10,8 +10,9 @@ import pytest
 from optstroke import Swimmer
 from optstroke.app.solve import solve_problem
 from optstroke.io.problem import problem_from_dict
-from optstroke.optimise.core.limits import Limits, arm_matrices, feasible_scale
+from optstroke.optimise.core.limits import Limits, feasible_scale
 from optstroke.optimise.leading.convex import EfficiencySubproblem, block_efficiency_ascent, velocity_per_root_power
+from optstroke.physics.fourier_basis import grid_arm_basis
 from optstroke.physics.line.leading_order import efficiency_coefficient, power_form, to_vector, velocity_form
 from optstroke.physics.stroke import FourierStroke
 
@@ -28,7 +29,7 @@ def test_one_arm_maximum_matches_a_brute_force_grid(rate):
     assert status.success
     assert np.allclose(best[2:], x[2:])  # the other arm is untouched
     # brute force in polar form: along each direction of (a, b), radii up to the exact edge of the limits
-    _, e, d = arm_matrices(1, 64)
+    e, d = grid_arm_basis(1, 64)
     theta = np.linspace(0, 2 * np.pi, 4000, endpoint=False)
     u = np.stack([np.cos(theta), np.sin(theta)], -1)
     edge = 0.9 / np.abs(u @ e.T).max(axis=1)

@@ -8,13 +8,17 @@ with ``a = A cos(phi)``, ``b = -A sin(phi)``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from optstroke.errors import ProblemError
+from optstroke.physics.fourier_basis import combine, trig, wavenumbers
+
+# the sampling grids are imported from here too (the basis lives in optstroke.physics.fourier_basis)
+from optstroke.physics.fourier_basis import grid_trig as grid_trig
+from optstroke.physics.fourier_basis import sample_times as sample_times
 
 #: Largest number of harmonics accepted (documented limit).
 MAX_HARMONICS = 64
@@ -71,7 +75,7 @@ class FourierStroke:
     @property
     def wavenumbers(self) -> np.ndarray:
         """``k = 1..K`` as floats."""
-        return np.arange(1, self.harmonics + 1, dtype=float)
+        return wavenumbers(self.harmonics)
 
     def __getitem__(self, index: Any) -> FourierStroke:
         """Select strokes from a batch (index over the leading dimensions)."""
@@ -90,20 +94,11 @@ class FourierStroke:
         lt, dlt
             Arrays of shape (..., N-1, M).
         """
-        t = np.atleast_1d(np.asarray(tau, dtype=float))
-        phase = np.outer(self.wavenumbers, t)  # (K, M)
-        return self._combine(np.cos(phase), np.sin(phase))
+        return combine(self.cos, self.sin, *trig(self.harmonics, tau))
 
     def evaluate_on_grid(self, points: int) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`evaluate` at :func:`sample_times` ``(points)``, with the grid's cosines and sines cached."""
-        c, s = grid_trig(self.harmonics, points)
-        return self._combine(c, s)
-
-    def _combine(self, c: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        k = self.wavenumbers[:, None]
-        lt = self.cos @ c + self.sin @ s
-        dlt = self.sin @ (k * c) - self.cos @ (k * s)
-        return lt, dlt
+        return combine(self.cos, self.sin, *grid_trig(self.harmonics, points))
 
     def with_harmonics(self, harmonics: int) -> FourierStroke:
         """The same stroke padded with zeros (or truncated) to ``harmonics`` harmonics."""
@@ -153,22 +148,3 @@ def phases_from_differences(differences: ArrayLike) -> np.ndarray:
     d = np.asarray(differences, dtype=float)
     tail = np.cumsum(d[..., ::-1], axis=-1)[..., ::-1]
     return np.concatenate([tail, np.zeros(d.shape[:-1] + (1,))], axis=-1)
-
-
-def sample_times(count: int) -> np.ndarray:
-    """``count`` equally spaced times on [0, 2 pi); averages over them are exact for degree < count / 2."""
-    return 2.0 * np.pi * np.arange(count) / count
-
-
-@lru_cache(maxsize=16)
-def grid_trig(harmonics: int, points: int) -> tuple[np.ndarray, np.ndarray]:
-    """``cos(k tau_j)`` and ``sin(k tau_j)``, shape (K, M), at ``tau = sample_times(points)``; cached, read-only.
-
-    The grids of the limit checks and peak searches are the same few at every step of a solve (a ladder of five
-    rungs uses 15); the 16 kept cost at most 16 x 10 MB (K = 64 on the 10 240-point check grid).
-    """
-    phase = np.outer(np.arange(1, harmonics + 1, dtype=float), sample_times(points))
-    c, s = np.cos(phase), np.sin(phase)
-    c.setflags(write=False)
-    s.setflags(write=False)
-    return c, s

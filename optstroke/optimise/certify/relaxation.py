@@ -7,10 +7,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from optstroke.optimise.core.limits import Limits, time_matrices
+from optstroke.optimise.core.limits import Limits
+from optstroke.physics.fourier_basis import grid_arm_basis
 from optstroke.physics.line.leading_order import power_form, velocity_form
 from optstroke.physics.line.swimmer import Swimmer
-from optstroke.physics.stroke import sample_times
 
 
 def arm_rows(
@@ -37,7 +37,7 @@ def arm_rows(
     G, c
         ``G`` of shape (rows, 2K) and ``c`` of shape (rows,).
     """
-    e, d = time_matrices(harmonics, sample_times(points))
+    e, d = grid_arm_basis(harmonics, points)
     rows = [e, -e]
     rhs = [np.full(points, high), np.full(points, -low)]
     if rate is not None:

@@ -14,8 +14,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from optstroke.physics.forms import Forms
+from optstroke.physics.fourier_basis import grid_arm_basis, grid_trig, sample_times
 from optstroke.physics.line.leading_order import power_coefficient
-from optstroke.physics.stroke import FourierStroke, grid_trig, sample_times
+from optstroke.physics.stroke import FourierStroke
 
 
 @dataclass(frozen=True)
@@ -75,27 +76,9 @@ class Limits:
         }
 
 
-def arm_matrices(harmonics: int, points: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Times, value matrix ``E`` and derivative matrix ``D`` of one arm on ``points`` times.
-
-    ``lt(tau_j) = E[j] @ [a_1..a_K, b_1..b_K]`` and ``dlt/dtau(tau_j) = D[j] @ [...]``.
-    """
-    tau = sample_times(points)
-    e, d = time_matrices(harmonics, tau)
-    return tau, e, d
-
-
-def time_matrices(harmonics: int, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Value and derivative matrices ``E``, ``D`` of one arm at the times ``tau``."""
-    k = np.arange(1, harmonics + 1)
-    phase = np.outer(tau, k)
-    c, s = np.cos(phase), np.sin(phase)
-    return np.hstack([c, s]), np.hstack([-s * k, c * k])
-
-
 def linear_constraints(limits: Limits, harmonics: int, points: int) -> tuple[sp.csc_matrix, np.ndarray, np.ndarray]:
     """Sparse rows ``lb <= A x <= ub`` for amplitude, no-contact and rate limits (block per arm)."""
-    _, e, d = arm_matrices(harmonics, points)
+    e, d = grid_arm_basis(harmonics, points)
     low, high = limits.amplitude_interval()
     blocks, lbs, ubs = [], [], []
     for alpha in range(limits.amplitude.size):

@@ -11,15 +11,15 @@ from typing import Any
 
 import numpy as np
 
-from optstroke.optimise.core.limits import Limits, linear_constraints, time_matrices
+from optstroke.optimise.core.limits import Limits, linear_constraints
 from optstroke.optimise.core.multistart import casadi_sparse, ipopt_options, run_ipopt
 from optstroke.optimise.core.settings import OptimiseSettings
 from optstroke.optimise.core.status import Status
 from optstroke.optimise.design.settings import DesignSettings
 from optstroke.optimise.finite.force_balance import model_sample_function
 from optstroke.optimise.finite.validity import constrained, pivot_function
+from optstroke.physics.fourier_basis import grid_arm_basis
 from optstroke.physics.line.swimmer import Swimmer
-from optstroke.physics.stroke import sample_times
 
 #: Gap kept between neighbouring spheres by the no-contact rule (units of L), as in :class:`Limits`.
 CONTACT_MARGIN = 1e-3
@@ -109,7 +109,7 @@ class DesignNLP:
             eps, delta = swimmer.eps, swimmer.delta
             assert eps is not None and delta is not None
             m = settings.samples
-            e, d = time_matrices(k, sample_times(m))
+            e, d = grid_arm_basis(k, m)
             coeffs = ca.reshape(x, 2 * k, na)
             lt = ca.mtimes(ca.DM(e), coeffs).T
             dlt = ca.mtimes(ca.DM(d), coeffs).T
@@ -133,7 +133,7 @@ class DesignNLP:
         if swimmer.has_scales:
             eps, delta = swimmer.eps, swimmer.delta
             assert eps is not None and delta is not None
-            values = ca.DM(time_matrices(k, sample_times(self.points))[0])
+            values = ca.DM(grid_arm_basis(k, self.points)[0])
             for alpha in range(na):
                 lt_alpha = ca.mtimes(values, x[2 * k * alpha : 2 * k * (alpha + 1)])
                 g.append(eps * lt_alpha + l[alpha] - (2 * delta / 3) * (r[alpha] + r[alpha + 1]))

@@ -20,7 +20,7 @@ import numpy as np
 
 from optstroke import interrupt
 from optstroke.errors import ProblemError
-from optstroke.optimise.core.limits import Limits, check_limits, continuous_scale, linear_constraints, time_matrices
+from optstroke.optimise.core.limits import Limits, check_limits, continuous_scale, linear_constraints
 from optstroke.optimise.core.multistart import (
     StartsOutcome,
     announce_best,
@@ -51,10 +51,11 @@ from optstroke.optimise.leading.fourier import (
     scale_into,
 )
 from optstroke.optimise.leading.slp import SequentialLP
+from optstroke.physics.fourier_basis import grid_arm_basis, sample_times
 from optstroke.physics.line.exact import exact
 from optstroke.physics.line.leading_order import from_vector, to_vector
 from optstroke.physics.line.swimmer import Swimmer
-from optstroke.physics.stroke import FourierStroke, sample_times
+from optstroke.physics.stroke import FourierStroke
 
 
 def _sample_function(swimmer: Swimmer, model: str) -> Any:
@@ -87,7 +88,7 @@ class ExactNLP:
         na = swimmer.n_arms
         self.points = settings.collocation_points_for(k)
         m = settings.samples
-        e, d = time_matrices(k, sample_times(m))  # (M, 2K)
+        e, d = grid_arm_basis(k, m)  # (M, 2K)
         x = ca.MX.sym("x", 2 * na * k)
         coeffs = ca.reshape(x, 2 * k, na)  # column alpha = arm alpha
         lt = ca.mtimes(ca.DM(e), coeffs).T  # (N-1, M)

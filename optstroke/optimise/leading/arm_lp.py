@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from optstroke.optimise.core.limits import Limits, lobe_extrema, time_matrices
-from optstroke.physics.stroke import sample_times
+from optstroke.optimise.core.limits import Limits, lobe_extrema
+from optstroke.physics.fourier_basis import arm_basis, grid_arm_basis
 
 
 @contextlib.contextmanager
@@ -103,7 +103,7 @@ class ArmLPs:
         self.n_arms = int(limits.amplitude.size)
         self.width = 2 * harmonics
         self.low, self.high = limits.amplitude_interval()
-        e, d = time_matrices(harmonics, sample_times(points))
+        e, d = grid_arm_basis(harmonics, points)
         self.base: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
         for alpha in range(self.n_arms):
             rows, lo, hi = [e], [np.full(points, self.low[alpha])], [np.full(points, self.high[alpha])]
@@ -251,7 +251,7 @@ class ArmLPs:
         found: dict[int, list[tuple[np.ndarray, np.ndarray, np.ndarray]]] = {}
         if np.any(over):
             row, t = row[over], t[over]
-            e, d = time_matrices(self.harmonics, t)
+            e, d = arm_basis(self.harmonics, t)
             for r in np.unique(row):
                 sel = row == r
                 alpha, rows = (int(r), e[sel]) if r < n else (int(r) - n, d[sel])

@@ -15,10 +15,11 @@ from typing import Any
 import numpy as np
 
 from optstroke.optimise.core.lazy_cvxpy import cvxpy
-from optstroke.optimise.core.limits import Limits, arm_matrices
+from optstroke.optimise.core.limits import Limits
 from optstroke.optimise.core.status import Status, from_cvxpy
 from optstroke.optimise.leading.slp import csr_forms
 from optstroke.physics.forms import Forms
+from optstroke.physics.fourier_basis import grid_arm_basis
 from optstroke.physics.line.leading_order import from_vector, power_form, to_vector, velocity_form
 from optstroke.physics.stroke import FourierStroke
 
@@ -34,7 +35,7 @@ class ArmSubproblem:
     def __init__(self, harmonics: int, points: int, with_power: bool, sense: str = "velocity") -> None:
         cp = cvxpy()
 
-        _, e, d = arm_matrices(harmonics, points)
+        e, d = grid_arm_basis(harmonics, points)
         n = 2 * harmonics
         self.y = cp.Variable(n)
         self.c = cp.Parameter(n)
@@ -251,7 +252,7 @@ class EfficiencySubproblem:
     def __init__(self, harmonics: int, points: int, with_power: bool) -> None:
         cp = cvxpy()
 
-        _, e, d = arm_matrices(harmonics, points)
+        e, d = grid_arm_basis(harmonics, points)
         n = 2 * harmonics
         k = np.arange(1, harmonics + 1)
         self.dk = np.concatenate([k, k]).astype(float)

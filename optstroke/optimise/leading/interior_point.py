@@ -17,12 +17,12 @@ import scipy.sparse as sp
 from scipy.linalg.lapack import dpotrf as potrf
 from scipy.linalg.lapack import dpotrs as potrs
 
-from optstroke.optimise.core.limits import Limits, lobe_extrema, time_matrices
+from optstroke.optimise.core.limits import Limits, lobe_extrema
 from optstroke.optimise.core.status import Status
 from optstroke.optimise.leading.slp import Ascent
 from optstroke.physics.forms import Forms
+from optstroke.physics.fourier_basis import derivative_rows, grid_arm_basis
 from optstroke.physics.line.leading_order import power_form, velocity_form
-from optstroke.physics.stroke import sample_times
 
 #: Largest IPM iterations of one solve.
 MAX_ITERATIONS = 300
@@ -77,7 +77,7 @@ class EfficiencyIPM:
         self.width = 2 * harmonics
         self.n = self.n_arms * self.width
         self.low, self.high = limits.amplitude_interval()
-        e, d = time_matrices(harmonics, sample_times(points))
+        e, d = grid_arm_basis(harmonics, points)
         base = [self.one_sided(e, d, alpha) for alpha in range(self.n_arms)]
         self.g3, self.h3 = np.stack([b[0] for b in base]), np.stack([b[1] for b in base])  # (arms, rows, 2K)
         w, blocks = self.width, np.arange(self.n_arms)
@@ -389,10 +389,7 @@ class PeakRows:
 
     def basis(self, tau: np.ndarray, extra: int) -> np.ndarray:
         """Rows of the ``order + extra``-th derivative at ``tau``, times the sign."""
-        d = (self.order + extra)[:, None]
-        phase = np.outer(tau, self.k) + d * (np.pi / 2)
-        power = self.k[None, :] ** d
-        return self.sign[:, None] * np.hstack([power * np.cos(phase), power * np.sin(phase)])
+        return self.sign[:, None] * derivative_rows(self.k.size, tau, self.order + extra)
 
     def values(self, y: np.ndarray) -> np.ndarray:
         """``sign f^(order)`` at the tracked times (not moved); ``y`` is (arms, 2K)."""
