@@ -1,6 +1,9 @@
-"""Rigid motion on SE(3): exponential, rotation vector, and a fourth-order Magnus integrator of ``dg/dt = g xi^``.
+"""Rigid motion on SE(3): exponential, rotation vector, and the fourth-order integrator of ``dg/dt = g xi^``.
 
 ``g = (Q, c)`` as a 4 x 4 matrix; ``dc/dt = Q U``, ``dQ/dt = Q [Omega]x`` for the body twist ``xi = (U, Omega)``.
+A twist of time alone (free space) is integrated by the Gauss-Legendre Magnus method, all its times in one batch;
+a twist that depends on the pose as well (near a wall) by the Runge-Kutta-Munthe-Kaas method, step by step. Both
+are of fourth order and keep ``g`` on SE(3); every finite-amplitude computation of a tree goes through here.
 """
 
 from __future__ import annotations
@@ -11,6 +14,10 @@ import numpy as np
 
 #: Gauss-Legendre nodes of the two-point rule on [0, 1].
 GAUSS_NODES = np.array([0.5 - np.sqrt(3.0) / 6.0, 0.5 + np.sqrt(3.0) / 6.0])
+
+#: A body twist: of time alone, times (M,) to twists (..., M, 6); or of time and pose, ``(t, g)`` with g
+#: (..., 4, 4) to twists (..., 6).
+Twist = Callable[..., np.ndarray]
 
 
 def bracket(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -105,26 +112,89 @@ def gauss_times(t0: float, t1: float, steps: int) -> np.ndarray:
     return (t0 + h * np.arange(steps)[:, None] + h * GAUSS_NODES[None, :]).ravel()
 
 
-def magnus_steps(twist: Callable[[np.ndarray], np.ndarray], t0: float, t1: float, steps: int) -> np.ndarray:
-    """Fourth-order Magnus step exponentials ``exp(Omega_n)`` (steps, 4, 4) of ``dg/dt = g xi(t)^``.
+def magnus_steps(twist: Twist, t0: float, t1: float, steps: int) -> np.ndarray:
+    """Fourth-order Magnus step exponentials ``exp(Omega_n)`` (..., steps, 4, 4) of ``dg/dt = g xi(t)^``.
 
     ``Omega_n = h/2 (xi_1 + xi_2) + sqrt(3)/12 h^2 [xi_1, xi_2]`` with ``xi_j`` at the two Gauss-Legendre
-    points of step n; ``twist`` maps times (M,) to twists (M, 6) and is called once, on all 2 N points.
+    points of step n; ``twist`` maps times (M,) to twists (..., M, 6) (leading dimensions: a batch, e.g. of
+    strokes) and is called once, on all 2 N points.
     """
-    xi = np.asarray(twist(gauss_times(t0, t1, steps))).reshape(steps, 2, 6)
-    return step_exponentials(xi, (t1 - t0) / steps)
+    xi = np.asarray(twist(gauss_times(t0, t1, steps)))
+    return step_exponentials(xi.reshape(xi.shape[:-2] + (steps, 2, 6)), (t1 - t0) / steps)
 
 
-def integrate(twist: Callable[[np.ndarray], np.ndarray], t0: float, t1: float, steps: int) -> np.ndarray:
-    """``g(t1)`` (4, 4) from ``g(t0) = identity`` by :func:`magnus_steps` (global error O(h^4))."""
-    return product(magnus_steps(twist, t0, t1, steps))
+def dexp_inverse(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``dexp^-1`` of the body-frame flow to the order a fourth-order method needs: ``v + [u, v]/2 + [u, [u, v]]/12``.
+
+    With ``g(t) = g_n exp(u(t))``, ``dg/dt = g xi^`` holds when ``du/dt = dexp^-1_u(xi)``.
+    """
+    uv = bracket(u, v)
+    return v + 0.5 * uv + bracket(u, uv) / 12.0
 
 
-def path(twist: Callable[[np.ndarray], np.ndarray], t0: float, t1: float, steps: int) -> np.ndarray:
-    """``g`` at the step ends (steps + 1, 4, 4), starting from the identity at ``t0``."""
-    e = magnus_steps(twist, t0, t1, steps)
-    out = np.empty((steps + 1, 4, 4))
-    out[0] = np.eye(4)
+def _pose_steps(twist: Twist, t0: float, t1: float, steps: int, start: np.ndarray | None) -> list[np.ndarray]:
+    """``g`` at the step ends of ``dg/dt = g xi(t, g)^`` by the fourth-order Runge-Kutta-Munthe-Kaas method.
+
+    Each step evaluates the twist at four poses ``g_n exp(u_i)`` (the classical Runge-Kutta stages, taken in the
+    Lie algebra with :func:`dexp_inverse`) and moves to ``g_n exp(u)``, so ``g`` stays on SE(3) to rounding.
+    """
+    h = (t1 - t0) / steps
+    g = np.eye(4) if start is None else np.asarray(start)
+    out = [g]
+    for n in range(steps):
+        t = t0 + n * h
+        k1 = h * np.asarray(twist(t, g))
+        k2 = h * dexp_inverse(0.5 * k1, np.asarray(twist(t + 0.5 * h, g @ se3_exp(0.5 * k1))))
+        k3 = h * dexp_inverse(0.5 * k2, np.asarray(twist(t + 0.5 * h, g @ se3_exp(0.5 * k2))))
+        k4 = h * dexp_inverse(k3, np.asarray(twist(t + h, g @ se3_exp(k3))))
+        g = g @ se3_exp((k1 + 2.0 * k2 + 2.0 * k3 + k4) / 6.0)
+        out.append(g)
+    return out
+
+
+def integrate(
+    twist: Twist,
+    t0: float,
+    t1: float,
+    steps: int,
+    start: np.ndarray | None = None,
+    pose_dependent: bool = False,
+) -> np.ndarray:
+    """``g(t1)`` (..., 4, 4) of ``dg/dt = g xi^`` from ``g(t0) = start`` (default the identity); global error O(h^4).
+
+    Parameters
+    ----------
+    twist
+        The body twist: ``twist(times)`` -> (..., M, 6) for a twist of time alone (:func:`magnus_steps`, every
+        time in one call), or, with ``pose_dependent``, ``twist(t, g)`` -> (..., 6) for a twist that depends on
+        the pose ``g`` (..., 4, 4) too (near a wall; four calls a step, :func:`_pose_steps`).
+    t0, t1, steps
+        The interval and the number of equal steps.
+    start
+        ``g(t0)`` (..., 4, 4).
+    pose_dependent
+        Whether ``twist`` takes the pose.
+    """
+    if pose_dependent:
+        return _pose_steps(twist, t0, t1, steps, start)[-1]
+    g = product(magnus_steps(twist, t0, t1, steps))
+    return g if start is None else np.asarray(start) @ g
+
+
+def path(
+    twist: Twist,
+    t0: float,
+    t1: float,
+    steps: int,
+    start: np.ndarray | None = None,
+    pose_dependent: bool = False,
+) -> np.ndarray:
+    """``g`` at the step ends (steps + 1, ..., 4, 4) from ``g(t0) = start``, as :func:`integrate`."""
+    if pose_dependent:
+        return np.stack(np.broadcast_arrays(*_pose_steps(twist, t0, t1, steps, start)))
+    e = np.moveaxis(magnus_steps(twist, t0, t1, steps), -3, 0)
+    out = np.empty((steps + 1, *e.shape[1:]), dtype=e.dtype)
+    out[0] = np.eye(4) if start is None else start
     for n in range(steps):
         out[n + 1] = out[n] @ e[n]
     return out
