@@ -100,6 +100,26 @@ def test_finite_amplitude_translation_of_a_v_shape_on_rpy():
     assert float(tree_exact(tree, r.stroke, "rpy").mean_twist[1]) / 0.01 == pytest.approx(r.value, rel=1e-9)
 
 
+def test_finite_amplitude_optimisation_takes_more_than_six_spheres_and_five_harmonics():
+    """The limits N <= 6 and K <= 5 of the central-difference optimiser are gone (exact gradients, bounded memory)."""
+    dirs = [[np.cos(a), np.sin(a), 0.1 * (-1) ** i] for i, a in enumerate(np.linspace(0, 2 * np.pi, 7)[:-1])]
+    tree = TreeSwimmer((0.0,) + (1.0,) * 7, (1.0,) * 7, (0,) * 6 + (1,), [*dirs, dirs[0]], 0.05, 0.05)
+    assert tree.n_spheres == 7
+    forms = tree_stroke_forms(tree, "rpy")
+    settings = OptimiseSettings(
+        objective="rotation",
+        axis=(0.0, 0.0, 1.0),
+        harmonics=6,
+        amplitude=(1.0,) * 7,
+        rate=(4 / np.pi,) * 7,
+        starts=1,
+        model="rpy",
+    )
+    r = optimise_tree_exact(tree, forms, settings, workers=1)
+    assert r.status.success and r.value >= r.extra["leading_order"]["value_on_model"] * (1 - 1e-12)
+    assert r.check["largest_violation"] == 0.0
+
+
 @pytest.mark.parametrize(
     ("optimise", "key"),
     [
@@ -109,7 +129,7 @@ def test_finite_amplitude_translation_of_a_v_shape_on_rpy():
         ('objective = "rotation"\naxis = [0, 0, 0]', "optimise.axis"),
         ('objective = "efficiency"\ndirection = [1, 0, 0]\nmodel = "rpy"', "optimise.objective"),
         ('objective = "power"\ntarget_velocity = 1.0', "optimise.target_velocity"),
-        ('objective = "rotation"\naxis = [0, 0, 1]\nmodel = "rpy"\nharmonics = 6\nrate = 2.0', "optimise.model"),
+        ('objective = "power"\ntarget_twist = [1, 0, 0, 0, 0, 0]\nmodel = "rpy"', "optimise.objective"),
     ],
 )
 def test_tree_objective_refusals(tmp_path, optimise, key):

@@ -74,19 +74,13 @@ def grid_arm_basis(harmonics: int, points: int) -> tuple[np.ndarray, np.ndarray]
 def derivative_rows(harmonics: int, tau: ArrayLike, order: ArrayLike) -> np.ndarray:
     """Rows (M, 2K) of the ``order``-th tau-derivative of one arm at ``tau``; ``order`` (M,) or one integer >= 0.
 
-    ``d^n cos(k tau) = k^n cos(k tau + n pi / 2)`` and ``d^n sin(k tau) = k^n sin(k tau + n pi / 2)``, taken as
-    the signed cosine or sine of ``k tau`` (no phase shift, so orders 0 and 1 are :func:`arm_basis` exactly).
+    ``d^n cos(k tau) = k^n cos(k tau + n pi / 2)`` and ``d^n sin(k tau) = k^n sin(k tau + n pi / 2)``, by the
+    phase shift (the interior point's peak rows, whose results it keeps; :func:`arm_basis` gives orders 0 and 1
+    as signed cosines and sines, equal to rounding).
     """
     t = np.atleast_1d(np.asarray(tau, dtype=float))
-    n = np.broadcast_to(np.asarray(order, dtype=int), t.shape)[:, None]
+    n = np.broadcast_to(np.asarray(order), t.shape)[:, None]
     k = wavenumbers(harmonics)
-    c, s = trig(harmonics, t)
-    c, s = c.T, s.T
-    quarter = n % 4  # d^n (cos, sin) = k^n (cos, sin) for 0, (-sin, cos) for 1, (-cos, -sin) for 2, (sin, -cos) for 3
-    even = quarter % 2 == 0
-    sign_c = np.where((quarter == 0) | (quarter == 3), 1.0, -1.0)
-    sign_s = np.where(quarter <= 1, 1.0, -1.0)
-    first = np.where(even, c, s) * sign_c
-    second = np.where(even, s, c) * sign_s
+    phase = np.outer(t, k) + n * (np.pi / 2)
     power = k[None, :] ** n
-    return np.hstack([power * first, power * second])
+    return np.hstack([power * np.cos(phase), power * np.sin(phase)])

@@ -207,8 +207,8 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
             fast_rows,
         ),
         "",
-        "The RPY optimum is found by the sequential LP on the SE(3)-integrated mean twist with central-difference"
-        " gradients, from the leading-order optimum. The leading-order translation of this hub swimmer is O(delta)"
+        "The RPY optimum is found by the sequential LP on the SE(3)-integrated mean twist with its exact gradient"
+        " (reverse mode), from the leading-order optimum. The leading-order translation of this hub swimmer is O(delta)"
         " small while its rotation is O(1), so finite-amplitude corrections (relative O(eps) of the large rotational"
         " terms) are comparable to it at eps = delta; the ratio tends to 1 as eps falls.",
         "",

@@ -1,8 +1,9 @@
 """Fastest translation or rotation of a tree swimmer on a finite-amplitude model (Oseen or RPY), on SE(3).
 
 The objective is ``w . mean twist / eps^2`` from the fourth-order Magnus integration of the body twist over one
-period (:mod:`optstroke.physics.tree.motion`); its gradient is by central differences, all perturbed strokes
-integrated in one batch. The sequential LP ascends it from the leading-order optimum under the same limits.
+period, with its exact gradient in reverse mode (:class:`optstroke.physics.tree.sensitivity.PeriodTwist`). The
+sequential LP ascends it from the leading-order optimum under the same limits, with a line search that
+interpolates the objective along each step.
 """
 
 from __future__ import annotations
@@ -26,75 +27,98 @@ from optstroke.optimise.twist.reach import objective_weights
 from optstroke.physics.forms import StrokeForms
 from optstroke.physics.line.leading_order import from_vector, to_vector
 from optstroke.physics.stroke import FourierStroke
-from optstroke.physics.tree.balance import body_twist, check_model
+from optstroke.physics.tree.balance import check_model
 from optstroke.physics.tree.exact import check_tree_no_contact, tree_exact
 from optstroke.physics.tree.geometry import TreeSwimmer
-from optstroke.physics.tree.motion import GAUSS_NODES, bracket, mean_twist_of, se3_exp
+from optstroke.physics.tree.sensitivity import PeriodTwist
 
-#: Largest spheres and harmonics of the finite-amplitude tree optimiser (issue 18: N <= 6, K <= 5).
-MAX_SPHERES, MAX_HARMONICS = 6, 5
-#: Magnus steps per period of the objective (the reported value uses the evaluation's finer integration).
+#: Magnus steps per period of the objective, ``max(STEPS, 32 K)`` (the reported value uses the evaluation's finer
+#: integration).
 STEPS = 128
-#: Relative step of the central differences.
-FD_STEP = 1e-5
-#: Relative first-order gap at which an ascent on finite-difference gradients counts as converged.
+#: Relative first-order gap at which an ascent that zigzags on a face of the polytope counts as converged: the
+#: Frank-Wolfe ascent converges sublinearly there, and its step limit leaves a gain of this order at most.
 GAP_TOLERANCE = 1e-6
-
-
-def _batched_product(g: np.ndarray) -> np.ndarray:
-    """Ordered products over the first axis of (N, B, 4, 4)."""
-    while g.shape[0] > 1:
-        if g.shape[0] % 2:
-            g = np.concatenate([g, np.broadcast_to(np.eye(4), (1, *g.shape[1:]))], axis=0)
-        g = g[0::2] @ g[1::2]
-    return g[0]
+#: The line search stops once a step moves ``t`` by less than this (scipy's bounded search did at ``xatol``).
+LINE_TOLERANCE = 1e-9
 
 
 class TreeModelObjective:
-    """``w . mean twist / eps^2`` of a tree on a finite-amplitude model, with its central-difference gradient."""
+    """``w . mean twist / eps^2`` of a tree on a finite-amplitude model, with its exact gradient and line search."""
 
-    def __init__(self, tree: TreeSwimmer, weights: np.ndarray, model: str, harmonics: int, steps: int = STEPS) -> None:
+    def __init__(
+        self, tree: TreeSwimmer, weights: np.ndarray, model: str, harmonics: int, steps: int | None = None
+    ) -> None:
         if tree.eps is None or tree.delta is None:
             raise ProblemError("swimmer.eps", f"model {model!r} needs swimmer.eps and swimmer.delta")
         self.tree, self.weights, self.model, self.harmonics = tree, np.asarray(weights, float), model, harmonics
         self.eps = float(tree.eps)
-        h = 2.0 * np.pi / steps
-        self.h, self.steps = h, steps
-        times = (h * np.arange(steps)[:, None] + h * GAUSS_NODES[None, :]).ravel()
-        k = np.arange(1, harmonics + 1)
-        phase = np.outer(times, k)
-        self.cos, self.sin, self.k = np.cos(phase), np.sin(phase), k  # (M, K)
-
-    def mean_twists(self, xs: np.ndarray) -> np.ndarray:
-        """Mean twists (B, 6) of the coefficient vectors ``xs`` (B, n)."""
-        m, kk = self.tree.n_arms, self.harmonics
-        c = xs.reshape(-1, m, 2 * kk)
-        a, b = c[..., :kk], c[..., kk:]
-        lt = np.einsum("bak,tk->bta", a, self.cos) + np.einsum("bak,tk->bta", b, self.sin)
-        dlt = np.einsum("bak,tk->bta", b * self.k, self.cos) - np.einsum("bak,tk->bta", a * self.k, self.sin)
-        lengths = self.tree.arm_array + self.eps * lt
-        if np.any(lengths <= 0):
-            return np.full((c.shape[0], 6), np.nan)
-        twist, _ = body_twist(self.tree, lengths, self.eps * dlt, self.model)  # (B, 2 steps, 6)
-        xi = twist.reshape(c.shape[0], self.steps, 2, 6)
-        x1, x2 = xi[:, :, 0], xi[:, :, 1]
-        omega = 0.5 * self.h * (x1 + x2) + (np.sqrt(3.0) / 12.0) * self.h**2 * bracket(x1, x2)
-        g = _batched_product(np.swapaxes(se3_exp(omega), 0, 1))  # (B, 4, 4)
-        return np.stack([mean_twist_of(gi) for gi in g])
+        self.period = PeriodTwist(tree, model, harmonics, steps or max(STEPS, 32 * harmonics))
+        self.evaluations = 0  # objective values computed (the line searches' cost), for the records
+        self._last: tuple[bytes, float] = (b"", 0.0)
 
     def value(self, x: np.ndarray) -> float:
         """The objective at ``x`` (twist-coefficient units); -inf where an arm length reaches 0."""
-        t = self.mean_twists(np.asarray(x, float)[None, :])[0]
-        return float(self.weights @ t) / self.eps**2 if np.all(np.isfinite(t)) else -np.inf
+        x = np.asarray(x, float)
+        key = x.tobytes()
+        if key == self._last[0]:
+            return self._last[1]
+        t = self.period.mean_twists(x)
+        value = float(self.weights @ t) / self.eps**2 if np.all(np.isfinite(t)) else -np.inf
+        self.evaluations += 1
+        self._last = (key, value)
+        return value
 
     def gradient(self, x: np.ndarray) -> np.ndarray:
-        """Central differences, every perturbed stroke in one batch."""
-        x = np.asarray(x, float)
-        n = x.size
-        h = FD_STEP * max(1.0, float(np.max(np.abs(x))))
-        xs = np.concatenate([x + h * np.eye(n), x - h * np.eye(n)])
-        t = self.mean_twists(xs) @ self.weights / self.eps**2
-        return (t[:n] - t[n:]) / (2.0 * h)
+        """The exact gradient (reverse mode through the Magnus product and the force balance)."""
+        try:
+            _, g = self.period.gradient(np.asarray(x, float), self.weights[None, :])
+        except ValueError:  # an arm length reaches 0: no direction is known
+            return np.full(self.period.size, np.nan)
+        return g[0] / self.eps**2
+
+    def line_search(self, x: np.ndarray, d: np.ndarray, gap: float) -> float:
+        """The ``t`` in [0, 1] that maximises the objective along ``x + t d``, from ``f(x)`` and the slope ``gap``.
+
+        Interpolates ``f(x + t d)`` by the cubic through ``f(0)``, ``f'(0) = gap`` and the two latest finite
+        values (a quadratic after the first, at ``t = 1``), evaluates it at the interpolant's maximum, and stops
+        once that moves by less than :data:`LINE_TOLERANCE`; a value of -inf (an arm length at 0) halves the step.
+        Returns the best ``t`` evaluated (0 when none gains).
+        """
+        f0 = self.value(x)
+        ts, fs = [1.0], [self.value(x + d)]
+        for _ in range(12):
+            finite = [i for i, f in enumerate(fs) if np.isfinite(f)][-2:]
+            if not finite:
+                t_new = 0.5 * min(ts)
+            else:
+                t_new = cubic_maximum(f0, gap, [ts[i] for i in finite], [fs[i] for i in finite])
+            if min(abs(t_new - t) for t in ts) <= LINE_TOLERANCE:
+                break
+            ts.append(t_new)
+            fs.append(self.value(x + t_new * d))
+        best = int(np.argmax(fs))
+        return ts[best] if fs[best] > f0 else 0.0
+
+
+def cubic_maximum(f0: float, slope: float, ts: list[float], fs: list[float]) -> float:
+    """The maximum in (0, 1] of the cubic through ``f(0) = f0``, ``f'(0) = slope > 0`` and two points ``(t, f)``.
+
+    With one point, the quadratic through it. 1 when the interpolant still rises at 1.
+    """
+    r = [f - f0 - slope * t for t, f in zip(ts, fs, strict=True)]  # f = f0 + slope t + a t^2 + b t^3
+    if len(ts) == 1:
+        a, b = r[0] / ts[0] ** 2, 0.0
+    else:
+        (t1, t2), (r1, r2) = ts, r
+        det = t1**2 * t2**3 - t2**2 * t1**3
+        a, b = (r1 * t2**3 - r2 * t1**3) / det, (t1**2 * r2 - t2**2 * r1) / det
+    if abs(b) <= 1e-12 * abs(a):  # f' = slope + 2 a t + 3 b t^2 vanishes at a maximum (f'' = 2 a + 6 b t < 0)
+        roots = [-slope / (2 * a)] if a < 0 else []
+    else:
+        disc = a * a - 3 * b * slope
+        roots = [] if disc < 0 else [(-a + sign * np.sqrt(disc)) / (3 * b) for sign in (1.0, -1.0)]
+    inside = [float(t) for t in roots if 0.0 < t < 1.0 and 2 * a + 6 * b * t < 0]
+    return min(inside) if inside else 1.0
 
 
 def first_order_gap(slp: SequentialLP, objective: TreeModelObjective, x: np.ndarray) -> float:
@@ -116,20 +140,14 @@ def optimise_tree_exact(
 ) -> OptimisationResult:
     """Fastest translation or rotation on ``settings.model`` (``oseen`` or ``rpy``), from the leading-order optimum.
 
-    ``forms`` are the tree's leading-order forms at its delta on that model. Refuses other objectives, more than
-    :data:`MAX_SPHERES` spheres or :data:`MAX_HARMONICS` harmonics, and a swimmer without eps and delta.
+    ``forms`` are the tree's leading-order forms at its delta on that model. Refuses other objectives and a swimmer
+    without eps and delta.
     """
     if settings.objective not in ("translation", "rotation"):
         raise ProblemError(
             "optimise.objective",
             f"{settings.objective!r} of a tree swimmer is available at leading order only; set model = 'leading'"
             " (translation and rotation also run on oseen and rpy)",
-        )
-    if tree.n_spheres > MAX_SPHERES or settings.harmonics > MAX_HARMONICS:
-        raise ProblemError(
-            "optimise.model",
-            f"finite-amplitude tree optimisation covers N <= {MAX_SPHERES} spheres and K <= {MAX_HARMONICS}; use"
-            " model = 'leading'",
         )
     check_model(tree, settings.model)
     leading = optimise_twist(forms, replace(settings, model="leading"), initial=initial, workers=workers)
@@ -159,7 +177,7 @@ def optimise_tree_exact(
     status = run.status if run.best_x is not None else Status.NOT_CONVERGED
     gap = first_order_gap(slp, objective, best_x)
     if status == Status.NOT_CONVERGED and gap <= GAP_TOLERANCE:
-        status = Status.OPTIMAL  # converged to the accuracy of the finite-difference gradient
+        status = Status.OPTIMAL  # a face's sublinear ascent, within GAP_TOLERANCE of its first-order optimum
     check: dict[str, Any] = {
         **check_limits(single, stroke, limits, FINE_FACTOR * points).to_dict(),
         "collocation_points": points,
@@ -186,7 +204,9 @@ def optimise_tree_exact(
         run.iterations,
         method="slp",
     )
-    leading_on_model = float(objective.weights @ tree_exact(tree, leading.stroke, settings.model).mean_twist)
+    same = stroke.cos.shape == leading.stroke.cos.shape and np.array_equal(to_vector(stroke), x_leading)
+    on_model = exact if same else tree_exact(tree, leading.stroke, settings.model)
+    leading_on_model = float(objective.weights @ on_model.mean_twist)
     result.extra["objective_label"] = single.label
     result.extra["leading_order"] = {
         "value": leading.value,
@@ -196,5 +216,8 @@ def optimise_tree_exact(
     }
     result.extra["first_order_gap"] = gap
     result.extra["integration_error"] = exact.integration_error / objective.eps**2
-    result.extra["gradient"] = f"central differences (relative step {FD_STEP:g}), Magnus with {STEPS} steps"
+    result.extra["gradient"] = (
+        f"exact (reverse mode through the Magnus product and the force balance), Magnus with"
+        f" {objective.period.steps} steps"
+    )
     return result

@@ -177,8 +177,15 @@ class SequentialLP:
         return self.rho * (2.0 * v * gv / p - v * v * 2.0 * (self.qp @ x) / p**2)
 
     def step(self, x: np.ndarray, d: np.ndarray, gap: float) -> float:
-        """Line search: the ``t`` in [0, 1] that maximises the objective along ``x + t d`` (exact for v and e)."""
+        """Line search: the ``t`` in [0, 1] that maximises the objective along ``x + t d`` (exact for v and e).
+
+        An :class:`Objective` with a ``line_search(x, d, gap)`` method does its own; any other gets scipy's bounded
+        scalar search.
+        """
         if not isinstance(self.objective, str):
+            search = getattr(self.objective, "line_search", None)
+            if search is not None:
+                return float(search(x, d, gap))
             from scipy.optimize import minimize_scalar
 
             line = minimize_scalar(

@@ -14,6 +14,9 @@ from optstroke.errors import ProblemError
 from optstroke.physics.tree.geometry import TreeSwimmer
 from optstroke.physics.tree.mobility import TREE_MODELS, mobility_matrices, resistance_matrices
 
+#: Memory of one batch of shapes in :func:`body_twist` and the finite-amplitude gradients (bytes).
+CHUNK_BYTES = 64 * 2**20
+
 
 def check_model(tree: TreeSwimmer, model: str) -> None:
     """Refuse a model that does not apply: ``friction`` is the paper's model of spheres on one line.
@@ -42,8 +45,8 @@ def model_applies(tree: TreeSwimmer, model: str) -> bool:
     return True
 
 
-def _spin_basis(tree: TreeSwimmer) -> np.ndarray:
-    """Basis (6, 6) or (6, 5) of the twists kept: without the spin about the spheres' line when they are collinear."""
+def spin_basis(tree: TreeSwimmer) -> np.ndarray:
+    """Orthonormal basis (6, 6) or (6, 5) of the twists kept: no spin about the spheres' line when collinear."""
     e = tree.collinear_axis
     if e is None:
         return np.eye(6)
@@ -82,11 +85,18 @@ class Connection:
         ``Y`` (..., 3s, m): sphere velocities ``u = Y dl/dt`` (rigid and shape parts).
     force
         ``F`` (..., 3s, m): sphere forces ``f = F dl/dt``.
+    rigid_force
+        ``R K`` (..., 3s, q): the forces of the rigid motions, ``K`` the rigid map times :func:`spin_basis` (q
+        columns), ``R`` the grand resistance.
+    rigid_resistance
+        ``K^T R K`` (..., q, q): the resistance of the rigid motions (the system the twist solves).
     """
 
     twist: np.ndarray
     velocity: np.ndarray
     force: np.ndarray
+    rigid_force: np.ndarray
+    rigid_resistance: np.ndarray
 
     def power_matrix(self) -> np.ndarray:
         """``G = Y^T F`` (..., m, m), symmetric positive semi-definite: power ``dl/dt^T G dl/dt``."""
@@ -112,7 +122,7 @@ def connection(tree: TreeSwimmer, lengths: np.ndarray, model: str = "rpy", delta
     dl = (tree.delta or 0.0) if delta is None else float(delta)
     lengths = np.asarray(lengths)
     rel = tree.sphere_positions(lengths)  # (..., s, 3)
-    k = rigid_map(rel) @ _spin_basis(tree)  # (..., 3s, q)
+    k = rigid_map(rel) @ spin_basis(tree)  # (..., 3s, q)
     e = tree.arm_displacements  # (s, m, 3)
     per_rate = np.swapaxes(e, 1, 2).reshape(3 * tree.n_spheres, tree.n_arms)  # E: shape velocity per arm rate
     shape = np.broadcast_to(per_rate, k.shape[:-1] + (tree.n_arms,))
@@ -126,18 +136,34 @@ def connection(tree: TreeSwimmer, lengths: np.ndarray, model: str = "rpy", delta
     h = kt @ z[..., :q]  # K^T R K
     b = kt @ z[..., q:]  # K^T R E
     eta = -np.linalg.solve(h, b)  # (..., q, m)
-    twist = _spin_basis(tree) @ eta
+    twist = spin_basis(tree) @ eta
     velocity = k @ eta + shape
     force = z[..., :q] @ eta + z[..., q:]
-    return Connection(twist, velocity, force)
+    return Connection(twist, velocity, force, z[..., :q], h)
+
+
+def shape_chunk(tree: TreeSwimmer, factor: int = 1) -> int:
+    """Shapes per batch of :func:`connection` within :data:`CHUNK_BYTES`, for ``factor`` copies of its arrays."""
+    size = 3 * tree.n_spheres
+    per_shape = 8 * factor * (size * (size + 2 * (6 + tree.n_arms)) + 6 * tree.n_arms)
+    return max(1, CHUNK_BYTES // per_shape)
 
 
 def body_twist(
     tree: TreeSwimmer, lengths: np.ndarray, rates: np.ndarray, model: str = "rpy", delta: float | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Body twist ``(U, Omega)`` (..., 6) and power ``sum u_i . f_i`` (...) at lengths and rates (..., m)."""
-    c = connection(tree, lengths, model, delta)
-    rates = np.asarray(rates)
-    twist = np.einsum("...ja,...a->...j", c.twist, rates)
-    power = np.einsum("...a,...ab,...b->...", rates, c.power_matrix(), rates)
-    return twist, power
+    """Body twist ``(U, Omega)`` (..., 6) and power ``sum u_i . f_i`` (...) at lengths and rates (..., m).
+
+    The shapes go through :func:`connection` in batches of :func:`shape_chunk`, so memory stays bounded.
+    """
+    lengths, rates = np.broadcast_arrays(np.asarray(lengths), np.asarray(rates))
+    lead = lengths.shape[:-1]
+    flat_l, flat_r = lengths.reshape(-1, lengths.shape[-1]), rates.reshape(-1, rates.shape[-1])
+    chunk = shape_chunk(tree, 2 if np.iscomplexobj(flat_l) else 1)
+    twists, powers = [], []
+    for i in range(0, max(flat_l.shape[0], 1), chunk):
+        c = connection(tree, flat_l[i : i + chunk], model, delta)
+        r = flat_r[i : i + chunk]
+        twists.append(np.einsum("...ja,...a->...j", c.twist, r))
+        powers.append(np.einsum("...a,...ab,...b->...", r, c.power_matrix(), r))
+    return np.concatenate(twists).reshape(lead + (6,)), np.concatenate(powers).reshape(lead)

@@ -97,13 +97,18 @@ def product(g: np.ndarray) -> np.ndarray:
     return g[..., 0, :, :]
 
 
-def step_exponentials(xi: np.ndarray, h: float) -> np.ndarray:
-    """Fourth-order Magnus step exponentials (..., N, 4, 4) from twists at the two Gauss points, (..., N, 2, 6).
+def magnus_exponents(xi: np.ndarray, h: float) -> np.ndarray:
+    """Fourth-order Magnus exponents (..., N, 6) from twists at the two Gauss points of N steps, (..., N, 2, 6).
 
     ``Omega_n = h/2 (xi_1 + xi_2) + sqrt(3)/12 h^2 [xi_1, xi_2]``.
     """
     x1, x2 = xi[..., 0, :], xi[..., 1, :]
-    return se3_exp(0.5 * h * (x1 + x2) + (np.sqrt(3.0) / 12.0) * h**2 * bracket(x1, x2))
+    return 0.5 * h * (x1 + x2) + (np.sqrt(3.0) / 12.0) * h**2 * bracket(x1, x2)
+
+
+def step_exponentials(xi: np.ndarray, h: float) -> np.ndarray:
+    """``exp(Omega_n)`` (..., N, 4, 4) of :func:`magnus_exponents`."""
+    return se3_exp(magnus_exponents(xi, h))
 
 
 def gauss_times(t0: float, t1: float, steps: int) -> np.ndarray:

@@ -1,9 +1,12 @@
-"""Finite-amplitude mean twist and power of a tree swimmer with their gradients in the Fourier coefficients.
+"""Finite-amplitude mean twist of a tree swimmer's strokes with its exact gradient in the Fourier coefficients.
 
-The connection and the power matrix are differentiated in the m arm lengths by complex step at every time
-(m evaluations, not one per coefficient); the chain rule gives each coefficient's twist and power rates, and a
-complex step through the Magnus steps, the SE(3) product and the rotation vector gives the mean twist's
-gradient. Every derivative is exact to rounding.
+:class:`PeriodTwist` integrates the body twist over one period by the Magnus method of :mod:`.motion`, for a
+batch of coefficient vectors at once, and differentiates the mean twist in reverse mode: the adjoint of the Magnus
+product gives the mean twist's sensitivity to the twist at every Gauss point, and the adjoint of the force and
+torque balance (:mod:`.balance`) carries it to the arm lengths, with the mobility's derivative by complex step (one
+complex mobility per arm, no complex solve). Every derivative is exact to rounding, and a gradient costs a few
+evaluations of the twist whatever the number of coefficients. :func:`tree_exact_gradient` adds the mean power and
+its gradient.
 """
 
 from __future__ import annotations
@@ -12,32 +15,210 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from optstroke.errors import ProblemError
+from optstroke.physics.fourier_basis import arm_basis, combine, trig
 from optstroke.physics.line.leading_order import to_vector
 from optstroke.physics.stroke import FourierStroke, sample_times
-from optstroke.physics.tree.balance import check_model, connection
+from optstroke.physics.tree.balance import (
+    CHUNK_BYTES,
+    Connection,
+    body_twist,
+    check_model,
+    connection,
+    rigid_map,
+    shape_chunk,
+    spin_basis,
+)
 from optstroke.physics.tree.exact import STEPS, check_tree_no_contact
 from optstroke.physics.tree.geometry import TreeSwimmer
-from optstroke.physics.tree.motion import gauss_times, mean_twist_of, product, step_exponentials
+from optstroke.physics.tree.mobility import mobility_matrices, resistance_matrices
+from optstroke.physics.tree.motion import (
+    gauss_times,
+    magnus_exponents,
+    mean_twist_of,
+    product,
+    se3_exp,
+    skew,
+    step_exponentials,
+)
 
 #: Complex step of the gradients.
 STEP = 1e-30
+#: The Magnus step's commutator weight: ``Omega = h/2 (xi_1 + xi_2) + C h^2 [xi_1, xi_2]``.
+COMMUTATOR = np.sqrt(3.0) / 12.0
 
 
-def _basis(stroke: FourierStroke, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Arm oscillation and rate of each coefficient of :func:`to_vector`'s layout: (n, M, m) each."""
-    m, k = stroke.n_arms, stroke.harmonics
-    phase = np.outer(np.arange(1, k + 1), tau)  # (K, M)
-    kk = np.arange(1, k + 1)[:, None]
-    per_arm = np.concatenate([np.cos(phase), np.sin(phase)])  # (2K, M): [a_1..a_K, b_1..b_K]
-    rate_arm = np.concatenate([-kk * np.sin(phase), kk * np.cos(phase)])
-    n = 2 * m * k
-    lt = np.zeros((n, tau.size, m))
-    dlt = np.zeros((n, tau.size, m))
-    for alpha in range(m):
-        rows = slice(2 * k * alpha, 2 * k * (alpha + 1))
-        lt[rows, :, alpha] = per_arm
-        dlt[rows, :, alpha] = rate_arm
-    return lt, dlt
+def adjoint_matrix(xi: np.ndarray) -> np.ndarray:
+    """``ad_xi`` (..., 6, 6) with ``ad_xi y = [xi, y]`` (:func:`~optstroke.physics.tree.motion.bracket`)."""
+    u, w = skew(xi[..., :3]), skew(xi[..., 3:])
+    return np.concatenate([np.concatenate([w, u], axis=-1), np.concatenate([np.zeros_like(w), w], axis=-1)], axis=-2)
+
+
+def mean_twist_jacobian(g: np.ndarray) -> np.ndarray:
+    """``d mean_twist_of(g) / dg`` (6, 4, 4) at a net motion ``g`` (4, 4), by complex step (the bottom row is 0).
+
+    Through the complex rotation vector, so for net rotations below 0.9 pi per period (ValueError beyond).
+    """
+    shifts = np.zeros((12, 4, 4), dtype=complex)
+    rows, cols = np.divmod(np.arange(12), 4)
+    shifts[np.arange(12), rows, cols] = 1j * STEP
+    out = np.zeros((6, 4, 4))
+    out[:, :3, :] = (mean_twist_of(g[None] + shifts).imag / STEP).T.reshape(6, 3, 4)
+    return out
+
+
+def magnus_adjoint(xi: np.ndarray, h: float, outputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The net motion of the Magnus product and the sensitivity of ``outputs @ mean twist`` to its twists.
+
+    Parameters
+    ----------
+    xi
+        Twists (S, 2, 6) at the two Gauss points of each of S steps of length ``h``.
+    outputs
+        (o, 6): the combinations of the mean twist wanted.
+
+    Returns
+    -------
+    g, lam
+        ``g`` (4, 4) as :func:`~optstroke.physics.tree.motion.integrate` gives it, and ``lam`` (o, S, 2, 6),
+        ``d (outputs @ mean_twist_of(g)) / d xi``.
+    """
+    omega = magnus_exponents(xi, h)  # (S, 6)
+    e = se3_exp(omega)
+    g = product(e)
+    de = se3_exp(omega[:, None, :] + 1j * STEP * np.eye(6)).imag / STEP  # (S, 6, 4, 4): d exp / d omega_k
+    before, after = np.empty_like(e), np.empty_like(e)  # e_0 ... e_{n-1} and e_{n+1} ... e_{S-1}
+    before[0], after[-1] = np.eye(4), np.eye(4)
+    for n in range(1, e.shape[0]):
+        before[n] = before[n - 1] @ e[n - 1]
+        after[-1 - n] = e[-n] @ after[-n]
+    w = np.einsum("oj,jab->oab", outputs, mean_twist_jacobian(g))  # d out / d g
+    sens = np.einsum("nba,obd,ned->onae", before, w, after)  # d out / d e_n = before_n^T w after_n^T
+    lam_omega = np.einsum("onae,nkae->onk", sens, de)  # (o, S, 6)
+    x1, x2 = xi[:, 0], xi[:, 1]
+    half = 0.5 * h * np.eye(6)
+    d1 = half - COMMUTATOR * h**2 * adjoint_matrix(x2)  # d omega / d xi_1, as [xi_1, xi_2] = -ad_xi2 xi_1
+    d2 = half + COMMUTATOR * h**2 * adjoint_matrix(x1)
+    lam = np.stack([np.einsum("onk,nkj->onj", lam_omega, d1), np.einsum("onk,nkj->onj", lam_omega, d2)], axis=2)
+    return g, lam
+
+
+class PeriodTwist:
+    """Mean twist over one period of strokes with K harmonics on a finite-amplitude model, and its gradient.
+
+    Coefficient vectors ``x`` are in :func:`optstroke.physics.line.leading_order.to_vector`'s layout (arm by arm
+    ``[a_1..a_K, b_1..b_K]``); the body twist is integrated by ``steps`` Magnus steps, exactly as
+    :func:`optstroke.physics.tree.exact.tree_exact` does with that many steps.
+
+    Parameters
+    ----------
+    tree
+        The swimmer, with eps and delta.
+    model, harmonics, steps
+        The model, K and the Magnus steps per period.
+    """
+
+    def __init__(self, tree: TreeSwimmer, model: str, harmonics: int, steps: int) -> None:
+        check_model(tree, model)
+        if tree.eps is None or tree.delta is None:
+            raise ProblemError("swimmer.eps", f"model {model!r} needs swimmer.eps and swimmer.delta")
+        self.tree, self.model, self.harmonics, self.steps = tree, model, harmonics, steps
+        self.eps, self.delta = float(tree.eps), float(tree.delta)
+        self.h = 2.0 * np.pi / steps
+        self.tau = gauss_times(0.0, 2.0 * np.pi, steps)
+        self.trig = trig(harmonics, self.tau)  # (K, M) each
+        self.rows = arm_basis(harmonics, self.tau)  # (M, 2K) each
+        self.basis = spin_basis(tree)  # (6, q)
+        self.size = 2 * tree.n_arms * harmonics
+
+    def shapes(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Arm lengths ``L + eps lt`` and rates ``eps dlt`` (..., M, m) at the Gauss times of coefficients (..., n)."""
+        xs = np.asarray(xs)
+        k = self.harmonics
+        c = xs.reshape(xs.shape[:-1] + (self.tree.n_arms, 2 * k))
+        lt, dlt = combine(c[..., :k], c[..., k:], *self.trig)  # (..., m, M)
+        lengths = self.tree.arm_array[:, None] + self.eps * lt
+        return np.swapaxes(lengths, -1, -2), np.swapaxes(self.eps * dlt, -1, -2)
+
+    def mean_twists(self, xs: np.ndarray) -> np.ndarray:
+        """Mean twists (..., 6) of coefficient vectors (..., n); NaN where an arm length reaches 0.
+
+        Complex-safe (complex-step derivatives), for net rotations below 0.9 pi per period.
+        """
+        xs = np.asarray(xs)
+        flat = xs.reshape(-1, self.size)
+        lengths, rates = self.shapes(flat)
+        ok = np.all(lengths.real > 0, axis=(1, 2))
+        out = np.full((flat.shape[0], 6), np.nan, dtype=np.result_type(xs, float))
+        if np.any(ok):
+            xi, _ = body_twist(self.tree, lengths[ok], rates[ok], self.model)  # (b, M, 6)
+            out[ok] = mean_twist_of(product(step_exponentials(xi.reshape(-1, self.steps, 2, 6), self.h)))
+        return out.reshape(xs.shape[:-1] + (6,))
+
+    def gradient(self, x: np.ndarray, outputs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Mean twist (6,) of one coefficient vector and the gradient (o, n) of ``outputs @ mean twist``.
+
+        ``outputs`` (o, 6) defaults to the identity (the Jacobian). Raises ValueError where an arm length
+        reaches 0.
+        """
+        lengths, rates = self.shapes(np.asarray(x, dtype=float))  # (M, m)
+        if np.any(lengths <= 0):
+            raise ValueError("an arm length reaches 0: the stroke has no finite-amplitude motion")
+        out = np.eye(6) if outputs is None else np.atleast_2d(np.asarray(outputs, dtype=float))
+        m, s = self.tree.n_arms, self.tree.n_spheres
+        chunk = shape_chunk(self.tree, 4 * m + 4)
+        spans = [slice(i, i + chunk) for i in range(0, lengths.shape[0], chunk)]
+        keep = lengths.shape[0] * 8 * (3 * s * (2 * m + 6) + 6 * m + 36) <= 4 * CHUNK_BYTES  # else recompute
+        kept: list[Connection] = []
+        xi = np.empty((lengths.shape[0], 6))
+        for span in spans:
+            c = connection(self.tree, lengths[span], self.model)
+            xi[span] = np.einsum("tja,ta->tj", c.twist, rates[span])
+            if keep:
+                kept.append(c)
+        g, lam = magnus_adjoint(xi.reshape(self.steps, 2, 6), self.h, out)
+        lam = lam.reshape(out.shape[0], -1, 6)  # (o, M, 6)
+        grad = np.zeros((out.shape[0], m, 2 * self.harmonics))
+        for i, span in enumerate(spans):
+            c = kept[i] if keep else connection(self.tree, lengths[span], self.model)
+            grad += self._balance_adjoint(c, lengths[span], rates[span], lam[:, span], span)
+        return mean_twist_of(g), self.eps * grad.reshape(out.shape[0], self.size)
+
+    def _balance_adjoint(
+        self, c: Connection, lengths: np.ndarray, rates: np.ndarray, lam: np.ndarray, span: slice
+    ) -> np.ndarray:
+        """``sum_t lam_t . d xi_t / d(coefficients)`` over the times of ``span``, without the factor eps: (o, m, 2K).
+
+        With ``xi = A(l) ldot``, ``d xi = dA ldot + A dldot``. For ``dA``: the twist solves ``H w = -K^T R E ldot``
+        (``H = K^T R K``, forces ``f = R u`` with ``K^T f = 0``), so ``lam . dA/dl_a ldot = -f . (dK_a nu)
+        - (K nu) . dR_a u - p . (dK_a w)`` with ``nu = H^-1 basis^T lam`` and ``p = R K nu``; ``dK_a`` turns a
+        rotation W into ``W x e_ia`` (``e_ia = dX_i/dl_a``), and ``dR = -R dM R`` for a mobility model.
+        """
+        tree, t = self.tree, lengths.shape[0]
+        s, o = tree.n_spheres, lam.shape[0]
+        f = np.einsum("tia,ta->ti", c.force, rates)  # (t, 3s)
+        omega = np.einsum("tja,ta->tj", c.twist[:, 3:, :], rates)  # (t, 3)
+        mu = np.einsum("otj,jq->tqo", lam, self.basis)
+        nu = np.linalg.solve(c.rigid_resistance, mu)  # (t, q, o)
+        p = c.rigid_force @ nu  # (t, 3s, o)
+        w_nu = np.einsum("jq,tqo->toj", self.basis[3:], nu)  # (t, o, 3): the rotation of basis nu
+        p3 = np.moveaxis(p.reshape(t, s, 3, o), -1, 1)  # (t, o, s, 3)
+        cross = np.cross(f.reshape(t, 1, s, 3), w_nu[:, :, None, :]) + np.cross(p3, omega[:, None, None, :])
+        disp = tree.arm_displacements  # (s, m, 3)
+        sens = -np.einsum("tosd,sad->ota", cross, disp)  # the rigid map's part, e . (f x W_nu) + e . (p x Omega)
+        rel = tree.sphere_positions(lengths)
+        shifted = rel[None] + 1j * STEP * np.moveaxis(disp, 1, 0)[:, None]  # (m, t, s, 3)
+        if self.model == "friction":
+            dr = resistance_matrices(shifted, tree.sphere_radii, self.delta, self.model).imag / STEP
+            k_nu = rigid_map(rel) @ np.einsum("jq,tqo->tjo", self.basis, nu)  # (t, 3s, o)
+            u = np.einsum("tia,ta->ti", c.velocity, rates)
+            sens -= np.einsum("tio,atij,tj->ota", k_nu, dr, u)
+        else:
+            dm = mobility_matrices(shifted, tree.sphere_radii, self.delta, self.model).imag / STEP
+            sens += np.einsum("tio,atij,tj->ota", p, dm, f)
+        along = np.einsum("otj,tja->ota", lam, c.twist)  # lam . A_a, the coefficient of dldot_a
+        e_rows, d_rows = self.rows[0][span], self.rows[1][span]
+        return np.einsum("ota,tk->oak", sens, e_rows) + np.einsum("ota,tk->oak", along, d_rows)
 
 
 @dataclass(frozen=True)
@@ -63,54 +244,33 @@ class TreeExactGradient:
     power_gradient: np.ndarray
 
 
-def _shape_derivatives(
-    tree: TreeSwimmer, lengths: np.ndarray, model: str
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``A`` (M, 6, m), ``dA/dl_a`` (m, M, 6, m), ``G`` (M, m, m) and ``dG/dl_a`` (m, M, m, m) at lengths (M, m)."""
-    m = tree.n_arms
-    shifted = lengths[None, :, :] + 1j * STEP * np.eye(m)[:, None, :]  # (m, M, m): one complex shape per arm
-    c = connection(tree, shifted, model)
-    g = c.power_matrix()
-    return c.twist[0].real, c.twist.imag / STEP, g[0].real, g.imag / STEP
-
-
 def tree_exact_gradient(
     tree: TreeSwimmer, stroke: FourierStroke, model: str = "rpy", steps: int | None = None, samples: int = 256
 ) -> TreeExactGradient:
     """Mean twist and mean power at the swimmer's eps and delta, and their gradients in the coefficients.
 
     ``steps`` Magnus steps (default as :func:`~optstroke.physics.tree.exact.tree_exact`) and ``samples``
-    equally spaced times for the power (the default 256 suits K <= 16). Contact is checked first.
+    equally spaced times for the power (the default 256 suits K <= 16). Contact is checked first. The power's
+    gradient takes the power matrix's shape derivative by complex step through the connection.
     """
     check_model(tree, model)
     check_tree_no_contact(tree, stroke)
+    k = stroke.harmonics
+    mean, jacobian = PeriodTwist(tree, model, k, steps or max(STEPS, 32 * k)).gradient(to_vector(stroke))
     assert tree.eps is not None
-    eps, m, k = tree.eps, stroke.n_arms, stroke.harmonics
-    n_steps = steps or max(STEPS, 32 * k)
-    h = 2.0 * np.pi / n_steps
-
-    def rates_and_bases(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        lt, dlt = stroke.evaluate(tau)
-        b, db = _basis(stroke, tau)  # (n, M, m), one arm nonzero per coefficient
-        return (tree.arm_array[:, None] + eps * lt).T, (eps * dlt).T, b.sum(axis=-1), db.sum(axis=-1)
-
-    arm_of = np.repeat(np.arange(m), 2 * k)  # the arm of each coefficient
-    # twist at the Gauss points and its derivative in each coefficient: d xi = eps (b dA_alpha ldot + db A_alpha)
-    lengths, rates, b, db = rates_and_bases(gauss_times(0.0, 2.0 * np.pi, n_steps))
-    a, da, _, _ = _shape_derivatives(tree, lengths, model)
-    xi = np.einsum("tja,ta->tj", a, rates)  # (M, 6)
-    da_rate = np.einsum("atjb,tb->atj", da, rates)  # (m, M, 6): dA/dl_alpha ldot
-    d_xi = eps * (b[:, :, None] * da_rate[arm_of] + db[:, :, None] * np.moveaxis(a, 2, 0)[arm_of])  # (n, M, 6)
-    g = product(step_exponentials((xi[None] + 1j * STEP * d_xi).reshape(-1, n_steps, 2, 6), h))
-    mean = mean_twist_of(g)  # (n, 6)
-    # power at equally spaced times: dP = eps (b ldot^T dG_alpha ldot + 2 db (G ldot)_alpha)
-    lengths, rates, b, db = rates_and_bases(sample_times(samples))
-    _, _, gram, d_gram = _shape_derivatives(tree, lengths, model)
+    eps, m = tree.eps, tree.n_arms
+    tau = sample_times(samples)
+    lt, dlt = stroke.evaluate(tau)
+    lengths, rates = (tree.arm_array[:, None] + eps * lt).T, (eps * dlt).T
+    shifted = lengths[None, :, :] + 1j * STEP * np.eye(m)[:, None, :]  # (m, M, m): one complex shape per arm
+    g = connection(tree, shifted, model).power_matrix()
+    gram, d_gram = g[0].real, g.imag / STEP
     g_rate = np.einsum("tab,tb->ta", gram, rates)
     power = float(np.einsum("ta,ta->", rates, g_rate)) / samples
     quad = np.einsum("tb,atbc,tc->at", rates, d_gram, rates)  # ldot^T dG/dl_alpha ldot
-    d_power = eps * (b * quad[arm_of] + 2.0 * db * g_rate.T[arm_of]).mean(axis=-1)
-    return TreeExactGradient(model, mean[0].real, mean.imag.T / STEP, power, d_power)
+    e_rows, d_rows = arm_basis(k, tau)
+    d_power = eps * (quad @ e_rows + 2.0 * g_rate.T @ d_rows) / samples
+    return TreeExactGradient(model, mean, jacobian, power, d_power.ravel())
 
 
 def coefficient_vector(stroke: FourierStroke) -> np.ndarray:
