@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from optstroke import interrupt
+from optstroke.app.parallel.forked import Forked
 from optstroke.app.result_blocks import run_blocks
 from optstroke.app.tree_evaluation import tree_evaluation_block
 from optstroke.errors import ContactError
@@ -160,10 +161,21 @@ def write_tree_solution(
             return
         write_text_atomic(stage / "stroke.csv", stroke_csv(result.stroke))
         if figures:
-            from optstroke.io.plots.tree_figures import tree_solution_figures
-
-            tree_solution_figures(data, tree, result.stroke, result.limits, stage)
+            draw_tree_figures(data, tree, result.stroke, result.limits, stage)
         write_text_atomic(stage / "result.json", to_json(data))
+
+
+def draw_tree_figures(data: dict[str, Any], tree: TreeSwimmer, stroke: Any, limits: Any, folder: Path) -> None:
+    """The tree's figures into ``folder``: ``path.png`` (the SE(3) integration over periods) in a forked child
+    beside ``swimmer.png`` and ``arms.png`` (in turn without a safe fork)."""
+    from optstroke.io.plots.tree_figures import tree_solution_figures
+
+    child = Forked(tree_solution_figures, data, tree, stroke, limits, folder, ("path",))
+    try:
+        tree_solution_figures(data, tree, stroke, limits, folder, ("swimmer", "arms"))
+        child.result()
+    finally:
+        child.cancel()
 
 
 def format_tree_solution(data: dict[str, Any], out: Path) -> str:

@@ -170,12 +170,22 @@ def _rotvec(q: np.ndarray) -> np.ndarray:
 
 
 def tree_solution_figures(
-    data: Mapping[str, Any], tree: TreeSwimmer, stroke: FourierStroke, limits: Limits, folder: Path
+    data: Mapping[str, Any],
+    tree: TreeSwimmer,
+    stroke: FourierStroke,
+    limits: Limits,
+    folder: Path,
+    parts: tuple[str, ...] = ("swimmer", "arms", "path"),
 ) -> None:
-    """``swimmer.png``, ``arms.png`` and (with eps and delta) ``path.png`` of a tree solve into ``folder``."""
+    """``swimmer.png``, ``arms.png`` and (with eps and delta) ``path.png`` of a tree solve into ``folder``.
+
+    ``parts`` names the figures to draw (the solve draws ``path`` in a child beside the others).
+    """
     caption = tree_caption(data)
-    swimmer_figure(tree, folder / "swimmer.png", caption)
-    arms_figure(stroke, folder / "arms.png", caption, limits.amplitude, limits.rate)
-    if tree.has_scales:
+    if "swimmer" in parts:
+        swimmer_figure(tree, folder / "swimmer.png", caption)
+    if "arms" in parts:
+        arms_figure(stroke, folder / "arms.png", caption, limits.amplitude, limits.rate)
+    if "path" in parts and tree.has_scales:
         model = data["model"] if data["model"] != "leading" else data["forms_model"]
         path_figure(tree, stroke, model, folder / "path.png", caption)

@@ -38,8 +38,9 @@ STEPS = 128
 #: Relative first-order gap at which an ascent that zigzags on a face of the polytope counts as converged: the
 #: Frank-Wolfe ascent converges sublinearly there, and its step limit leaves a gain of this order at most.
 GAP_TOLERANCE = 1e-6
-#: The line search stops once a step moves ``t`` by less than this (scipy's bounded search did at ``xatol``).
-LINE_TOLERANCE = 1e-9
+#: The line search stops once its next ``t`` is this close (relative) to one evaluated: the objective is known to
+#: rounding, so its maximiser only to about 1e-8 of its scale, and a step of 1e-6 changes the value by about 1e-12.
+LINE_TOLERANCE = 1e-6
 
 
 class TreeModelObjective:
@@ -79,25 +80,49 @@ class TreeModelObjective:
     def line_search(self, x: np.ndarray, d: np.ndarray, gap: float) -> float:
         """The ``t`` in [0, 1] that maximises the objective along ``x + t d``, from ``f(x)`` and the slope ``gap``.
 
-        Interpolates ``f(x + t d)`` by the cubic through ``f(0)``, ``f'(0) = gap`` and the two latest finite
-        values (a quadratic after the first, at ``t = 1``), evaluates it at the interpolant's maximum, and stops
-        once that moves by less than :data:`LINE_TOLERANCE`; a value of -inf (an arm length at 0) halves the step.
-        Returns the best ``t`` evaluated (0 when none gains).
+        Interpolates ``f(x + t d)`` by the cubic through ``f(0)``, ``f'(0) = gap`` and the two latest finite values
+        (a quadratic after the first, at ``t = 1``), or, once a trial gained nothing, by the parabola through the
+        three best points, and evaluates it at the interpolant's maximum; stops when that lies within
+        :data:`LINE_TOLERANCE` of a ``t`` evaluated. A value of -inf (an arm length at 0) halves the step. Returns
+        the best ``t`` evaluated (0 when none gains).
         """
         f0 = self.value(x)
-        ts, fs = [1.0], [self.value(x + d)]
+        ts, fs = [0.0, 1.0], [f0, self.value(x + d)]
+        bracketed = False
         for _ in range(12):
-            finite = [i for i, f in enumerate(fs) if np.isfinite(f)][-2:]
+            finite = [i for i in range(1, len(ts)) if np.isfinite(fs[i])]
             if not finite:
-                t_new = 0.5 * min(ts)
+                t_new = 0.5 * min(ts[1:])
+            elif bracketed:  # the maximum lies between the best point's evaluated neighbours
+                best3 = sorted(range(len(ts)), key=lambda i: fs[i])[-3:]
+                top = ts[best3[-1]]
+                low = max([t for t in ts if t < top], default=0.0)
+                high = min([t for t in ts if t > top], default=1.0)
+                t_new = parabola_maximum([ts[i] for i in best3], [fs[i] for i in best3], low, high)
             else:
-                t_new = cubic_maximum(f0, gap, [ts[i] for i in finite], [fs[i] for i in finite])
-            if min(abs(t_new - t) for t in ts) <= LINE_TOLERANCE:
+                last = finite[-2:]
+                t_new = cubic_maximum(f0, gap, [ts[i] for i in last], [fs[i] for i in last])
+            if min(abs(t_new - t) for t in ts) <= LINE_TOLERANCE * t_new:
                 break
+            best_so_far = max(fs)
             ts.append(t_new)
             fs.append(self.value(x + t_new * d))
+            bracketed = bracketed or (np.isfinite(best_so_far) and fs[-1] <= best_so_far and len(ts) >= 3)
         best = int(np.argmax(fs))
         return ts[best] if fs[best] > f0 else 0.0
+
+
+def parabola_maximum(ts: list[float], fs: list[float], low: float, high: float) -> float:
+    """The vertex of the parabola through three points, kept within [low, high] (their best point if not concave)."""
+    (t1, t2, t3), (f1, f2, f3) = ts, fs
+    num = (t2 - t1) ** 2 * (f2 - f3) - (t2 - t3) ** 2 * (f2 - f1)
+    den = (t2 - t1) * (f2 - f3) - (t2 - t3) * (f2 - f1)
+    best = ts[int(np.argmax(fs))]
+    if den == 0.0:
+        return best
+    t = t2 - 0.5 * num / den
+    curvature = (f1 - f2) / (t1 - t2) - (f2 - f3) / (t2 - t3)  # sign of f'' times (t1 - t3)
+    return float(np.clip(t, low, high)) if curvature * (t1 - t3) < 0 else best
 
 
 def cubic_maximum(f0: float, slope: float, ts: list[float], fs: list[float]) -> float:

@@ -20,7 +20,6 @@ from optstroke.physics.fourier_basis import arm_basis, combine, trig
 from optstroke.physics.line.leading_order import to_vector
 from optstroke.physics.stroke import FourierStroke, sample_times
 from optstroke.physics.tree.balance import (
-    CHUNK_BYTES,
     Connection,
     body_twist,
     check_model,
@@ -130,6 +129,12 @@ class PeriodTwist:
         self.rows = arm_basis(harmonics, self.tau)  # (M, 2K) each
         self.basis = spin_basis(tree)  # (6, q)
         self.size = 2 * tree.n_arms * harmonics
+        #: Whether the model's pair blocks depend on the separation alone and its self blocks on nothing (free
+        #: space); a model whose blocks depend on the position (near a wall) sets False.
+        self.translation_invariant = True
+        self.chunk = shape_chunk(tree, 4 * tree.n_arms + 4)  # shapes per batch of the gradient (m complex mobilities)
+        self.keep = self.tau.size <= 4 * shape_chunk(tree)  # keep the connection at every time for the gradient
+        self._forward_cache: tuple[bytes, tuple[np.ndarray, np.ndarray, list[Connection], np.ndarray]] | None = None
 
     def shapes(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Arm lengths ``L + eps lt`` and rates ``eps dlt`` (..., M, m) at the Gauss times of coefficients (..., n)."""
@@ -146,6 +151,11 @@ class PeriodTwist:
         Complex-safe (complex-step derivatives), for net rotations below 0.9 pi per period.
         """
         xs = np.asarray(xs)
+        if xs.ndim == 1 and not np.iscomplexobj(xs):  # one stroke: the gradient's forward pass, kept for it
+            lengths, _, _, xi = self._forward(xs.astype(float))
+            if np.any(lengths <= 0):
+                return np.full(6, np.nan)
+            return mean_twist_of(product(step_exponentials(xi.reshape(self.steps, 2, 6), self.h)))
         flat = xs.reshape(-1, self.size)
         lengths, rates = self.shapes(flat)
         ok = np.all(lengths.real > 0, axis=(1, 2))
@@ -161,28 +171,37 @@ class PeriodTwist:
         ``outputs`` (o, 6) defaults to the identity (the Jacobian). Raises ValueError where an arm length
         reaches 0.
         """
-        lengths, rates = self.shapes(np.asarray(x, dtype=float))  # (M, m)
+        lengths, rates, kept, xi = self._forward(np.asarray(x, dtype=float))
         if np.any(lengths <= 0):
             raise ValueError("an arm length reaches 0: the stroke has no finite-amplitude motion")
         out = np.eye(6) if outputs is None else np.atleast_2d(np.asarray(outputs, dtype=float))
-        m, s = self.tree.n_arms, self.tree.n_spheres
-        chunk = shape_chunk(self.tree, 4 * m + 4)
-        spans = [slice(i, i + chunk) for i in range(0, lengths.shape[0], chunk)]
-        keep = lengths.shape[0] * 8 * (3 * s * (2 * m + 6) + 6 * m + 36) <= 4 * CHUNK_BYTES  # else recompute
-        kept: list[Connection] = []
-        xi = np.empty((lengths.shape[0], 6))
-        for span in spans:
-            c = connection(self.tree, lengths[span], self.model)
-            xi[span] = np.einsum("tja,ta->tj", c.twist, rates[span])
-            if keep:
-                kept.append(c)
         g, lam = magnus_adjoint(xi.reshape(self.steps, 2, 6), self.h, out)
         lam = lam.reshape(out.shape[0], -1, 6)  # (o, M, 6)
-        grad = np.zeros((out.shape[0], m, 2 * self.harmonics))
-        for i, span in enumerate(spans):
-            c = kept[i] if keep else connection(self.tree, lengths[span], self.model)
+        grad = np.zeros((out.shape[0], self.tree.n_arms, 2 * self.harmonics))
+        for i, span in enumerate(self._spans()):
+            c = kept[i] if self.keep else connection(self.tree, lengths[span], self.model)
             grad += self._balance_adjoint(c, lengths[span], rates[span], lam[:, span], span)
         return mean_twist_of(g), self.eps * grad.reshape(out.shape[0], self.size)
+
+    def _spans(self) -> list[slice]:
+        return [slice(i, i + self.chunk) for i in range(0, self.tau.size, self.chunk)]
+
+    def _forward(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[Connection], np.ndarray]:
+        """Lengths, rates, the connection per batch (when kept) and the twists (M, 6) of one stroke; cached."""
+        key = x.tobytes()
+        if self._forward_cache is not None and self._forward_cache[0] == key:
+            return self._forward_cache[1]
+        lengths, rates = self.shapes(x)  # (M, m)
+        kept: list[Connection] = []
+        xi = np.full((lengths.shape[0], 6), np.nan)
+        if np.all(lengths > 0):
+            for span in self._spans():
+                c = connection(self.tree, lengths[span], self.model)
+                xi[span] = np.einsum("tja,ta->tj", c.twist, rates[span])
+                if self.keep:
+                    kept.append(c)
+        self._forward_cache = (key, (lengths, rates, kept, xi))
+        return lengths, rates, kept, xi
 
     def _balance_adjoint(
         self, c: Connection, lengths: np.ndarray, rates: np.ndarray, lam: np.ndarray, span: slice
@@ -207,18 +226,44 @@ class PeriodTwist:
         disp = tree.arm_displacements  # (s, m, 3)
         sens = -np.einsum("tosd,sad->ota", cross, disp)  # the rigid map's part, e . (f x W_nu) + e . (p x Omega)
         rel = tree.sphere_positions(lengths)
-        shifted = rel[None] + 1j * STEP * np.moveaxis(disp, 1, 0)[:, None]  # (m, t, s, 3)
-        if self.model == "friction":
-            dr = resistance_matrices(shifted, tree.sphere_radii, self.delta, self.model).imag / STEP
+        if self.model == "friction":  # - (K nu) . dR_a u
             k_nu = rigid_map(rel) @ np.einsum("jq,tqo->tjo", self.basis, nu)  # (t, 3s, o)
-            u = np.einsum("tia,ta->ti", c.velocity, rates)
-            sens -= np.einsum("tio,atij,tj->ota", k_nu, dr, u)
-        else:
-            dm = mobility_matrices(shifted, tree.sphere_radii, self.delta, self.model).imag / STEP
-            sens += np.einsum("tio,atij,tj->ota", p, dm, f)
+            sens -= self._matrix_derivative(rel, k_nu, np.einsum("tia,ta->ti", c.velocity, rates))
+        else:  # + p . dM_a f
+            sens += self._matrix_derivative(rel, p, f)
         along = np.einsum("otj,tja->ota", lam, c.twist)  # lam . A_a, the coefficient of dldot_a
         e_rows, d_rows = self.rows[0][span], self.rows[1][span]
         return np.einsum("ota,tk->oak", sens, e_rows) + np.einsum("ota,tk->oak", along, d_rows)
+
+    def _matrix(self, positions: np.ndarray) -> np.ndarray:
+        """The model's grand mobility (its resistance for ``friction``) at (complex) sphere positions."""
+        tree = self.tree
+        if self.model == "friction":
+            return resistance_matrices(positions, tree.sphere_radii, self.delta, self.model)
+        return mobility_matrices(positions, tree.sphere_radii, self.delta, self.model)
+
+    def _matrix_derivative(self, rel: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        """``left^T (d matrix / dl_a) right`` (o, t, m) at positions ``rel`` (t, s, 3); left (t, 3s, o), right (t, 3s).
+
+        With :attr:`translation_invariant` (free space: pair blocks of the separation alone, constant self
+        blocks), three complex steps give every pair block's derivative in the separation: sphere i moved by
+        ``i h`` times ``c_i`` along x, y or z, with distinct ``c_i``, changes block ij by ``(c_i - c_j) h dM_ij/dr``;
+        arm a then moves the pairs it separates along its direction. Otherwise one complex step per arm.
+        """
+        tree, t, o = self.tree, rel.shape[0], left.shape[-1]
+        if not self.translation_invariant:
+            shifted = rel[None] + 1j * STEP * np.moveaxis(tree.arm_displacements, 1, 0)[:, None]  # (m, t, s, 3)
+            return np.einsum("tio,atij,tj->ota", left, self._matrix(shifted).imag / STEP, right)
+        s = tree.n_spheres
+        c = np.arange(s, dtype=float)
+        shifted = rel[None] + 1j * STEP * c[None, None, :, None] * np.eye(3)[:, None, None, :]  # (3, t, s, 3)
+        d = (self._matrix(shifted).imag / STEP).reshape(3, t, s, 3, s, 3)  # (c_i - c_j) dM_ij / dr_d
+        q = np.einsum("tiao,ntiajb,tjb->notij", left.reshape(t, s, 3, o), d, right.reshape(t, s, 3))
+        apart = c[:, None] - c[None, :]
+        np.fill_diagonal(apart, 1.0)  # the self blocks do not change
+        q /= apart
+        beyond = tree.path_matrix[tree.sphere_nodes]  # (s, m): sphere i moves with arm a
+        return np.einsum("ad,dots,sa->ota", tree.direction_array, q.sum(axis=-1) - q.sum(axis=-2), beyond)
 
 
 @dataclass(frozen=True)
