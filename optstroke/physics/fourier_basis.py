@@ -57,9 +57,8 @@ def combine(cos: np.ndarray, sin: np.ndarray, c: np.ndarray, s: np.ndarray) -> t
 
 def arm_basis(harmonics: int, tau: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Value and rate rows ``E``, ``D`` (M, 2K) of one arm: ``lt(tau_j) = E[j] @ [a, b]``, ``dlt = D[j] @ [a, b]``."""
-    c, s = trig(harmonics, tau)
+    c, s = (np.ascontiguousarray(a.T) for a in trig(harmonics, tau))  # (M, K), C order: products keep their rounding
     k = wavenumbers(harmonics)
-    c, s = c.T, s.T
     return np.hstack([c, s]), np.hstack([-s * k, c * k])
 
 
