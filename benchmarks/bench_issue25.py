@@ -111,10 +111,10 @@ def tree_rows(base: Path | None, base_runs: int, repeats: int) -> list[str]:
         elif "ten-sphere" in path:
             today = "refused (N <= 6)"
         verdict = "met" if new["wall"] <= target else "**missed**"
+        runs = ", ".join(f"{w:.2f}" for w in new["walls"])
         lines.append(
-            f"| {name} (`solve {path}`) | <= {target:g} s | {new['wall']:.2f} ({verdict}; runs "
-            + ", ".join(f"{w:.2f}" for w in new["walls"])
-            + f") | {new['cpu']:.2f} | {new['load'][0]:.1f}-{new['load'][1]:.1f} | {value_text(new['data'])} | {today} |"
+            f"| {name} (`solve {path}`) | <= {target:g} s | {new['wall']:.2f} ({verdict}; runs {runs}) |"
+            f" {new['cpu']:.2f} | {new['load'][0]:.1f}-{new['load'][1]:.1f} | {value_text(new['data'])} | {today} |"
         )
         print(lines[-1], flush=True)
     return lines
