@@ -14,8 +14,9 @@ from optstroke.errors import ProblemError
 from optstroke.physics.tree.geometry import TreeSwimmer
 from optstroke.physics.tree.mobility import TREE_MODELS, mobility_matrices, resistance_matrices
 
-#: Memory of one batch of shapes in :func:`body_twist` and the finite-amplitude gradients (bytes).
-CHUNK_BYTES = 64 * 2**20
+#: Memory of one batch of shapes in :func:`body_twist` and the finite-amplitude gradients (bytes): bounded at any N
+#: and K, and small enough to stay in cache (a batch of 40 spheres took 1.6 s at 1024 shapes, 0.4-0.6 s at 64-256).
+CHUNK_BYTES = 16 * 2**20
 
 
 def check_model(tree: TreeSwimmer, model: str) -> None:

@@ -11,7 +11,7 @@ its gradient.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -102,6 +102,11 @@ def magnus_adjoint(xi: np.ndarray, h: float, outputs: np.ndarray) -> tuple[np.nd
     return g, lam
 
 
+def astuple_connection(c: Connection) -> tuple[np.ndarray, ...]:
+    """The arrays of a :class:`~optstroke.physics.tree.balance.Connection`, in its fields' order."""
+    return tuple(getattr(c, f.name) for f in fields(c))
+
+
 class PeriodTwist:
     """Mean twist over one period of strokes with K harmonics on a finite-amplitude model, and its gradient.
 
@@ -132,8 +137,8 @@ class PeriodTwist:
         #: Whether the model's pair blocks depend on the separation alone and its self blocks on nothing (free
         #: space); a model whose blocks depend on the position (near a wall) sets False.
         self.translation_invariant = True
-        self.chunk = shape_chunk(tree, 4 * tree.n_arms + 4)  # shapes per batch of the gradient (m complex mobilities)
-        self.keep = self.tau.size <= 4 * shape_chunk(tree)  # keep the connection at every time for the gradient
+        self.chunk = shape_chunk(tree)  # shapes per batch of the connection
+        self.keep = self.tau.size <= 4 * self.chunk  # keep the connection at every time for the gradient
         self._forward_cache: tuple[bytes, tuple[np.ndarray, np.ndarray, list[Connection], np.ndarray]] | None = None
 
     def shapes(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -178,9 +183,15 @@ class PeriodTwist:
         g, lam = magnus_adjoint(xi.reshape(self.steps, 2, 6), self.h, out)
         lam = lam.reshape(out.shape[0], -1, 6)  # (o, M, 6)
         grad = np.zeros((out.shape[0], self.tree.n_arms, 2 * self.harmonics))
+        # the adjoint's complex mobilities: three (or one per arm) for each shape of a batch
+        steps = shape_chunk(self.tree, 16 if self.translation_invariant else 4 * self.tree.n_arms + 4)
         for i, span in enumerate(self._spans()):
             c = kept[i] if self.keep else connection(self.tree, lengths[span], self.model)
-            grad += self._balance_adjoint(c, lengths[span], rates[span], lam[:, span], span)
+            for j in range(span.start, min(span.stop, self.tau.size), steps):
+                sub = slice(j, min(j + steps, span.stop, self.tau.size))
+                part = slice(sub.start - span.start, sub.stop - span.start)
+                piece = Connection(*(np.asarray(a)[part] for a in astuple_connection(c)))
+                grad += self._balance_adjoint(piece, lengths[sub], rates[sub], lam[:, sub], sub)
         return mean_twist_of(g), self.eps * grad.reshape(out.shape[0], self.size)
 
     def _spans(self) -> list[slice]:
