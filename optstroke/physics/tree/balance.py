@@ -15,8 +15,9 @@ from optstroke.physics.tree.geometry import TreeSwimmer
 from optstroke.physics.tree.mobility import TREE_MODELS, mobility_matrices, resistance_matrices
 
 #: Memory of one batch of shapes in :func:`body_twist` and the finite-amplitude gradients (bytes): bounded at any N
-#: and K, and small enough to stay in cache (a batch of 40 spheres took 1.6 s at 1024 shapes, 0.4-0.6 s at 64-256).
-CHUNK_BYTES = 16 * 2**20
+#: and K. Measured: the ten-sphere tripod's value and gradient took 58 ms at 64 MB, 89 ms at 16 MB (more batches);
+#: 40 spheres took 0.4-0.7 s for 1024 shapes in batches of 64 to 256, 1.6 s in one.
+CHUNK_BYTES = 64 * 2**20
 
 
 def check_model(tree: TreeSwimmer, model: str) -> None:
