@@ -170,10 +170,17 @@ class SequentialLP:
         return np.asarray(self.f.gradient(x), float).ravel()
 
     def step(self, x: np.ndarray, d: np.ndarray, gap: float) -> float:
-        """Line search: the ``t`` in [0, 1] that maximises the objective along ``x + t d`` (exact for v and e)."""
+        """Line search: the ``t`` in [0, 1] that maximises the objective along ``x + t d`` (exact for v and e).
+
+        A smooth objective with a ``line_search(x, d, gap)`` method does its own; any other gets scipy's bounded
+        scalar search.
+        """
         exact = self.f.line_maximum(x, d, gap) if isinstance(self.f, VectorObjective) else None
         if exact is not None:
             return exact
+        search = getattr(self.f, "line_search", None)
+        if search is not None:
+            return float(search(x, d, gap))
         from scipy.optimize import minimize_scalar
 
         line = minimize_scalar(
