@@ -1,6 +1,7 @@
 """The package's layering holds, read from the code's own imports.
 
-Layers, lowest first: base (errors, interrupt, version) < physics < optimise < io < app < reproductions < cli.
+Layers, lowest first: base (errors, interrupt, line_only, version) < physics < optimise < io < app < reproductions
+< cli.
 A module may import its own layer or any lower one; there are no import cycles between
 modules, and no private (``_name``) is imported from another module. Every module opens
 with a short docstring.
@@ -17,7 +18,13 @@ from clihelp import ROOT
 
 PACKAGE = ROOT / "optstroke"
 LAYERS = {"base": 0, "physics": 1, "optimise": 2, "io": 3, "app": 4, "reproductions": 5, "cli": 6}
-BASE_MODULES = {"optstroke.blas_threads", "optstroke.errors", "optstroke.interrupt", "optstroke.version"}
+BASE_MODULES = {
+    "optstroke.blas_threads",
+    "optstroke.errors",
+    "optstroke.interrupt",
+    "optstroke.line_only",
+    "optstroke.version",
+}
 
 
 def module_name(path: Path, root: Path = ROOT) -> str:

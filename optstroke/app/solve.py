@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from optstroke import interrupt
+from optstroke import interrupt, line_only
 from optstroke.app.evaluation import evaluation_block
 from optstroke.app.result_blocks import run_blocks
 from optstroke.app.solve_output import (
@@ -207,7 +207,7 @@ def solve_problem(
         from optstroke.app.tree_solve import solve_tree_problem
 
         if certify:
-            raise ProblemError("--certify", "covers the line swimmer's velocity and efficiency; drop it for a tree")
+            raise line_only.refusal("--certify")
         return solve_tree_problem(problem, cross_check, model, workers)
     settings = problem.require_optimise()
     if model is not None:
@@ -316,6 +316,8 @@ def check_certify_request(
     if not settings.certify:
         return
     certify_key = "--certify" if certify else "optimise.certify"
+    if problem.is_tree:  # line-only first (optstroke.line_only), before what the certificate covers
+        raise line_only.refusal(certify_key)
     try:
         check_certifiable(settings)
     except ProblemError as err:

@@ -140,7 +140,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from optstroke.io.output import check_run_output, remove_owned, to_json
     from optstroke.io.problem import load_problem
 
-    problem = load_problem(args.problem)
+    problem = load_problem(args.problem, command="sweep")
     problem.require_sweep()
     if args.workers < 1:
         raise ProblemError("--workers", f"must be at least 1, got {args.workers}")
@@ -187,7 +187,7 @@ def cmd_frontier(args: argparse.Namespace) -> int:
     from optstroke.io.output import check_run_output, remove_owned, to_json
     from optstroke.io.problem import load_problem
 
-    problem = load_problem(args.problem, sweeps_target=True)
+    problem = load_problem(args.problem, sweeps_target=True, command="frontier")
     check_frontier(problem)
     if not 3 <= args.points <= 1000:
         raise ProblemError("--points", f"must be from 3 to 1000, got {args.points}")

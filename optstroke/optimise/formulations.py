@@ -19,6 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from optstroke import line_only
 from optstroke.errors import IgnoredSettingWarning, ProblemError
 from optstroke.optimise.core import objectives
 from optstroke.optimise.core.objective_words import not_applicable
@@ -264,8 +265,7 @@ def not_least_power(f: Features) -> ProblemError | None:
     )
 
 
-FOURIER_STROKES = "tree objectives optimise Fourier strokes; set it to false"
-no_phases = need(lambda f: not f.phase_only, "optimise.phase_only", FOURIER_STROKES)
+no_phases = need(lambda f: not f.phase_only, "optimise.phase_only", line_only.refusal("optimise.phase_only").message)
 no_design = need(lambda f: not f.design, "design", "this formulation keeps the geometry fixed; drop [design]")
 
 # ---------------------------------------------------------------------- the registry, in priority order
@@ -277,11 +277,7 @@ FORMULATIONS: list[Formulation] = [
         "problems with a [design] table",
         lambda f: f.design,
         (
-            need(
-                lambda f: not f.twist,
-                "design",
-                "[design] is for swimmers on a line; drop it, or parents and directions",
-            ),
+            need(lambda f: not f.twist, "design", line_only.refusal("[design]").message),
             design_check,
             well_posed,
         ),

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from optstroke import line_only
 from optstroke.errors import IgnoredSettingWarning, ProblemError
 from optstroke.io.problem.optimise import OPTIMISE_KEYS, parse_optimise
 from optstroke.io.problem.sweep import (
@@ -91,11 +92,7 @@ class Problem:
         Every command written for the line reads this, so a tree problem there gets one clear line.
         """
         if isinstance(self.geometry, TreeSwimmer):
-            raise ProblemError(
-                "swimmer.parents",
-                "this command takes swimmers on a line only (a tree swimmer works with evaluate, solve and animate);"
-                " drop parents and directions",
-            )
+            raise line_only.generic_refusal()
         return self.geometry
 
     def require_stroke(self) -> FourierStroke:
@@ -128,11 +125,15 @@ def _check_contact(swimmer: Swimmer | TreeSwimmer, stroke: FourierStroke) -> Non
         check_no_contact(swimmer, stroke)
 
 
-def problem_from_dict(raw: dict[str, Any], source: str | None = None, sweeps_target: bool = False) -> Problem:
+def problem_from_dict(
+    raw: dict[str, Any], source: str | None = None, sweeps_target: bool = False, command: str | None = None
+) -> Problem:
     """Validate a problem given as nested dictionaries (the TOML structure).
 
     ``sweeps_target``: the command sweeps the target velocity itself (``frontier``), so ``objective = "power"``
-    needs no ``target_velocity`` (one given is ignored, with a warning).
+    needs no ``target_velocity`` (one given is ignored, with a warning). ``command``: the command that reads the
+    problem; a tree swimmer with a line-only command, table or key (:mod:`optstroke.line_only`) is refused as
+    such before anything else of the file is read.
     """
     if not isinstance(raw, dict):
         raise ProblemError("", "a problem must be a table of tables")
@@ -147,6 +148,8 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None, sweeps_tar
     design_table = subtable(raw, "design")
     reference = "volume" if design_table is not None and design_table.get("size") == "volume" else "mean_radius"
     swimmer, normalisation = parse_swimmer_units(swimmer_table, reference)  # the one place where units are fixed
+    if isinstance(swimmer, TreeSwimmer):  # what is line-only is named first, before the keys that depend on it
+        line_only.refuse_on_tree([command or "", *(f"[{name}]" for name in ("sweep", "design") if name in raw)])
     n_arms = swimmer.n_arms
     stroke_table = subtable(raw, "stroke")
     folder = None if source is None else Path(source).parent
@@ -176,10 +179,6 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None, sweeps_tar
     if stroke is not None and swimmer.has_scales:
         _check_contact(swimmer, stroke)
     design = None
-    if isinstance(swimmer, TreeSwimmer):
-        for name, table in (("sweep", sweep_table), ("design", design_table)):
-            if table is not None:
-                raise ProblemError(name, f"[{name}] is for swimmers on a line; drop it, or parents and directions")
     if design_table is not None and isinstance(swimmer, Swimmer):
         if normalisation.changed:  # design bounds are in the file's units, like the radii and arms
             design_table = dict(design_table)
@@ -195,7 +194,7 @@ def problem_from_dict(raw: dict[str, Any], source: str | None = None, sweeps_tar
     return Problem(swimmer, stroke, optimise, sweep, title, source, raw, design, normalisation)
 
 
-def problem_from_result(path: Path) -> Problem:
+def problem_from_result(path: Path, command: str | None = None) -> Problem:
     """The swimmer and stroke of a result.json written by ``solve``, as a problem to evaluate.
 
     Raises
@@ -215,6 +214,8 @@ def problem_from_result(path: Path) -> Problem:
         swimmer = parse_swimmer(stored)
     else:
         swimmer = Swimmer(stored["radii"], stored["arms"], stored.get("eps"), stored.get("delta"), "as_given")
+    if isinstance(swimmer, TreeSwimmer):
+        line_only.refuse_on_tree([command or ""])
     stroke = stored_stroke(path, swimmer.n_arms, "")
     if swimmer.has_scales:
         _check_contact(swimmer, stroke)
@@ -230,10 +231,10 @@ def problem_from_result(path: Path) -> Problem:
     return Problem(swimmer, stroke, optimise, title=title if isinstance(title, str) else "", source=str(path))
 
 
-def load_problem(path: str | Path, sweeps_target: bool = False) -> Problem:
+def load_problem(path: str | Path, sweeps_target: bool = False, command: str | None = None) -> Problem:
     """Read and validate a TOML problem file, or the result.json of a solve (``*.json``: its swimmer and stroke).
 
-    ``sweeps_target``: for ``frontier`` (:func:`problem_from_dict`).
+    ``sweeps_target``: for ``frontier``; ``command``: the command that reads it (:func:`problem_from_dict`).
 
     Raises
     ------
@@ -242,7 +243,7 @@ def load_problem(path: str | Path, sweeps_target: bool = False) -> Problem:
     """
     p = Path(path)
     if p.suffix.lower() == ".json":
-        return problem_from_result(p)
+        return problem_from_result(p, command)
     try:
         data = p.read_bytes()
     except FileNotFoundError:
@@ -258,7 +259,7 @@ def load_problem(path: str | Path, sweeps_target: bool = False) -> Problem:
         raise ProblemError("", f"{p}: is not UTF-8 text; a problem file is TOML") from None
     except tomllib.TOMLDecodeError as exc:
         raise ProblemError("", f"{p}: broken TOML ({exc}); fix the syntax") from None
-    return problem_from_dict(raw, str(p), sweeps_target)
+    return problem_from_dict(raw, str(p), sweeps_target, command)
 
 
 __all__ = [

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from optstroke import line_only
 from optstroke.errors import ProblemError
 from optstroke.io.problem.values import number, unknown_keys
 from optstroke.optimise.core import objectives
@@ -59,12 +60,6 @@ def _twist_keys(table: dict[str, Any], objective: str, tree: bool) -> dict[str, 
         if not any(vector):
             raise ProblemError(f"optimise.{key}", "must not be zero")
         out[key] = vector
-    if not tree:
-        return out
-    if table.get("phase_only", False) is True:
-        raise ProblemError("optimise.phase_only", "tree objectives optimise Fourier strokes; set it to false")
-    if table.get("certify", False) is True:
-        raise ProblemError("optimise.certify", "covers the line swimmer's velocity and efficiency; drop it")
     return out
 
 
@@ -75,6 +70,8 @@ def parse_optimise(table: dict[str, Any], n_arms: int, tree: bool = False) -> Op
     the swimmer: one value per arm, and the tree keys.
     """
     unknown_keys(table, OPTIMISE_KEYS, "optimise")
+    if tree:  # a line-only key is named first, before the objective's keys (optstroke.line_only)
+        line_only.refuse_on_tree([f"optimise.{k}" for k in OPTIMISE_KEYS if k in table and table[k] is not False])
     given = {key: table[key] for key in OPTIMISE_KEYS if key in table}
     # the objective first, so that a mistyped objective is named before anything that depends on it
     objective = objectives.named(given.get("objective", "velocity")).name
