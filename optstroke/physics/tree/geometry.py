@@ -15,6 +15,7 @@ import numpy as np
 
 from optstroke.errors import ProblemError
 from optstroke.physics.line.swimmer import MAX_SPHERES, Swimmer
+from optstroke.physics.ranges import check_range
 
 #: Directions closer than this to parallel count as parallel; positions this close (in L) to a line are on it.
 COLLINEAR_TOLERANCE = 1e-10
@@ -164,7 +165,8 @@ class TreeSwimmer:
             if value is not None:
                 if not _is_number(value) or not math.isfinite(float(value)) or float(value) <= 0:
                     raise ProblemError(f"{k}.{name}", f"must be a finite positive number, got {value!r}")
-                object.__setattr__(self, name, float(value))
+                object.__setattr__(self, name, check_range(f"swimmer.{name}", float(value), f"{k}.{name}"))
+        self._check_hubs_inside()
         self._check_spheres_apart()
         self._check_spin_axis()
 
@@ -276,6 +278,22 @@ class TreeSwimmer:
         return self.eps is not None and self.delta is not None
 
     # ----- checks ----------------------------------------------------------------------------------------------
+    def _check_hubs_inside(self) -> None:
+        """Refuse a massless hub at a leaf (a node with one arm): that arm's length moves no sphere, so its stroke
+        is undetermined and the power form singular."""
+        assert self.parents is not None
+        degree = np.bincount(np.asarray(self.parents, int), minlength=self.n_nodes)
+        degree[1:] += 1  # every node but 0 hangs from its parent's arm
+        for node in range(self.n_nodes):
+            if self.radii[node] == 0.0 and degree[node] == 1:
+                arm = node - 1 if node > 0 else self.parents.index(0)
+                raise ProblemError(
+                    f"{self._key}.radii[{node}]",
+                    f"node {node} is a massless hub (radius 0) at the end of a single arm (arm {arm}): that arm's"
+                    " length moves no sphere relative to the others, so the stroke is undetermined; give node"
+                    f" {node} a sphere (radius > 0) or remove arm {arm}",
+                )
+
     def _check_spheres_apart(self) -> None:
         x = self.rest_positions[self.sphere_nodes]
         d = x[:, None, :] - x[None, :, :]
