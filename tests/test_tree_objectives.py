@@ -141,7 +141,7 @@ def test_planar_swimmer_spans_three_twists_and_refuses_the_others():
     forms = synthetic(3, 6, planar=True)
     reach = reachable_twists(forms)
     assert reach.rank == 3
-    with pytest.raises(ProblemError, match=r"target_twist.*spans only 3 of the 6.*Uz"):
+    with pytest.raises(ProblemError, match=r"target_twist.*rank 3 of 6.*Uz.*reachable components are Ux, Uy, Wz"):
         optimise_twist(
             forms,
             OptimiseSettings(objective="power", target_twist=(1, 0, 0.1, 0, 0, 0), harmonics=1, amplitude=(1.0,) * 3),

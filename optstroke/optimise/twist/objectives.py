@@ -14,7 +14,7 @@ from optstroke.optimise.core.result import OptimisationResult
 from optstroke.optimise.core.settings import OptimiseSettings
 from optstroke.optimise.leading.fourier import optimise_fourier
 from optstroke.optimise.twist.least_power import optimise_twist_power
-from optstroke.optimise.twist.reach import require_twist, twist_coefficient
+from optstroke.optimise.twist.reach import require_reachable_along, require_twist, twist_coefficient
 from optstroke.physics.forms import StrokeForms
 from optstroke.physics.hydro import registry
 from optstroke.physics.stroke import FourierStroke
@@ -50,8 +50,13 @@ def objective_vector(settings: OptimiseSettings) -> np.ndarray:
 
 
 def objective_forms(forms: StrokeForms, settings: OptimiseSettings) -> StrokeForms:
-    """The forms of the settings' objective: ``w . t`` with ``w`` from :func:`objective_vector`."""
+    """The forms of the settings' objective: ``w . t`` with ``w`` from :func:`objective_vector`; an objective that
+    no reachable twist has a part along is refused (:func:`~optstroke.optimise.twist.reach.require_reachable_along`)."""
     require_twist(forms)
+    objective = objectives.named(settings.objective)
+    key = objective.vector_key(True)
+    if key is not None:
+        require_reachable_along(forms, objective.weights(objective.vector(settings)), key)
     projected = objectives.named(settings.objective).forms_for(forms, settings)
     assert isinstance(projected, StrokeForms)
     return projected

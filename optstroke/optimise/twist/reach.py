@@ -57,9 +57,19 @@ def curvature_map(forms: StrokeForms) -> np.ndarray:
     return f[:, a, b]
 
 
+#: Entries of the curvature map within this fraction of its largest are rounding: the map's entries are sums of terms
+#: of the largest's size, each rounded to a few units of double precision (a thousand roundings is 2.2e-13).
+NOISE = 1e3 * float(np.finfo(float).eps)
+
+
 @dataclass(frozen=True)
 class Reach:
     """The span of the twists reachable at leading order: the range of the curvature map.
+
+    The translation and rotation halves of a twist have their own units (``L omega`` and ``omega``) and sizes (a hub
+    swimmer's translation is O(delta) while its rotation is O(1)), so the rank is that of the map with each half in
+    units of its own largest entry, and whether a twist lies in the span is asked in those units: a swimmer whose
+    halves are scaled by any factors has the same reach.
 
     Attributes
     ----------
@@ -69,46 +79,110 @@ class Reach:
         Of the curvature map, largest first.
     basis
         (6, rank) orthonormal basis of the span.
+    scales
+        (6,) the unit of each component: the largest entry of its half (the map's largest for a half that is 0).
+    normalised_basis
+        (6, rank) orthonormal basis of the span in the units :attr:`scales`.
     """
 
     rank: int
     singular_values: np.ndarray
     basis: np.ndarray
+    scales: np.ndarray
+    normalised_basis: np.ndarray
 
     def residual(self, target: np.ndarray) -> np.ndarray:
-        """The part of ``target`` outside the span."""
-        t = np.asarray(target, float)
-        return t - self.basis @ (self.basis.T @ t)
+        """The part of ``target`` outside the span, in the units :attr:`scales` of each component."""
+        t = np.asarray(target, float) / self.scales
+        return t - self.normalised_basis @ (self.normalised_basis.T @ t)
 
     def to_dict(self) -> dict[str, object]:
         """Plain-data form."""
-        return {"rank": self.rank, "singular_values": self.singular_values.tolist(), "basis": self.basis.tolist()}
+        return {
+            "rank": self.rank,
+            "singular_values": self.singular_values.tolist(),
+            "basis": self.basis.tolist(),
+            "component_scales": self.scales.tolist(),
+        }
 
 
 def reachable_twists(forms: StrokeForms) -> Reach:
-    """The span of reachable twists (SVD of :func:`curvature_map`; relative tolerance :data:`RANK_TOLERANCE`).
+    """The span of reachable twists (SVD of :func:`curvature_map`, each half in its own units; relative tolerance
+    :data:`RANK_TOLERANCE`, entries below :data:`NOISE` of the largest taken as 0).
 
     Every antisymmetric correlation matrix is the correlation of some stroke (enough harmonics), so the span is
     exactly the set of leading-order twists; within given limits only a bounded part of it is reached.
     """
-    u, s, _ = np.linalg.svd(curvature_map(forms), full_matrices=True)
+    raw = curvature_map(forms)
+    s = np.linalg.svd(raw, compute_uv=False)
     s = np.concatenate([s, np.zeros(6 - s.size)]) if s.size < 6 else s[:6]
-    rank = int(np.sum(s > RANK_TOLERANCE * max(float(s[0]) if s.size else 0.0, 1e-300)))
-    return Reach(rank, s, u[:, :rank])
+    largest = float(np.max(np.abs(raw))) if raw.size else 0.0
+    f = np.where(np.abs(raw) > NOISE * largest, raw, 0.0)
+    scales = np.full(6, max(largest, 1e-300))
+    for half in (slice(0, 3), slice(3, 6)):
+        size = float(np.max(np.abs(f[half]))) if f.size else 0.0
+        if size > 0.0:
+            scales[half] = size
+    u, sn, _ = np.linalg.svd(f / scales[:, None], full_matrices=True)
+    rank = int(np.sum(sn > RANK_TOLERANCE * max(float(sn[0]) if sn.size else 0.0, 1e-300)))
+    normalised = u[:, :rank]
+    basis = np.linalg.qr(normalised * scales[:, None])[0] if rank else np.zeros((6, 0))
+    return Reach(rank, s, basis, scales, normalised)
+
+
+def reachable_components(reach: Reach) -> list[str]:
+    """The twist components the span reaches: those with a part in it above :data:`RANK_TOLERANCE` (relative: the
+    basis is orthonormal, so a component's part in the span is at most 1)."""
+    parts = np.linalg.norm(reach.normalised_basis, axis=1)  # |B^T e_j|, each component in its own units
+    return [name for name, part in zip(TWIST_COMPONENTS, parts, strict=True) if part > RANK_TOLERANCE]
+
+
+def require_reachable_along(forms: StrokeForms, weights: np.ndarray, key: str) -> Reach:
+    """The reach, after refusing an objective ``w . t`` whose unit ``w`` has no part in the span (every stroke gives
+    0 there), naming the rank of the curvature map and the components it reaches.
+
+    ``key``: the objective's vector key (``direction`` or ``axis``). The part of ``w`` in the span is compared with
+    :data:`RANK_TOLERANCE`, as the rank itself is: both are relative, so a swimmer scaled by any factor has the same
+    answer.
+    """
+    reach = reachable_twists(forms)
+    w = np.asarray(weights, float)
+    w = w / np.linalg.norm(w)
+    along = w / reach.scales  # w . t = (w / scales) . (t * scales): the objective in the units of the span
+    if float(np.linalg.norm(reach.normalised_basis.T @ along)) > RANK_TOLERANCE * float(np.linalg.norm(along)):
+        return reach
+    half = slice(0, 3) if key == "direction" else slice(3, 6)
+    vector = ", ".join(f"{x:.6g}" for x in w[half])
+    comps = reachable_components(reach)
+    mine = [c for c in comps if c in TWIST_COMPONENTS[half]]
+    fix = (
+        f"give {'a direction' if key == 'direction' else 'an axis'} with a part in {', '.join(mine)}"
+        if mine
+        else f"no {key} is reachable at leading order ({'translation' if key == 'direction' else 'rotation'}"
+        " needs another geometry)"
+    )
+    raise ProblemError(
+        f"optimise.{key}",
+        f"({vector}) is out of reach: this swimmer's curvature map has rank {reach.rank} of 6 at leading order, and"
+        f" no reachable twist has a part along it, so every stroke gives 0 (the reachable components are"
+        f" {', '.join(comps) or 'none'}); {fix}",
+    )
 
 
 def require_reachable(forms: StrokeForms, target: np.ndarray) -> Reach:
     """The reach, after refusing a target twist outside it (one line naming the span's rank and the excess)."""
     reach = reachable_twists(forms)
     t = np.asarray(target, float)
-    outside = reach.residual(t)
-    if np.linalg.norm(outside) > 1e-8 * max(float(np.linalg.norm(t)), 1e-300):
-        names = [n for n, c in zip(TWIST_COMPONENTS, outside, strict=True) if abs(c) > 1e-8 * np.linalg.norm(t)]
+    outside = reach.residual(t)  # in each component's own units, as the target's size below
+    size = float(np.linalg.norm(t / reach.scales))
+    if np.linalg.norm(outside) > 1e-8 * max(size, 1e-300):
+        names = [n for n, c in zip(TWIST_COMPONENTS, outside, strict=True) if abs(c) > 1e-8 * size]
         raise ProblemError(
             "optimise.target_twist",
-            f"is out of reach: this swimmer's curvature spans only {reach.rank} of the 6 twist components at leading"
-            f" order, and the target has {np.linalg.norm(outside):.3g} outside that span (in {', '.join(names)});"
-            " give a target in the span",
+            f"is out of reach: this swimmer's curvature map has rank {reach.rank} of 6 at leading order, and the target"
+            f" has {np.linalg.norm(outside) / size:.3g} of its size outside its span (in {', '.join(names)}; the"
+            " reachable components are"
+            f" {', '.join(reachable_components(reach)) or 'none'}); give a target in the span",
         )
     if not np.any(t):
         raise ProblemError("optimise.target_twist", "is zero: the least-power stroke is rest; give a nonzero twist")
