@@ -184,7 +184,9 @@ def format_tree_solution(data: dict[str, Any], out: Path) -> str:
     for model, block in data.get("exact", {}).items():
         if isinstance(block, dict) and "mean_twist" in block:
             rel = block["relative_difference_to_leading_order"]["mean_twist"]
-            lines.append(f"  {model:6s} mean twist relative difference to leading order {rel:.3g}")
+            shown = "not representable (the motion is below double precision's resolution)"
+            shown = shown if rel is None else f"{rel:.3g}"
+            lines.append(f"  {model:6s} mean twist relative difference to leading order {shown}")
     check = data["constraint_check"]
     lines.append(f"  fine-grid check on {check['points']} points: largest violation {check['largest_violation']:.3g}")
     cc = data.get("cross_checks", {})

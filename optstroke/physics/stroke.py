@@ -15,14 +15,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from optstroke.errors import ProblemError
+from optstroke.physics.ranges import MAX_SIZE, MIN_SIZE
 
 #: Largest number of harmonics accepted (documented limit).
 MAX_HARMONICS = 64
-#: Largest size of a stroke coefficient or amplitude limit: v, p and e grow as its square, and e's v^2 as its fourth
-#: power, so beyond about 1e75 they overflow double precision (docs/units.md, "Scale").
-MAX_AMPLITUDE = 1e50
-#: Smallest amplitude limit: the solvers work in units of the largest amplitude, exact down to here.
-MIN_AMPLITUDE = 1e-50
+#: Largest size of a stroke coefficient or amplitude limit, and the smallest amplitude limit: v, p and e grow as its
+#: square and e's v^2 as its fourth power (:mod:`optstroke.physics.ranges`; docs/problem-files.md, "Numbers").
+MIN_AMPLITUDE, MAX_AMPLITUDE = MIN_SIZE, MAX_SIZE
 
 
 @dataclass(frozen=True, eq=False)

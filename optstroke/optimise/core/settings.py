@@ -15,7 +15,9 @@ import numpy as np
 
 from optstroke.errors import IllPosedError, ProblemError
 from optstroke.optimise.core import objectives
+from optstroke.physics import ranges
 from optstroke.physics.hydro import registry
+from optstroke.physics.ranges import check_range
 from optstroke.physics.stroke import MAX_AMPLITUDE, MAX_HARMONICS, MIN_AMPLITUDE
 
 #: Phase-only strokes have one harmonic (the refusal of phase_only with harmonics > 1).
@@ -203,16 +205,19 @@ class OptimiseSettings:
         if self.rate is not None:
             put("rate", check_per_arm("optimise.rate", self.rate))
         if self.power is not None:
-            put("power", check_number("optimise.power", self.power, positive=True))
+            put("power", check_range("optimise.power", check_number("optimise.power", self.power, positive=True)))
         for key in ("direction", "axis", "target_twist"):  # tree keys (the problem file checks them with the tree)
             value = getattr(self, key)
             if value is not None:
                 if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
                     raise ProblemError(f"optimise.{key}", f"must be a list of numbers, got {value!r}")
                 put(key, tuple(check_number(f"optimise.{key}[{i}]", x) for i, x in enumerate(value)))
+                if key == "target_twist":  # its norm: the twist grows as the stroke's square
+                    check_range("optimise.target_twist", ranges.norm(getattr(self, key)))
         objective.check_settings(self)  # the refusals of its own keys that hold on every swimmer
         if self.target_velocity is not None:
-            put("target_velocity", check_number("optimise.target_velocity", self.target_velocity, positive=True))
+            target = check_number("optimise.target_velocity", self.target_velocity, positive=True)
+            put("target_velocity", check_range("optimise.target_velocity", target))
         continuation = check_boolean("optimise.continuation", self.continuation)
         if self.ladder is not None:
             if isinstance(self.ladder, (str, bytes)) or not hasattr(self.ladder, "__len__") or not len(self.ladder):

@@ -14,6 +14,7 @@ from functools import cached_property
 import numpy as np
 
 from optstroke.errors import IgnoredSettingWarning, ProblemError
+from optstroke.physics.ranges import check_range
 
 #: Largest number of spheres accepted (documented limit).
 MAX_SPHERES = 64
@@ -53,7 +54,7 @@ def _optional_small_parameter(key: str, value: object) -> float | None:
     x = float(value)
     if not math.isfinite(x) or x <= 0.0:
         raise ProblemError(key, f"must be a finite positive number, got {x!r}")
-    return x
+    return check_range("swimmer." + key.rsplit(".", 1)[1], x, key)  # eps or delta, under any prefix
 
 
 @dataclass(frozen=True)
