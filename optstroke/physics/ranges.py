@@ -27,6 +27,8 @@ TINY, HUGE = sys.float_info.min, sys.float_info.max
 MIN_SIZE, MAX_SIZE = 1e-50, 1e50
 #: Orders of magnitude kept inside double precision by the fourth powers of the sizes (a test checks the constants).
 MARGIN = 1e100
+#: A quantity within this fraction of one it is computed beside is rounding: a thousand units of double precision.
+ROUNDING = 1e3 * sys.float_info.epsilon
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,15 @@ RANGES: dict[str, Range] = {
         Range("optimise.amplitude", MIN_SIZE, MAX_SIZE, _SIZE),
         Range("optimise.rate", MIN_SIZE, MAX_SIZE, _SIZE),
         Range("stroke", 0.0, MAX_SIZE, _SIZE + " (each Fourier coefficient and amplitude)"),
+        Range(
+            "swimmer.radii",
+            MIN_SIZE,
+            MAX_SIZE,
+            "a size, in units of the mean radius; the power form must also stay positive definite in double precision",
+        ),
+        Range(
+            "swimmer.arms", MIN_SIZE, MAX_SIZE, "a size, in units of the mean arm: the triplet sums take 1 / distance^2"
+        ),
         Range("swimmer.eps", MIN_SIZE, MAX_SIZE, "a size (eps lt is the arm's change): the physical power is eps^2 p"),
         Range(
             "swimmer.delta",

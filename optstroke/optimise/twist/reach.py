@@ -15,6 +15,7 @@ from optstroke.errors import ProblemError
 from optstroke.optimise.core import objectives
 from optstroke.physics.forms import StrokeForms
 from optstroke.physics.line.leading_order import correlation_matrix, power_form, to_vector, velocity_form
+from optstroke.physics.ranges import ROUNDING
 from optstroke.physics.stroke import FourierStroke
 
 #: Components of a twist, in order: velocity of the reference point, then angular velocity (body frame).
@@ -59,7 +60,7 @@ def curvature_map(forms: StrokeForms) -> np.ndarray:
 
 #: Entries of the curvature map within this fraction of its largest are rounding: the map's entries are sums of terms
 #: of the largest's size, each rounded to a few units of double precision (a thousand roundings is 2.2e-13).
-NOISE = 1e3 * float(np.finfo(float).eps)
+NOISE = ROUNDING
 
 
 @dataclass(frozen=True)
@@ -118,7 +119,7 @@ def reachable_twists(forms: StrokeForms) -> Reach:
     s = np.concatenate([s, np.zeros(6 - s.size)]) if s.size < 6 else s[:6]
     largest = float(np.max(np.abs(raw))) if raw.size else 0.0
     f = np.where(np.abs(raw) > NOISE * largest, raw, 0.0)
-    scales = np.full(6, max(largest, 1e-300))
+    scales = np.full(6, largest if largest > 0.0 else 1.0)
     for half in (slice(0, 3), slice(3, 6)):
         size = float(np.max(np.abs(f[half]))) if f.size else 0.0
         if size > 0.0:
@@ -155,12 +156,15 @@ def require_reachable_along(forms: StrokeForms, weights: np.ndarray, key: str) -
     vector = ", ".join(f"{x:.6g}" for x in w[half])
     comps = reachable_components(reach)
     mine = [c for c in comps if c in TWIST_COMPONENTS[half]]
-    fix = (
-        f"give {'a direction' if key == 'direction' else 'an axis'} with a part in {', '.join(mine)}"
-        if mine
-        else f"no {key} is reachable at leading order ({'translation' if key == 'direction' else 'rotation'}"
-        " needs another geometry)"
-    )
+    if mine:
+        fix = f"give {'a direction' if key == 'direction' else 'an axis'} with a part in {', '.join(mine)}"
+    elif key == "direction":  # no translation at all: spheres translate a swimmer only through their interaction
+        fix = (
+            "no translation is reachable: a swimmer translates only through the hydrodynamic interaction of its"
+            " spheres, O(delta); give swimmer.delta if it is missing, or change the geometry"
+        )
+    else:
+        fix = "no rotation is reachable at leading order: change the geometry (e.g. arms out of one line)"
     raise ProblemError(
         f"optimise.{key}",
         f"({vector}) is out of reach: this swimmer's curvature map has rank {reach.rank} of 6 at leading order, and"

@@ -14,7 +14,7 @@ from functools import cached_property
 import numpy as np
 
 from optstroke.errors import IgnoredSettingWarning, ProblemError
-from optstroke.physics.ranges import check_range
+from optstroke.physics.ranges import ROUNDING, check_range
 
 #: Largest number of spheres accepted (documented limit).
 MAX_SPHERES = 64
@@ -116,8 +116,12 @@ class Swimmer:
             radii = tuple(float(r) for r in np.asarray(radii) / radius_scale)
         if arm_scale != 1.0:
             arms = tuple(float(a) for a in np.asarray(arms) / arm_scale)
+        for name, values in (("radii", radii), ("arms", arms)):  # in units of their means: the sizes' range
+            for i, x in enumerate(values):
+                check_range(f"swimmer.{name}", x, f"{k}.{name}[{i}]")
         object.__setattr__(self, "radii", radii)
         object.__setattr__(self, "arms", arms)
+        self._check_power_form()
         object.__setattr__(self, "eps", _optional_small_parameter(f"{k}.eps", self.eps))
         object.__setattr__(self, "delta", _optional_small_parameter(f"{k}.delta", self.delta))
         if (self.eps is None) != (self.delta is None):
@@ -139,6 +143,22 @@ class Swimmer:
                     f"spheres {alpha + 1} and {alpha + 2} overlap at rest (arm {alpha + 1} is shorter than the sum"
                     " of their radii, 2 delta/3 (R_i + R_k)); lower delta or lengthen the arm",
                 )
+
+    def _check_power_form(self) -> None:
+        """Refuse radii that leave the power Gram singular to double precision (its smallest eigenvalue within
+        :data:`~optstroke.physics.ranges.ROUNDING` of its largest): some arm motion would cost no power and move
+        nothing, as an arm ending at a sphere of radius 0 does, and the eigen bound and every efficiency divide by
+        it."""
+        w = np.linalg.eigvalsh(self.gram_matrix)
+        if w[0] > ROUNDING * w[-1]:
+            return
+        i = int(np.argmin(self.radius_array))
+        raise ProblemError(
+            f"{self._key}.radii[{i}]",
+            f"{self.radii[i]:.3g} of the mean radius leaves the power form singular to double precision (its smallest"
+            f" eigenvalue is {w[0] / w[-1]:.3g} of its largest, below {ROUNDING:.3g}): an arm motion would cost no"
+            f" power and move nothing; give sphere {i + 1} a larger radius, or remove it",
+        )
 
     @classmethod
     def equal(cls, n_spheres: int, eps: float | None = None, delta: float | None = None) -> Swimmer:
