@@ -16,8 +16,8 @@ import signal
 import sys
 import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack, contextmanager
 from types import FrameType
 from typing import Any, TextIO
 
@@ -135,6 +135,52 @@ def watch() -> Iterator[None]:
             quiet.flush()
             if sys.stderr is quiet:
                 sys.stderr = quiet.stream
+
+
+def _defer(signum: int, frame: FrameType | None) -> None:
+    _state["requested"] = True
+
+
+@contextmanager
+def deferred() -> Iterator[None]:
+    """A block that a signal does not cut short: SIGINT/SIGTERM only set the flag (:func:`requested`) until it ends.
+
+    For the few steps that must finish once begun: putting a computed result where it is kept (the optimum into the
+    command's hands, a folder's final renames, the partial result itself). The caller checks :func:`requested`
+    afterwards. Outside the main thread, or outside :func:`watch`, the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread() or _state["depth"] == 0:
+        yield
+        return
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    for s in previous:
+        signal.signal(s, _defer)
+    try:
+        yield
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def phases(
+    keep: Callable[..., None] | None, held: tuple[Any, ...], shield: ExitStack | None = None
+) -> Callable[[str], None]:
+    """``phase(name)``: hand what is ``held`` to ``keep(*held, name)`` as the work enters the phase ``name``, then
+    stop there (KeyboardInterrupt) if a signal came, so that the caller keeps what it holds.
+
+    ``shield``: a :func:`deferred` block begun when the result was found; it ends at the first phase, once the caller
+    holds the result, so a signal between the two waits instead of losing it. Without ``keep`` nothing stops.
+    """
+
+    def phase(name: str) -> None:
+        if keep is not None:
+            keep(*held, name)
+        if shield is not None:
+            shield.close()
+        if keep is not None and requested():
+            raise KeyboardInterrupt
+
+    return phase
 
 
 @contextmanager

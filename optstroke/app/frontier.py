@@ -217,6 +217,19 @@ def power_frontier(swimmer: Swimmer, settings: OptimiseSettings, points: int = 2
         raise interrupt.Interrupted(
             "the frontier was stopped before its largest velocity was known; nothing was written"
         )
+    with interrupt.deferred():  # the points are in: a signal now waits until the curve is assembled
+        return _assembled(swimmer, settings, top, rows, t0, interrupted)
+
+
+def _assembled(
+    swimmer: Swimmer,
+    settings: OptimiseSettings,
+    top: OptimisationResult,
+    rows: list[tuple[float, float, str, FourierStroke]],
+    t0: float,
+    interrupted: bool,
+) -> FrontierResult:
+    """The :class:`FrontierResult` of the least-power rows and the velocity optimum ``top``."""
     v_max = top.value
     lam, v_limit, name = limit_velocity(swimmer, settings)
     rows.append(
@@ -335,6 +348,12 @@ def frontier_problem(problem: Problem, points: int = 21) -> tuple[dict[str, Any]
     """Run the frontier of a problem and build its ``result.json`` dictionary."""
     settings = check_frontier(problem)
     result = power_frontier(problem.swimmer, settings, points)
+    with interrupt.deferred():  # the curve is computed: a signal waits until the caller holds it
+        return _frontier_data(problem, settings, result), result
+
+
+def _frontier_data(problem: Problem, settings: OptimiseSettings, result: FrontierResult) -> dict[str, Any]:
+    """The ``result.json`` dictionary of a frontier."""
     data = {
         "version": __version__,
         "problem": {"path": problem.source, "title": problem.title, "as_given": problem.raw},
@@ -344,7 +363,7 @@ def frontier_problem(problem: Problem, points: int = 21) -> tuple[dict[str, Any]
         "frontier": result.to_dict(),
         "seconds_total": result.seconds,
     }
-    return data, result
+    return data
 
 
 def write_frontier(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import time
 import warnings
@@ -190,6 +191,7 @@ def solve_problem(
     certify: bool | None = None,
     alongside: Callable[[dict[str, Any], OptimisationResult], None] | None = None,
     checker: Prepared | None = None,
+    keep: Callable[[dict[str, Any], OptimisationResult, str], None] | None = None,
 ) -> tuple[dict[str, Any], OptimisationResult]:
     """Optimise the problem and build the ``result.json`` dictionary.
 
@@ -200,6 +202,8 @@ def solve_problem(
     draws its figures there); it is called only when there are cross-checks to run.
     ``checker``: a :class:`~optstroke.app.parallel.forked.Prepared` child forked with :func:`prepare_cross_checks`
     before the solve, which runs the cross-checks (the command line's; it is stopped by its owner).
+    ``keep(data, result, phase)``: called from the moment the optimum is known and at each later phase, so that a
+    caller interrupted by a signal (KeyboardInterrupt, raised here at the next phase when one came) still holds it.
     """
     from dataclasses import replace
 
@@ -208,7 +212,7 @@ def solve_problem(
 
         if certify:
             raise line_only.refusal("--certify")
-        return solve_tree_problem(problem, cross_check, model, workers)
+        return solve_tree_problem(problem, cross_check, model, workers, keep)
     settings = problem.require_optimise()
     if model is not None:
         settings = replace(settings, model=model)
@@ -218,6 +222,8 @@ def solve_problem(
     t0 = time.perf_counter()
     # [stroke] is the first start; a [design] table co-designs the geometry (its formulation's extra["design"])
     result = optimise(problem.swimmer, settings, initial=problem.stroke, workers=workers, design=problem.design)
+    shield = contextlib.ExitStack()  # from the optimum on, a signal waits until the caller holds it (keep)
+    shield.enter_context(interrupt.deferred())
     design = result.extra.get("design")
     if design is not None:
         problem = replace(problem, geometry=design.swimmer)  # the optimal geometry, for the blocks below
@@ -241,6 +247,8 @@ def solve_problem(
         "success": result.status.success,
         "stroke": None if stroke is None else stroke.to_dict(),
     }
+    phase = interrupt.phases(keep, (data, result), shield)
+    phase("the solve" if result.status == Status.INTERRUPTED else "the checks of the optimum")
     if "hint" in result.extra:
         data["hint"] = result.extra["hint"]
     for key in ("largest_reachable_velocity", "velocity_reached"):
@@ -280,12 +288,14 @@ def solve_problem(
     if design is not None:
         data["design"] = design.to_dict()
     if cross_check and stroke is not None:
+        phase("the cross-checks and the figures")
         checks: dict[str, Any] = {"interrupted": True}
         with interrupt.stoppable():  # a signal here must not lose the optimum found above
             beside = None if alongside is None else functools.partial(alongside, data, result)
             checks = cross_checks_beside(problem, result, beside, checker)
         data["cross_checks"] = checks
         if checks.get("interrupted") and result.status != Status.INTERRUPTED:
+            data["status_before_interrupt"] = data["status"]
             result.status = Status.INTERRUPTED  # the optimum stands; its cross-check was stopped
             data.update(status=str(result.status), success=False)
     if stroke is not None:
@@ -296,6 +306,7 @@ def solve_problem(
                 result.status = Status.OPTIMAL_INACCURATE
                 data["status"] = str(result.status)
     if settings.certify:
+        phase("the certificate")
         data["certificate"] = (
             certificate_block(problem, settings, result)
             if stroke is not None

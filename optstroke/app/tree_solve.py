@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -35,9 +37,16 @@ def forms_model(model: str) -> str:
 
 
 def solve_tree_problem(
-    problem: Problem, cross_check: bool = True, model: str | None = None, workers: int | None = None
+    problem: Problem,
+    cross_check: bool = True,
+    model: str | None = None,
+    workers: int | None = None,
+    keep: Callable[[dict[str, Any], OptimisationResult, str], None] | None = None,
 ) -> tuple[dict[str, Any], OptimisationResult]:
-    """Optimise a tree swimmer's problem and build its ``result.json`` dictionary (docs/tree-optimisation.md)."""
+    """Optimise a tree swimmer's problem and build its ``result.json`` dictionary (docs/tree-optimisation.md).
+
+    ``keep``: as :func:`optstroke.app.solve.solve_problem`'s (the optimum, from the moment it is known).
+    """
     settings = problem.require_optimise()
     if model is not None:
         settings = replace(settings, model=model)
@@ -47,6 +56,8 @@ def solve_tree_problem(
     fm = forms_model(settings.model)
     forms = tree_stroke_forms(tree, fm)
     result = optimise(tree, settings, initial=problem.stroke, workers=workers, forms=forms)
+    shield = contextlib.ExitStack()  # from the optimum on, a signal waits until the caller holds it (keep)
+    shield.enter_context(interrupt.deferred())
     contact = None
     if result.feasible and tree.has_scales:  # the limits keep each arm's end spheres apart; check every pair
         try:
@@ -75,6 +86,8 @@ def solve_tree_problem(
         "success": result.status.success,
         "stroke": None if stroke is None else stroke.to_dict(),
     }
+    phase = interrupt.phases(keep, (data, result), shield)
+    phase("the solve" if result.status == Status.INTERRUPTED else "the checks of the optimum")
     for key in (
         "hint",
         "method",
@@ -94,6 +107,7 @@ def solve_tree_problem(
         data.update(tree_evaluation_block(tree, stroke, model=fm))
     data.update(run_blocks(problem, tree, settings, result))
     if cross_check and stroke is not None:
+        phase("the cross-checks")
         with interrupt.stoppable():
             data["cross_checks"] = tree_cross_checks(data, forms, settings, result)
     data["seconds_total"] = time.perf_counter() - t0

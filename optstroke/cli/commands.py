@@ -66,44 +66,70 @@ def cmd_solve(args: argparse.Namespace) -> int:
         return _solve_and_write(args, problem, settings, out, partial, artist, checker)
 
 
+class Held:
+    """What a command has computed so far, kept in ``OUT.partial`` if a signal stops it (docs/outputs.md).
+
+    ``keep(data, result, phase)`` is what :func:`optstroke.app.solve.solve_problem` calls from the moment it has an
+    optimum; :attr:`phase` names where the command is, for the message and result.json.
+    """
+
+    def __init__(self) -> None:
+        self.items: tuple[Any, Any] | None = None
+        self.phase = "the solve"
+
+    def keep(self, data: Any, result: Any, phase: str) -> None:
+        """Hold ``data`` and ``result`` as the command enters ``phase``."""
+        self.items, self.phase = (data, result), phase
+
+
 def _solve_and_write(
     args: argparse.Namespace, problem: Any, settings: Any, out: Path, partial: Path, artist: Any, checker: Any
 ) -> int:
+    from optstroke import interrupt
     from optstroke.app.solve import draw_figures, format_solution, solve_problem, write_solution
     from optstroke.io.output import remove_owned, to_json
     from optstroke.io.progress import solve_progress
 
     drawn: list[Any] = []
+    held = Held()
 
     def draw(data: dict[str, Any], result: Any) -> None:
         if artist is not None and data["stroke"] is not None:
             drawn.append(artist.submit(draw_figures, problem, data, result).result())
 
-    with solve_progress(settings, sys.stderr, enabled=sys.stderr.isatty() and not args.json):
-        data, result = solve_problem(
-            problem,
-            cross_check=not args.no_cross_check,
-            model=args.model,
-            workers=args.workers,
-            certify=True if args.certify else None,
-            alongside=draw if artist is not None else None,
-            checker=checker,
-        )
-    _note_units(problem)
-    if str(result.status) == "interrupted":
-        data["partial"] = True
-        write_solution(problem, data, result, partial, force=True, figures=False)  # stop within seconds
-        print(
-            f"error: interrupted; the best point so far is in {partial} (status 'interrupted', partial); {out} and"
-            " earlier results are untouched; a re-run starts afresh (to start from this point, add"
-            f' [stroke] from = "{resume_path(partial)}" to the problem)',
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
-    if artist is not None and not drawn and data["stroke"] is not None:  # no cross-check ran beside them
-        drawn.append(artist.submit(draw_figures, problem, data, result).result())
-    write_solution(problem, data, result, out, args.force, figures=not args.no_figures, drawn=(drawn or [None])[0])
+    try:
+        with solve_progress(settings, sys.stderr, enabled=sys.stderr.isatty() and not args.json):
+            data, result = solve_problem(
+                problem,
+                cross_check=not args.no_cross_check,
+                model=args.model,
+                workers=args.workers,
+                certify=True if args.certify else None,
+                alongside=draw if artist is not None else None,
+                checker=checker,
+                keep=held.keep,
+            )
+        _note_units(problem)
+        held.keep(data, result, held.phase)
+        if str(result.status) == "interrupted" or interrupt.requested():
+            return _keep_solve(problem, settings, data, result, out, partial, held.phase)
+        if artist is not None and not drawn and data["stroke"] is not None:  # no cross-check ran beside them
+            held.phase = "the figures"
+            drawn.append(artist.submit(draw_figures, problem, data, result).result())
+        if interrupt.requested():
+            return _keep_solve(problem, settings, data, result, out, partial, held.phase)
+        held.phase = "writing the result"
+        figures = not args.no_figures
+        write_solution(problem, data, result, out, args.force, figures=figures, drawn=(drawn or [None])[0])
+        held.items = None  # in OUT now
+    except (KeyboardInterrupt, interrupt.Interrupted):
+        if held.items is None:
+            raise
+        return _keep_solve(problem, settings, *held.items, out, partial, held.phase)
     remove_owned(partial)  # the finished result supersedes an interrupted one
+    if interrupt.requested():  # a signal during OUT's final renames, which finish once begun: OUT is whole
+        print(f"error: interrupted once {out} was written in full; the result there is complete", file=sys.stderr)
+        return EXIT_INTERRUPTED
     print(to_json(data) if args.json else format_solution(data, out))
     if not result.status.success:
         advice = data.get("hint") or _advice(str(result.status))
@@ -119,6 +145,39 @@ def _solve_and_write(
             )
             return EXIT_SOLVER
     return EXIT_OK
+
+
+def _keep_solve(
+    problem: Any, settings: Any, data: dict[str, Any], result: Any, out: Path, partial: Path, phase: str
+) -> int:
+    """Write what a stopped solve holds into ``partial`` (status ``interrupted``, ``partial``), without figures,
+    a second signal waiting until it is written; the one line that says where it is."""
+    from optstroke import interrupt
+    from optstroke.app.result_blocks import run_blocks
+    from optstroke.app.solve import write_solution
+    from optstroke.optimise.core.status import Status
+
+    with interrupt.deferred():
+        before = str(data.get("status_before_interrupt", data.get("status", "interrupted")))
+        if "swimmer" not in data:  # stopped before the blocks every result carries (a resume reads the swimmer)
+            data.update(run_blocks(problem, problem.geometry, settings, result))
+        data.update(status="interrupted", success=False)
+        data["partial"], data["interrupted_during"] = True, phase
+        reason = f"interrupted during {phase}"
+        if before != "interrupted":
+            data["status_before_interrupt"] = before
+            reason += f"; the solver's own status was {before}"
+        data["status_reason"] = reason
+        result.status = Status.INTERRUPTED
+        write_solution(problem, data, result, partial, force=True, figures=False)  # stop within seconds
+    own = "" if before == "interrupted" else f"; the solver's own status was {before}"
+    print(
+        f"error: interrupted during {phase}; the best point so far is in {partial} (status 'interrupted',"
+        f" partial{own}); {out} and earlier results are untouched; a re-run starts afresh (to start from this point,"
+        f' add [stroke] from = "{resume_path(partial)}" to the problem)',
+        file=sys.stderr,
+    )
+    return EXIT_INTERRUPTED
 
 
 def resume_path(partial: Path) -> str:
@@ -182,7 +241,32 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _keep_frontier(
+    problem: Any, data: dict[str, Any], result: Any, out: Path, partial: Path, points: int, phase: str
+) -> int:
+    """Write the points a stopped frontier holds into ``partial`` (status ``interrupted``, no figure), a second signal
+    waiting until they are written; the one line that says where they are."""
+    from optstroke import interrupt
+    from optstroke.app.frontier import write_frontier
+
+    with interrupt.deferred():
+        result.interrupted = True
+        data["frontier"]["interrupted"] = True
+        data.update(status=str(result.overall_status), partial=True, interrupted_during=phase)
+        data["status_reason"] = f"interrupted during {phase}"
+        write_frontier(problem, data, result, partial, force=True, figure=False)  # stop within seconds
+    done = sum(1 for s in result.status[1:-1] if s not in ("interrupted",))
+    print(
+        f"error: interrupted during {phase}, after {done} of {points - 2} least-power points; they are in"
+        f" {partial / 'frontier.csv'} (status 'interrupted', partial, no figure); {out} and earlier results are"
+        " untouched; a re-run starts afresh",
+        file=sys.stderr,
+    )
+    return EXIT_INTERRUPTED
+
+
 def cmd_frontier(args: argparse.Namespace) -> int:
+    from optstroke import interrupt
     from optstroke.app.frontier import check_frontier, frontier_problem, write_frontier
     from optstroke.io.output import check_run_output, remove_owned, to_json
     from optstroke.io.problem import load_problem
@@ -194,19 +278,16 @@ def cmd_frontier(args: argparse.Namespace) -> int:
     out = Path(args.out)
     partial = check_run_output(out, args.force, [(Path(args.problem), "the problem file")])  # before any work
     data, result = frontier_problem(problem, args.points)
-    if result.interrupted:
-        data["partial"] = True
-        write_frontier(problem, data, result, partial, force=True, figure=False)  # stop within seconds
-        done = sum(1 for s in result.status[1:-1] if s not in ("interrupted",))
-        print(
-            f"error: interrupted after {done} of {args.points - 2} least-power points; they are in"
-            f" {partial / 'frontier.csv'} (status 'interrupted', partial, no figure); {out} and earlier results are"
-            " untouched; a re-run starts afresh",
-            file=sys.stderr,
-        )
-        return EXIT_INTERRUPTED
-    write_frontier(problem, data, result, out, args.force)
+    try:
+        if result.interrupted or interrupt.requested():
+            return _keep_frontier(problem, data, result, out, partial, args.points, "the least-power points")
+        write_frontier(problem, data, result, out, args.force)
+    except KeyboardInterrupt:
+        return _keep_frontier(problem, data, result, out, partial, args.points, "drawing and writing the frontier")
     remove_owned(partial)  # the finished curve supersedes an interrupted one
+    if interrupt.requested():  # a signal during OUT's final renames, which finish once begun: OUT is whole
+        print(f"error: interrupted once {out} was written in full; the curve there is complete", file=sys.stderr)
+        return EXIT_INTERRUPTED
     if args.json:
         print(to_json(data))
     else:

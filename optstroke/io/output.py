@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from optstroke import interrupt
 from optstroke.errors import OutputError, OutputExistsError
 from optstroke.version import __version__
 
@@ -258,13 +259,14 @@ def staged_output_dir(out: Path, force: bool) -> Iterator[Path]:
         shutil.rmtree(stage, ignore_errors=True)
         raise
     os.chmod(stage, DIR_MODE)
-    if out.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-        os.replace(out, old / "previous")
-        os.replace(stage, out)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        os.replace(stage, out)
+    with interrupt.deferred():  # once begun, the renames finish: out is the old folder or the new, never neither
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+            os.replace(out, old / "previous")
+            os.replace(stage, out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(stage, out)
 
 
 def partial_dir(out: Path) -> Path:
