@@ -168,18 +168,23 @@ def _cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any
     return cross_checks(problem, result)
 
 
-def certificate_block(problem: Problem, settings: OptimiseSettings, result: OptimisationResult) -> dict[str, Any]:
+def certificate_block(
+    problem: Problem, settings: OptimiseSettings, result: OptimisationResult, supremum: dict[str, Any] | None = None
+) -> dict[str, Any]:
     """The ``certificate`` block: a certified upper bound on the optimum and the gap to ``result.value``.
 
     The reported stroke's value is the lower bound; IPOPT's collocation value (feasible for the
-    collocation problem) prunes the branch-and-bound. Without a usable optimum nothing is certified.
+    collocation problem) prunes the branch-and-bound. The N = 3 ``supremum`` block's value (over every K, so over
+    this K too) is a bound the certificate holds from the start: when it meets the target gap, no search runs.
+    Without a usable optimum nothing is certified.
     """
     from optstroke.optimise.certify.branch_and_bound import certify
 
     if not result.status.success or not result.value > 0:
         return {"attempted": False, "reason": f"no positive optimum to certify (status {result.status})"}
     incumbent = result.extra.get("collocation_value")
-    cert = certify(problem.swimmer, settings, result.value, incumbent)
+    held = {"supremum": None if supremum is None else supremum.get("value")}
+    cert = certify(problem.swimmer, settings, result.value, incumbent, bounds=held)
     return {"attempted": True, **cert.to_dict()}
 
 
@@ -308,7 +313,7 @@ def solve_problem(
     if settings.certify:
         phase("the certificate")
         data["certificate"] = (
-            certificate_block(problem, settings, result)
+            certificate_block(problem, settings, result, data.get("supremum"))
             if stroke is not None
             else {"attempted": False, "reason": "no stroke meets the limits on the fine grid"}
         )

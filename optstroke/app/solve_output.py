@@ -290,9 +290,12 @@ def format_solution(data: dict[str, Any], out: Path) -> str:
     cert = data.get("certificate")
     if cert is not None and cert.get("attempted"):
         reached = "reached" if cert["target_reached"] else f"NOT reached (stopped by {cert['stopped_by']})"
+        closed = {"supremum": "the all-K supremum", "eigen": "the eigen bound of the power budget"}
+        by = closed.get(cert.get("closed_by", ""), "the branch-and-bound")
         lines.append(
-            f"  certified upper bound {cert['upper_bound']:.10g}: gap {100 * cert['gap']:.3g} % (target"
-            f" {100 * cert['target_gap']:.3g} % {reached}), {cert['nodes']} node LPs, {cert['seconds']:.1f} s"
+            f"  certified upper bound {cert['upper_bound']:.10g} (from {by}): gap {100 * cert['gap']:.3g} % (target"
+            f" {100 * cert['target_gap']:.3g} % {reached}), {cert['nodes']} node LPs, {cert['seconds']:.1f} s of"
+            f" {cert.get('budget_seconds', 0):g} s"
         )
         compared = certificate_line(cert)
         if compared:

@@ -62,7 +62,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
     # draws the figures while the other runs the cross-checks
     figures = None if args.no_figures or problem.is_tree else prepare_figures
     checks = None if args.no_cross_check or problem.is_tree else prepare_cross_checks
-    with prepared_children(figures, checks) as (artist, checker):
+    from optstroke.io.progress import certify_progress
+
+    with prepared_children(figures, checks) as (artist, checker), certify_progress(sys.stderr, sys.stderr.isatty()):
         return _solve_and_write(args, problem, settings, out, partial, artist, checker)
 
 

@@ -1,4 +1,5 @@
-"""Progress of a long ``solve`` on a terminal: a tqdm bar on stderr fed by the multistart loop.
+"""Progress of a long ``solve`` on a terminal: a tqdm bar on stderr fed by the multistart loop, and the line of
+``--certify``.
 
 The optimisers only announce finished starts (:func:`optstroke.optimise.core.multistart.observe_starts`);
 this module turns them into the rung of the K ladder, the start, the best value and the elapsed time.
@@ -11,6 +12,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any, TextIO
 
+from optstroke.optimise.certify.branch_and_bound import CertifyProgress, observe_certificates
 from optstroke.optimise.core import objectives
 from optstroke.optimise.core.multistart import IMPROVED, StartEvent, default_ladder, observe_starts
 from optstroke.optimise.core.objectives import Shape
@@ -84,3 +86,38 @@ def solve_progress(settings: OptimiseSettings, stream: TextIO, enabled: bool) ->
             yield
     finally:
         progress.close()
+
+
+#: Seconds between two progress lines of a certificate off a terminal (on one, the line is redrawn at every node).
+CERTIFY_LINE_SECONDS = 10.0
+
+
+class CertifyLine:
+    """The progress line of ``--certify`` on stderr: redrawn in place on a terminal, else one line every
+    :data:`CERTIFY_LINE_SECONDS` at most (a certificate that ends sooner prints none)."""
+
+    def __init__(self, stream: TextIO, tty: bool) -> None:
+        self.stream, self.tty = stream, tty
+        self.shown = 0.0
+        self.width = 0
+
+    def __call__(self, event: CertifyProgress) -> None:
+        """Show one step of the certificate."""
+        text = event.line()
+        if self.tty:
+            if event.done:
+                self.stream.write("\r" + " " * self.width + "\r")
+            else:
+                self.stream.write("\r" + text.ljust(self.width))
+                self.width = max(self.width, len(text))
+            self.stream.flush()
+        elif not event.done and event.seconds - self.shown >= CERTIFY_LINE_SECONDS:
+            self.shown = event.seconds
+            print(text, file=self.stream, flush=True)
+
+
+@contextmanager
+def certify_progress(stream: TextIO, tty: bool) -> Iterator[None]:
+    """Show the progress of the certificates inside the block on ``stream`` (:class:`CertifyLine`)."""
+    with observe_certificates(CertifyLine(stream, tty)):
+        yield

@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import heapq
 import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,6 +35,56 @@ METHOD = (
     " and re-derived from its duals in numpy (weak duality, so valid for any multipliers)"
 )
 DATA_MARGIN = 1e-9  # relative margin on the final bound for the rounding of the limit rows themselves
+#: The bounds a certificate may hold before its search, and what each is.
+HELD_BOUNDS = {
+    "supremum": "the three-sphere supremum over every K in closed form (physics/line/three_sphere_limits.py)",
+    "eigen": "the eigen bound under the power budget P: v <= lambda_max P, e = rho v^2 / p <= rho lambda_max^2 P",
+}
+
+
+@dataclass(frozen=True)
+class CertifyProgress:
+    """Where a certificate is: nodes solved, the upper bound and gap so far, seconds spent of the budget."""
+
+    nodes: int
+    upper_bound: float
+    gap: float
+    target_gap: float
+    seconds: float
+    budget_seconds: float
+    done: bool = False
+
+    def line(self) -> str:
+        """``certify: 12 nodes, bound 0.2051 (gap 0.42 %, target 1 %), 3.1 of 60 s``."""
+        gap = "inf" if not np.isfinite(self.gap) else f"{100 * self.gap:.3g}"
+        return (
+            f"certify: {self.nodes} nodes, bound {self.upper_bound:.6g} (gap {gap} %, target"
+            f" {100 * self.target_gap:.3g} %), {self.seconds:.1f} of {self.budget_seconds:g} s"
+        )
+
+
+_observer: ContextVar[Callable[[CertifyProgress], None] | None] = ContextVar("certify_observer", default=None)
+
+
+@contextmanager
+def observe_certificates(callback: Callable[[CertifyProgress], None]) -> Iterator[None]:
+    """Call ``callback`` with a :class:`CertifyProgress` as every certificate in the block goes (and when it ends)."""
+    token = _observer.set(callback)
+    try:
+        yield
+    finally:
+        _observer.reset(token)
+
+
+def held_eigen_bound(swimmer: Swimmer, settings: OptimiseSettings) -> float | None:
+    """The eigen bound of the objective under a power budget ``P`` (None without one): ``v <= lambda_max p``, so
+    ``v <= lambda_max P`` and ``e = rho v^2 / p <= rho lambda_max^2 p <= rho lambda_max^2 P``."""
+    if settings.power is None:
+        return None
+    ratio = velocity_per_power_bound(swimmer).velocity_per_power * (1.0 + 1e-12)
+    if objectives.named(settings.objective).shape is Shape.RATIO:
+        return float(swimmer.rho * ratio**2 * settings.power)
+    return float(ratio * settings.power)
 
 
 @dataclass
@@ -70,6 +123,13 @@ class Certificate:
         ``gap``, ``time``, ``nodes`` or ``interrupted``.
     history
         ``(nodes, upper bound, seconds)`` after each branching, for the gap-versus-nodes figure.
+    closed_by
+        The bound that :attr:`upper_bound` is: ``branch_and_bound``, or a bound held before the search
+        (:data:`HELD_BOUNDS`: ``supremum``, ``eigen``) when it is the smaller.
+    held
+        The bounds held before the search, by name.
+    budget_seconds
+        ``certify_seconds``: the search stops at it, within one LP (HiGHS stops an LP at it too).
     """
 
     objective: str
@@ -88,21 +148,31 @@ class Certificate:
     incumbent: float
     history: list[tuple[int, float, float]] = field(default_factory=list)
     method: str = METHOD
+    closed_by: str = "branch_and_bound"
+    held: dict[str, float] = field(default_factory=dict)
+    budget_seconds: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
         """The ``certificate`` block of result.json."""
+        bounds = (
+            f"the {self.objective} of every stroke with K = {self.harmonics} harmonics that meets the limits on"
+            f" the {self.collocation_points} collocation points, hence of every stroke meeting them at all times"
+        )
+        if self.closed_by in HELD_BOUNDS:
+            bounds = f"the {self.objective} of every stroke meeting the limits at all times"
+            bounds += f": {HELD_BOUNDS[self.closed_by]}"
         return {
             "upper_bound": self.upper_bound,
             "lower_bound": self.lower_bound,
             "gap": self.gap,
             "target_gap": self.target_gap,
             "target_reached": self.target_reached,
-            "method": self.method,
+            "method": self.method if self.closed_by == "branch_and_bound" else HELD_BOUNDS[self.closed_by],
             "objective": self.objective,
-            "bounds": (
-                f"the {self.objective} of every stroke with K = {self.harmonics} harmonics that meets the limits on"
-                f" the {self.collocation_points} collocation points, hence of every stroke meeting them at all times"
-            ),
+            "bounds": bounds,
+            "closed_by": self.closed_by,
+            "held_bounds": self.held,
+            "budget_seconds": self.budget_seconds,
             "nodes": self.nodes,
             "open_nodes": self.open_nodes,
             "seconds": self.seconds,
@@ -129,8 +199,15 @@ def certify(
     incumbent: float | None = None,
     relaxation_points: int | None = None,
     shrink: float = 0.0,
+    bounds: dict[str, float | None] | None = None,
+    clock: Callable[[], float] = time.perf_counter,
 ) -> Certificate:
     """Branch-and-bound for a global upper bound on the leading-order problem of ``settings``.
+
+    The whole run keeps ``settings.certify_seconds``: no LP runs past it. It stops at once when a bound it holds
+    (``bounds``, e.g. the N = 3 supremum over every K, and the eigen bound under a power budget,
+    :func:`held_eigen_bound`) meets ``settings.certify_gap``, before any LP, and the certificate says which bound
+    closed it; otherwise the smaller of the search's bound and the held ones is reported.
 
     Parameters
     ----------
@@ -148,12 +225,42 @@ def certify(
     shrink
         For tests only: scale the limits inside the relaxation by ``1 - shrink``, a deliberately
         invalid (too tight) relaxation that the tests must catch. Never set it otherwise.
+    bounds
+        Upper bounds on the objective of every stroke meeting the limits at all times, known before the search,
+        by name (a key of :data:`HELD_BOUNDS`; None or infinite: not held).
+    clock
+        Seconds, for the budget (tests inject one).
     """
     check_certifiable(settings)
-    t0 = time.perf_counter()
+    t0 = clock()
+    deadline = t0 + settings.certify_seconds
     k = settings.harmonics
     points = settings.collocation_points_for(k)
     coarse = relaxation_points or min(points, 24)
+    target = settings.certify_gap
+    given = {**(bounds or {}), "eigen": held_eigen_bound(swimmer, settings)}
+    held = {n: float(v) * (1.0 + DATA_MARGIN) for n, v in given.items() if v is not None and np.isfinite(float(v))}
+    unknown = set(held) - set(HELD_BOUNDS)
+    if unknown:
+        raise ValueError(f"unknown held bounds {sorted(unknown)}; known: {', '.join(HELD_BOUNDS)}")
+    first = min(held, key=held.__getitem__) if held else None
+
+    def gap_of(upper: float) -> float:
+        return (upper - lower_bound) / lower_bound if lower_bound > 0 else np.inf
+
+    def report(nodes: int, upper: float, done: bool = False) -> None:
+        notify = _observer.get()
+        if notify is not None:
+            seconds = clock() - t0
+            notify(CertifyProgress(nodes, upper, gap_of(upper), target, seconds, settings.certify_seconds, done))
+
+    if first is not None and gap_of(held[first]) <= target:  # a bound held already closes the gap: no search
+        report(0, held[first], done=True)
+        return Certificate(
+            settings.objective, held[first], float(lower_bound), gap_of(held[first]), target, True, 0, clock() - t0,
+            0, "gap", k, points, coarse, float(incumbent if incumbent is not None else lower_bound),
+            [(0, held[first], clock() - t0)], closed_by=first, held=held, budget_seconds=settings.certify_seconds,
+        )  # fmt: skip
     limits = Limits.for_swimmer(swimmer, settings.amplitude, settings.rate, settings.power)
     if shrink:
         limits = Limits(
@@ -166,6 +273,7 @@ def certify(
     with_power = efficiency or limits.power is not None
     relax = Relaxation(swimmer, limits, k, points, coarse, with_power)
     solver = LPSolver()
+    solver.deadline, solver.clock = deadline, clock
     low_limit, high_limit = limits.amplitude_interval()
     reach = np.maximum(np.abs(low_limit), np.abs(high_limit))
     boxes = [global_box(relax.full[a], solver, float(reach[a])) for a in range(relax.na)]
@@ -179,8 +287,8 @@ def certify(
         t_max = min(t_max, limits.power)
     best = incumbent if incumbent is not None else lower_bound
     nodes = 0
-    target = settings.certify_gap
     rho = swimmer.rho
+    ceiling = held[first] if first is not None else np.inf  # the search's bound is reported only below it
 
     def value_of(x: np.ndarray) -> float:
         v = relax.velocity(x)
@@ -232,6 +340,8 @@ def certify(
             node.bound = min(node.bound, bound)
             return node
         for _ in range(rounds):
+            if clock() >= deadline:
+                break
             value, t_star = efficiency_from_lines(node.lines, ratio, t_max)
             node.bound = min(node.bound, rho * value)
             if node.bound <= best * (1.0 + 1e-9):
@@ -253,17 +363,18 @@ def certify(
     root = evaluate(Node(np.inf, low0, high0, None), 12)
     heap: list[tuple[float, int, Node]] = [(-root.bound, 0, root)]
     counter = 0
-    history = [(nodes, max(root.bound, best), time.perf_counter() - t0)]
+    history = [(nodes, min(max(root.bound, best), ceiling), clock() - t0)]
+    report(nodes, history[-1][1])
     stopped = "gap"
     branched = np.zeros((relax.na, relax.n), bool)
     branched[: max(1, relax.na - 1)] = True
     with interrupt.stoppable():
         while heap:
-            top = -heap[0][0]
+            top = min(-heap[0][0], ceiling)
             if top <= best or top <= lower_bound * (1.0 + target):
                 stopped = "gap"
                 break
-            if time.perf_counter() - t0 > settings.certify_seconds:
+            if clock() >= deadline:
                 stopped = "time"
                 break
             if nodes >= settings.certify_nodes:
@@ -290,10 +401,15 @@ def certify(
                 if child.bound > best:
                     counter += 1
                     heapq.heappush(heap, (-child.bound, counter, child))
-            history.append((nodes, max(-heap[0][0], best) if heap else best, time.perf_counter() - t0))
+            history.append((nodes, min(max(-heap[0][0], best) if heap else best, ceiling), clock() - t0))
+            report(nodes, history[-1][1])
     # the collocation and symmetry rows are floating-point data: a relative 1e-9 covers their rounding
     upper = (max(best, -heap[0][0]) if heap else best) * (1.0 + DATA_MARGIN)
-    gap = (upper - lower_bound) / lower_bound if lower_bound > 0 else np.inf
+    closed_by = "branch_and_bound"
+    if first is not None and held[first] < upper:
+        upper, closed_by = held[first], first
+    gap = gap_of(upper)
+    report(nodes, upper, done=True)
     return Certificate(
         settings.objective,
         float(upper),
@@ -302,7 +418,7 @@ def certify(
         target,
         bool(gap <= target),
         nodes,
-        time.perf_counter() - t0,
+        clock() - t0,
         len(heap),
         stopped,
         k,
@@ -310,7 +426,20 @@ def certify(
         coarse,
         float(best),
         history,
+        closed_by=closed_by,
+        held=held,
+        budget_seconds=settings.certify_seconds,
     )
 
 
-__all__ = ["Certificate", "arm_rows", "certify", "efficiency_from_lines", "verified_max"]
+__all__ = [
+    "HELD_BOUNDS",
+    "Certificate",
+    "CertifyProgress",
+    "arm_rows",
+    "certify",
+    "efficiency_from_lines",
+    "held_eigen_bound",
+    "observe_certificates",
+    "verified_max",
+]

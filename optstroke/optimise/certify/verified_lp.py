@@ -105,6 +105,8 @@ class LPSolver:
         # one thread: a HiGHS thread pool in this process would not survive the fork of the multistart workers
         self.h.setOptionValue("threads", 1)
         self.cost = np.zeros(0)
+        self.deadline: float | None = None  # on ``clock``: no LP runs past it (HiGHS stops at it)
+        self.clock: Any = None
         self.blocks: list[sp.csr_matrix] = []
         self.row_low = np.zeros(0)
         self.col_low = self.col_high = np.zeros(0)
@@ -156,8 +158,18 @@ class LPSolver:
         return self.blocks[0]
 
     def run(self) -> tuple[str, np.ndarray | None, np.ndarray | None]:
-        """Solve; status ``optimal`` (point and row duals), ``infeasible`` (a dual ray if HiGHS has one) or other."""
+        """Solve; status ``optimal`` (point and row duals), ``infeasible`` (a dual ray if HiGHS has one) or other.
+
+        With a :attr:`deadline`, an LP begun before it stops at it (status ``time_limit``, no point): HiGHS compares
+        its time limit with its run time summed over every run of the instance, so the limit is that sum plus
+        the time left.
+        """
         hs = self.hs
+        if self.deadline is not None:
+            left = self.deadline - self.clock()
+            if left <= 0.0:
+                return "time_limit", None, None
+            self.h.setOptionValue("time_limit", float(self.h.getRunTime() + left))
         self.h.run()
         status = self.h.getModelStatus()
         if status == hs.HighsModelStatus.kOptimal:
