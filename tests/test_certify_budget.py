@@ -177,3 +177,26 @@ def test_solve_certify_hands_the_supremum_to_the_certificate():
     assert cert["upper_bound"] == pytest.approx(data["supremum"]["value"], rel=2e-9)
     assert cert["held_bounds"] == {"supremum": pytest.approx(data["supremum"]["value"], rel=2e-9)}
     assert cert["gap"] == pytest.approx(cert["all_k_gap"], abs=2e-9)
+
+
+def test_the_progress_line_is_redrawn_on_a_terminal_and_sparse_elsewhere():
+    import io
+
+    from optstroke.io.progress import CERTIFY_LINE_SECONDS, CertifyLine
+
+    def event(nodes: int, seconds: float, done: bool = False) -> bb.CertifyProgress:
+        return bb.CertifyProgress(nodes, 0.25, 0.05, 0.01, seconds, 60.0, done)
+
+    tty = io.StringIO()
+    line = CertifyLine(tty, tty=True)
+    for e in (event(1, 0.1), event(5, 0.4), event(9, 0.9, done=True)):
+        line(e)
+    text = tty.getvalue()
+    assert "\n" not in text and text.count("\r") == 4 and "certify: 5 nodes" in text and text.endswith("\r")
+    plain = io.StringIO()
+    line = CertifyLine(plain, tty=False)
+    seconds = [0.5, CERTIFY_LINE_SECONDS - 0.1, CERTIFY_LINE_SECONDS + 0.1, 2 * CERTIFY_LINE_SECONDS + 0.2]
+    for i, s in enumerate(seconds):
+        line(event(i, s))
+    line(event(9, 30.0, done=True))
+    assert plain.getvalue().splitlines() == [event(2, seconds[2]).line(), event(3, seconds[3]).line()]
