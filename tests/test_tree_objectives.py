@@ -142,7 +142,7 @@ def test_planar_swimmer_spans_three_twists_and_refuses_the_others():
     forms = synthetic(3, 6, planar=True)
     reach = reachable_twists(forms)
     assert reach.rank == 3
-    with pytest.raises(ProblemError, match=r"target_twist.*spans only 3 of the 6.*Uz"):
+    with pytest.raises(ProblemError, match=r"target_twist.*rank 3 of 6.*Uz.*reachable components are Ux, Uy, Wz"):
         optimise_twist(
             forms,
             OptimiseSettings(objective="power", target_twist=(1, 0, 0.1, 0, 0, 0), harmonics=1, amplitude=(1.0,) * 3),
@@ -167,7 +167,7 @@ def test_a_target_is_out_of_reach_by_its_relative_excess_over_the_span(scale):
             objective="power", target_twist=tuple(target), harmonics=1, amplitude=(1e3 * np.sqrt(scale),) * 3, starts=1
         )
         if refused:
-            with pytest.raises(ProblemError, match=r"out of reach.*spans only 3 of the 6.*\(in Uz\)"):
+            with pytest.raises(ProblemError, match=r"out of reach.*rank 3 of 6.*\(in Uz;"):
                 optimise_twist(forms, settings)
             continue
         r = optimise_twist(forms, settings)
@@ -192,9 +192,8 @@ def test_a_point_off_the_target_twist_by_more_than_1e_7_is_not_reported_as_reach
 
     def moved_by(off):
         def moved(solver, x0, bounds):
-            x, *rest = real(solver, x0, bounds)
-            twist = twist_coefficient(forms, from_vector(x, 3))
-            return (x * np.sqrt((1 + off) * np.linalg.norm(target) / np.linalg.norm(twist)), *rest)
+            x, *rest = real(solver, x0, bounds)  # on the solver's own target to about 1e-10 (relative)
+            return (x * np.sqrt(1 + off), *rest)
 
         return moved
 
@@ -237,7 +236,7 @@ def test_a_direction_of_the_curvature_map_counts_as_reachable_above_1e_9_of_the_
         amplitude=(1e3,) * 4,
         starts=2,  # 5e-10 map
     )
-    with pytest.raises(ProblemError, match=r"out of reach.*spans only 4 of the 6"):
+    with pytest.raises(ProblemError, match=r"out of reach.*rank 4 of 6"):
         optimise_twist(forms, settings)
     forms, u = with_singular_values([1.0, 0.7, 0.4, 0.2, 1e-6, 0.0])
     target = u[:, 4] * 1e-6  # reached by a correlation of norm 1

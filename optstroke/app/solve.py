@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import time
 import warnings
@@ -12,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from optstroke import interrupt
+from optstroke import interrupt, line_only
 from optstroke.app.evaluation import evaluation_block
 from optstroke.app.result_blocks import run_blocks
 from optstroke.app.solve_output import (
@@ -167,18 +168,23 @@ def _cross_checks(problem: Problem, result: OptimisationResult) -> dict[str, Any
     return cross_checks(problem, result)
 
 
-def certificate_block(problem: Problem, settings: OptimiseSettings, result: OptimisationResult) -> dict[str, Any]:
+def certificate_block(
+    problem: Problem, settings: OptimiseSettings, result: OptimisationResult, supremum: dict[str, Any] | None = None
+) -> dict[str, Any]:
     """The ``certificate`` block: a certified upper bound on the optimum and the gap to ``result.value``.
 
     The reported stroke's value is the lower bound; IPOPT's collocation value (feasible for the
-    collocation problem) prunes the branch-and-bound. Without a usable optimum nothing is certified.
+    collocation problem) prunes the branch-and-bound. The N = 3 ``supremum`` block's value (over every K, so over
+    this K too) is a bound the certificate holds from the start: when it meets the target gap, no search runs.
+    Without a usable optimum nothing is certified.
     """
     from optstroke.optimise.certify.branch_and_bound import certify
 
     if not result.status.success or not result.value > 0:
         return {"attempted": False, "reason": f"no positive optimum to certify (status {result.status})"}
     incumbent = result.extra.get("collocation_value")
-    cert = certify(problem.swimmer, settings, result.value, incumbent)
+    held = {"supremum": None if supremum is None else supremum.get("value")}
+    cert = certify(problem.swimmer, settings, result.value, incumbent, bounds=held)
     return {"attempted": True, **cert.to_dict()}
 
 
@@ -190,6 +196,7 @@ def solve_problem(
     certify: bool | None = None,
     alongside: Callable[[dict[str, Any], OptimisationResult], None] | None = None,
     checker: Prepared | None = None,
+    keep: Callable[[dict[str, Any], OptimisationResult, str], None] | None = None,
 ) -> tuple[dict[str, Any], OptimisationResult]:
     """Optimise the problem and build the ``result.json`` dictionary.
 
@@ -200,6 +207,8 @@ def solve_problem(
     draws its figures there); it is called only when there are cross-checks to run.
     ``checker``: a :class:`~optstroke.app.parallel.forked.Prepared` child forked with :func:`prepare_cross_checks`
     before the solve, which runs the cross-checks (the command line's; it is stopped by its owner).
+    ``keep(data, result, phase)``: called from the moment the optimum is known and at each later phase, so that a
+    caller interrupted by a signal (KeyboardInterrupt, raised here at the next phase when one came) still holds it.
     """
     from dataclasses import replace
 
@@ -207,8 +216,8 @@ def solve_problem(
         from optstroke.app.tree_solve import solve_tree_problem
 
         if certify:
-            raise ProblemError("--certify", "covers the line swimmer's velocity and efficiency; drop it for a tree")
-        return solve_tree_problem(problem, cross_check, model, workers)
+            raise line_only.refusal("--certify")
+        return solve_tree_problem(problem, cross_check, model, workers, keep)
     settings = problem.require_optimise()
     if model is not None:
         settings = replace(settings, model=model)
@@ -218,6 +227,8 @@ def solve_problem(
     t0 = time.perf_counter()
     # [stroke] is the first start; a [design] table co-designs the geometry (its formulation's extra["design"])
     result = optimise(problem.swimmer, settings, initial=problem.stroke, workers=workers, design=problem.design)
+    shield = contextlib.ExitStack()  # from the optimum on, a signal waits until the caller holds it (keep)
+    shield.enter_context(interrupt.deferred())
     design = result.extra.get("design")
     if design is not None:
         problem = replace(problem, geometry=design.swimmer)  # the optimal geometry, for the blocks below
@@ -241,6 +252,8 @@ def solve_problem(
         "success": result.status.success,
         "stroke": None if stroke is None else stroke.to_dict(),
     }
+    phase = interrupt.phases(keep, (data, result), shield)
+    phase("the solve" if result.status == Status.INTERRUPTED else "the checks of the optimum")
     if "hint" in result.extra:
         data["hint"] = result.extra["hint"]
     for key in ("largest_reachable_velocity", "velocity_reached"):
@@ -280,12 +293,14 @@ def solve_problem(
     if design is not None:
         data["design"] = design.to_dict()
     if cross_check and stroke is not None:
+        phase("the cross-checks and the figures")
         checks: dict[str, Any] = {"interrupted": True}
         with interrupt.stoppable():  # a signal here must not lose the optimum found above
             beside = None if alongside is None else functools.partial(alongside, data, result)
             checks = cross_checks_beside(problem, result, beside, checker)
         data["cross_checks"] = checks
         if checks.get("interrupted") and result.status != Status.INTERRUPTED:
+            data["status_before_interrupt"] = data["status"]
             result.status = Status.INTERRUPTED  # the optimum stands; its cross-check was stopped
             data.update(status=str(result.status), success=False)
     if stroke is not None:
@@ -296,8 +311,9 @@ def solve_problem(
                 result.status = Status.OPTIMAL_INACCURATE
                 data["status"] = str(result.status)
     if settings.certify:
+        phase("the certificate")
         data["certificate"] = (
-            certificate_block(problem, settings, result)
+            certificate_block(problem, settings, result, data.get("supremum"))
             if stroke is not None
             else {"attempted": False, "reason": "no stroke meets the limits on the fine grid"}
         )
@@ -316,6 +332,8 @@ def check_certify_request(
     if not settings.certify:
         return
     certify_key = "--certify" if certify else "optimise.certify"
+    if problem.is_tree:  # line-only first (optstroke.line_only), before what the certificate covers
+        raise line_only.refusal(certify_key)
     try:
         check_certifiable(settings)
     except ProblemError as err:

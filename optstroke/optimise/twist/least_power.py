@@ -50,6 +50,9 @@ def optimise_twist_power(
     is the power coefficient ``p``; ``extra`` holds the eigen lower bound, the reach and the twist reached.
     """
     target = np.asarray(target, float)
+    size = float(np.linalg.norm(target))
+    if np.isfinite(size) and size > 0.0 and size != 1.0:
+        return _in_units_of_the_target(forms, settings, target, size, initial)
     reach = require_reachable(forms, target)
     if settings.harmonics == 1:
         require_one_harmonic_reach(forms, target, reach)
@@ -115,6 +118,42 @@ def optimise_twist_power(
                 " matrix, which cannot reach every twist of a swimmer with four or more arms)"
             )
         )
+    return result
+
+
+def _in_units_of_the_target(
+    forms: StrokeForms, settings: OptimiseSettings, target: np.ndarray, size: float, initial: FourierStroke | None
+) -> OptimisationResult:
+    """The least power for ``target`` solved for the unit target ``target / size`` and scaled back exactly.
+
+    ``t`` and ``p`` are quadratic forms, so the stroke ``x`` reaches ``target`` within limits ``A`` when
+    ``x / sqrt(size)`` reaches the unit target within ``A / sqrt(size)``; its power is ``size`` times the unit
+    problem's. Every equality and acceptance test then works on the unit target, whatever the target's size.
+    """
+    from dataclasses import replace
+
+    s = float(np.sqrt(size))
+    unit_settings = replace(
+        settings,
+        amplitude=tuple(a / s for a in settings.amplitude),
+        rate=None if settings.rate is None else tuple(r / s for r in settings.rate),
+        target_twist=tuple(float(x) for x in target / size),
+    )
+    unit = optimise_twist_power(forms, unit_settings, target / size, None if initial is None else initial.scaled(1 / s))
+    limits = Limits.for_swimmer(forms, settings.amplitude, settings.rate, None)
+    stroke = unit.stroke.scaled(s)
+    points = int(unit.check.get("collocation_points", settings.collocation_points_for(settings.harmonics)))
+    check = {**check_limits(forms, stroke, limits, FINE_FACTOR * points).to_dict(), "collocation_points": points}
+    records = [replace(r, value=r.value * size) for r in unit.starts]
+    ladder = [{**rung, "value": None if rung.get("value") is None else rung["value"] * size} for rung in unit.ladder]
+    result = replace(
+        unit, value=unit.value * size, stroke=stroke, limits=limits, starts=records, ladder=ladder, check=check
+    )
+    result.extra = dict(unit.extra)
+    result.extra["target_twist"] = target.tolist()
+    result.extra["twist_reached"] = twist_coefficient(forms, stroke).tolist()
+    result.extra["eigen_power_bound"] = unit.extra["eigen_power_bound"] * size
+    result.extra["solved_for_unit_target"] = {"target_norm": size, "stroke_scale": s}
     return result
 
 
