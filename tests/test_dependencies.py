@@ -1,4 +1,5 @@
-"""Every third-party package the code imports is declared in pyproject.toml (issue 16.13)."""
+"""Every third-party package the code imports is declared in pyproject.toml (issue 16.13); the oldest-versions
+run (``.ci/oldest``) pins exactly the declared lower bounds (issue 24)."""
 
 from __future__ import annotations
 
@@ -49,3 +50,29 @@ def test_every_imported_package_is_a_declared_dependency():
         if not owners & need:
             missing.append(f"{top} (imported in {where})")
     assert not missing, f"imported but not in [project] dependencies: {missing}"
+
+
+def lower_bounds() -> dict[str, str]:
+    """Package -> its ``>=`` bound, over [project] dependencies and every extra (one bound per package)."""
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    specs = list(project["dependencies"])
+    for extra in project["optional-dependencies"].values():
+        specs += extra
+    bounds: dict[str, str] = {}
+    for spec in specs:
+        name, rest = re.fullmatch(r"([A-Za-z0-9_.-]+)(?:\[[^\]]*\])?\s*(.*)", spec).groups()
+        name = name.lower().replace("_", "-")
+        low = [s.strip()[2:].strip() for s in rest.split(",") if s.strip().startswith(">=")]
+        assert len(low) == 1, f"{spec!r}: every dependency needs one lower bound (>=) for the oldest run"
+        assert bounds.setdefault(name, low[0]) == low[0], f"{name} has two lower bounds: {bounds[name]}, {low[0]}"
+    return bounds
+
+
+def test_lowest_constraints_pin_exactly_the_declared_lower_bounds():
+    pins: dict[str, str] = {}
+    for line in (ROOT / ".ci" / "lowest-constraints.txt").read_text().splitlines():
+        line = line.split("#", 1)[0].strip()
+        if line:
+            name, version = line.split("==")
+            pins[name.strip().lower().replace("_", "-")] = version.strip()
+    assert pins == lower_bounds()

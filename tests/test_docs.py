@@ -107,17 +107,54 @@ def test_worked_example_shows_the_shipped_problem():
     assert shown == (ROOT / "problems" / "two-over-pi-K15.toml").read_text()
 
 
+NUMBER = re.compile(r"\d+\.\d+(?:e[+-]?\d+)?")
+
+
+def _at_lowest(package: str) -> bool:
+    """Whether ``package`` is installed at the version ``.ci/lowest-constraints.txt`` pins (the oldest run)."""
+    from importlib.metadata import version
+
+    from packaging.version import Version
+
+    for line in (ROOT / ".ci" / "lowest-constraints.txt").read_text().splitlines():
+        name, _, pin = line.split("#", 1)[0].strip().partition("==")
+        if name == package:
+            return Version(version(package)) == Version(pin)
+    raise AssertionError(f"{package} is not pinned in .ci/lowest-constraints.txt")
+
+
+def _agree(shown: str, printed: str, rel: float) -> bool:
+    """The same line: words equal, numbers equal to ``rel`` (digit for digit when ``rel`` is 0)."""
+    if rel == 0 or NUMBER.split(shown) != NUMBER.split(printed):
+        return shown == printed
+    pairs = zip(NUMBER.findall(shown), NUMBER.findall(printed), strict=True)
+    # to ``rel``, plus one unit in the last digit shown: two values that close may round apart
+    return all(abs(float(a) - float(b)) <= rel * abs(float(a)) + _unit(a) for a, b in pairs)
+
+
+def _unit(number: str) -> float:
+    """One unit in the last digit of a printed number."""
+    mantissa, _, exponent = number.partition("e")
+    return 10.0 ** (int(exponent or 0) - len(mantissa.partition(".")[2]))
+
+
 def test_worked_example_prints_what_the_readme_shows():
-    """The console lines of the README are the ones the main command prints now, digit for digit."""
+    """The console lines of the README are the ones the main command prints now, digit for digit.
+
+    The README shows what the newest allowed versions print. HiGHS at its lowest allowed version (1.10, the
+    ``.ci/oldest`` run) ends the sequential LP on another vertex of the same optimum (v 2.5e-9 and p 9e-8
+    apart, relative): there the words are compared as they are and the numbers to 1e-7.
+    """
     from optstroke.app.solve import format_solution, solve_problem
     from optstroke.io.problem import load_problem
 
     data, _ = solve_problem(load_problem(ROOT / "problems" / "two-over-pi-K15.toml"), cross_check=False, workers=1)
     printed = format_solution(data, Path("runs/two-over-pi-K15")).splitlines()
     shown = _block(_text(README), "main-output").split("```")[1].strip("\n").splitlines()
-    assert shown[0] == printed[0], ("README first line is stale; now:", printed[0])
+    rel = 1e-7 if _at_lowest("highspy") else 0.0
+    assert _agree(shown[0], printed[0], rel), ("README first line is stale; now:", printed[0])
     for line in shown[1:]:
-        assert line in printed, ("README line not printed now:", line, printed)
+        assert any(_agree(line, now, rel) for now in printed), ("README line not printed now:", line, printed)
 
 
 # ---------------------------------------------------------------- commands and options

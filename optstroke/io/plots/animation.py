@@ -102,7 +102,7 @@ def animate(result_path: Path, out: Path, periods: float = 3.0, fps: int = 20, f
     radii = (2 * delta / 3) * swimmer.radius_array
     fig = Figure(figsize=(9, 3.6), dpi=100)
     canvas = FigureCanvasAgg(fig)
-    ax = fig.subplots()
+    ax = fig.add_subplot()  # an Axes (matplotlib 3.8's stubs type fig.subplots() as a union)
     span = float(x.max() - x.min())
     ax.set_xlim(x.min() - radii.max() - 0.1 * span, x.max() + radii.max() + 0.1 * span)
     ax.set_ylim(-0.3 * span - radii.max(), 0.25 * span + radii.max())
