@@ -5,8 +5,9 @@ Usage: ``python tests/cli_ready.py READY WHEN ARGS...``. The CLI runs unchanged;
 - ``start``: after the first start of a multistart finishes (the observer the progress bar uses), so a
   signal sent then lands inside the solve, wherever it happens to be;
 - ``row``: after the first least-power row of a frontier is solved;
-- ``chunk``: after the first chunk of a sweep is done; each later chunk then also waits 2 ms, so that the
-  signal surely comes before the last one (the resumed run in the test is a plain, unslowed CLI run).
+- ``chunk``: after the first chunk of a sweep is done; the next chunk then waits for the signal (however late
+  a loaded machine lets the test send it), so that it surely comes before the last one (the resumed run in
+  the test is a plain, unslowed CLI run).
 
 A test waits for READY instead of sleeping for a guessed time, then sends its signal.
 """
@@ -21,6 +22,16 @@ from pathlib import Path
 def _ready(path: Path) -> None:
     if not path.exists():
         path.write_text("ready\n")
+
+
+def _wait_for_the_signal() -> None:
+    """Return once SIGINT or SIGTERM was requested (its handler raises in the sleep); 10 minutes at most."""
+    from optstroke import interrupt
+
+    for _ in range(300_000):
+        if interrupt.requested():
+            return
+        time.sleep(0.002)
 
 
 def main() -> int:
@@ -52,7 +63,7 @@ def main() -> int:
         def announcing_chunks(compute, todo, workers, on_done, helpers=None):
             def done(i: int) -> None:
                 if ready.exists():
-                    time.sleep(0.002)
+                    _wait_for_the_signal()
                 on_done(i)
                 _ready(ready)
 

@@ -34,9 +34,8 @@ def saved(monkeypatch):
     original = Figure.savefig
 
     def capture(self, path, *args, **kwargs):
+        self.set_dpi(kwargs.get("dpi", self.dpi))  # saved at the dpi it has: the save's drawing is the one checked
         original(self, path, *args, **kwargs)
-        self.set_dpi(kwargs.get("dpi", self.dpi))
-        self.canvas.draw()
         renderer = self.canvas.get_renderer()
         check_inside(self, renderer)  # here: closing the figure later drops its canvas
         check_apart(self, renderer)

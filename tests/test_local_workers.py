@@ -63,11 +63,19 @@ def test_each_chunk_reported_once_and_a_dead_helper_is_covered():
     parent = os.getpid()
     out = shared_array(40)
     by_helper = shared_array(40, np.uint8)
+    died = shared_array(40, np.uint8)
 
     def compute(i: int) -> None:
-        time.sleep(0.002)
-        if os.getpid() != parent:
+        if os.getpid() == parent:
+            # the parent's first chunk waits until a helper has died (meanwhile the helpers alone take chunks, in
+            # order, up to one of 3, 10, ...), however slowly a loaded machine starts them; 10 minutes at most
+            for _ in range(300_000):
+                if died.any():
+                    break
+                time.sleep(0.002)
+        else:
             if i % 7 == 3:
+                died[i] = 1
                 os._exit(1)  # a helper dies before finishing this chunk
             by_helper[i] = 1
         out[i] = i * i + 1
@@ -75,7 +83,7 @@ def test_each_chunk_reported_once_and_a_dead_helper_is_covered():
     seen: list[int] = []
     plan = run_chunks(compute, list(range(40)), workers=3, on_done=seen.append, helpers=2)
     assert plan.helpers == 2
-    assert by_helper.sum() > 0  # the helpers did take chunks
+    assert by_helper.sum() > 0 and died.sum() > 0  # the helpers did take chunks, and one died
     assert sorted(seen) == list(range(40))
     np.testing.assert_array_equal(out, np.arange(40.0) ** 2 + 1)
 

@@ -18,6 +18,10 @@ from optstroke.physics.forms import StrokeForms
 from optstroke.physics.line.leading_order import from_vector, power_coefficient, power_form, to_vector
 
 RATE = 4 / math.pi
+# Collocation points of the least-power solves below: what they check does not depend on the grid (the fine-grid
+# check and tightening still hold the limits between points), and IPOPT's iterations cost about 10x more with
+# the default 128 points per period (2 x 4 arms x 128 limit rows); the same optima to 1e-15
+GRID = 32
 
 
 def synthetic(m: int, seed: int, planar: bool = False) -> StrokeForms:
@@ -100,7 +104,7 @@ def test_least_power_of_an_eigen_twist_is_the_eigen_stroke():
     bound = eigen_power_bound(forms, target)
     assert bound.power == pytest.approx(p_star, rel=1e-6)
     settings = OptimiseSettings(
-        objective="power", target_twist=tuple(target), harmonics=2, amplitude=(50.0,) * 4, starts=2
+        objective="power", target_twist=tuple(target), harmonics=2, amplitude=(50.0,) * 4, starts=2, collocation=GRID
     )
     r = optimise_twist(forms, settings)
     assert r.status.success and r.feasible
@@ -120,6 +124,7 @@ def test_least_power_for_a_twist_reaches_it_above_the_eigen_bound(seed):
         rate=(6.0,) * 4,
         starts=3,
         seed=seed,
+        collocation=GRID,
     )
     r = optimise_twist(forms, settings)
     assert r.status.success and r.feasible
@@ -157,7 +162,13 @@ def test_planar_swimmer_spans_three_twists_and_refuses_the_others():
 def test_a_target_beyond_the_limits_is_reported_infeasible_with_a_hint():
     forms = synthetic(4, 7)
     settings = OptimiseSettings(
-        objective="power", target_twist=(1e3, 0, 0, 0, 0, 0), harmonics=2, amplitude=(0.1,) * 4, starts=2, max_iter=150
+        objective="power",
+        target_twist=(1e3, 0, 0, 0, 0, 0),
+        harmonics=2,
+        amplitude=(0.1,) * 4,
+        starts=2,
+        max_iter=150,
+        collocation=GRID,
     )
     r = optimise_twist(forms, settings)
     assert not r.status.success and not r.feasible
@@ -169,7 +180,10 @@ def test_one_harmonic_of_four_arms_closed_form_and_refusal():
     forms = synthetic(4, 8)
     target = twist_coefficient(forms, from_vector(np.random.default_rng(1).normal(size=8), 4))  # a K = 1 twist
     one = optimise_twist(
-        forms, OptimiseSettings(objective="power", target_twist=tuple(target), amplitude=(1e3,) * 4, starts=2)
+        forms,
+        OptimiseSettings(
+            objective="power", target_twist=tuple(target), amplitude=(1e3,) * 4, starts=2, collocation=GRID
+        ),
     )
     assert one.status.success and one.extra["method"].startswith("closed form")
     np.testing.assert_allclose(twist_coefficient(forms, one.stroke), target, atol=1e-9 * np.linalg.norm(target))
@@ -185,7 +199,9 @@ def test_one_harmonic_of_four_arms_closed_form_and_refusal():
         assert float(power_coefficient(forms, other)) >= one.value * (1 - 1e-12)
     two = optimise_twist(
         forms,
-        OptimiseSettings(objective="power", target_twist=tuple(target), harmonics=2, amplitude=(1e3,) * 4, starts=2),
+        OptimiseSettings(
+            objective="power", target_twist=tuple(target), harmonics=2, amplitude=(1e3,) * 4, starts=2, collocation=GRID
+        ),
     )
     assert two.status.success and two.value <= one.value * (1 + 1e-7)
     with pytest.raises(ProblemError, match=r"harmonics.*rank 4"):
