@@ -28,7 +28,7 @@ def _write(tmp_path, text, name="p.toml"):
 
 
 def test_evaluate_json_has_required_blocks(tmp_path):
-    proc = run_cli("evaluate", str(_write(tmp_path, GOOD)), "--json")
+    proc = run_here("evaluate", str(_write(tmp_path, GOOD)), "--json")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)  # exactly one JSON object
     a = data["asymptotic"]
@@ -42,7 +42,7 @@ def test_evaluate_json_has_required_blocks(tmp_path):
 
 def test_evaluate_without_scales_omits_physical_values(tmp_path):
     text = GOOD.replace("eps = 0.1\n", "").replace("delta = 0.1\n", "")
-    proc = run_cli("evaluate", str(_write(tmp_path, text)), "--json")
+    proc = run_here("evaluate", str(_write(tmp_path, text)), "--json")
     a = json.loads(proc.stdout)["asymptotic"]
     assert "velocity" not in a and "efficiency" not in a
     assert "exact" not in json.loads(proc.stdout)
@@ -57,7 +57,7 @@ arms = [1.0, 1.5, 0.7]
 cos = [[1.0, 0.0], [0.0, 0.5], [0.2, 0.1]]
 sin = [[0.0, 0.3], [1.0, 0.0], [0.0, 0.0]]
 """
-    proc = run_cli("evaluate", str(_write(tmp_path, text)))
+    proc = run_here("evaluate", str(_write(tmp_path, text)))
     assert proc.returncode == 0, proc.stderr
     assert "velocity coefficient" in proc.stdout
 
@@ -119,19 +119,19 @@ def test_bad_input_is_refused_in_one_line_by_the_real_entry_point(tmp_path, name
 
 
 def test_missing_file_is_refused(tmp_path):
-    assert_refused(run_cli("evaluate", str(tmp_path / "nope.toml")), "no such file")
+    assert_refused(run_here("evaluate", str(tmp_path / "nope.toml")), "no such file")
 
 
 def test_binary_file_is_refused(tmp_path):
     path = tmp_path / "junk.toml"
     path.write_bytes(b"\xff\xfe\x00garbage\x80")
-    assert_refused(run_cli("evaluate", str(path)), "UTF-8")
+    assert_refused(run_here("evaluate", str(path)), "UTF-8")
 
 
 def test_help_shows_example():
-    proc = run_cli("evaluate", "--help")
+    proc = run_here("evaluate", "--help")
     assert proc.returncode == 0 and "example" in proc.stdout
-    top = run_cli("--help")
+    top = run_here("--help")
     assert "examples" in top.stdout and "exit status" in top.stdout
 
 
@@ -143,7 +143,7 @@ def test_problems_lists_shipped_files():
 
 def test_text_output_of_a_resting_stroke_shows_every_model(tmp_path):
     text = GOOD.replace("amplitudes = [1.0, 1.0]", "amplitudes = [0.0, 0.0]")
-    proc = run_cli("evaluate", str(_write(tmp_path, text)))
+    proc = run_here("evaluate", str(_write(tmp_path, text)))
     assert proc.returncode == 0, proc.stderr
     for model in ("friction", "oseen", "rpy"):
         assert any(line.strip().startswith(model) for line in proc.stdout.splitlines())

@@ -85,7 +85,7 @@ def test_reported_coefficients_equal_evaluate_on_returned_stroke(solved):
     )
     path = tmp / "evaluate.toml"
     path.write_text(text)
-    proc = run_cli("evaluate", str(path), "--json")
+    proc = run_here("evaluate", str(path), "--json")
     assert proc.returncode == 0, proc.stderr
     ev = json.loads(proc.stdout)
     for key, value in data["asymptotic"].items():
@@ -98,7 +98,7 @@ def test_reported_coefficients_equal_evaluate_on_returned_stroke(solved):
 def test_existing_output_is_refused_and_untouched(solved):
     tmp, out, _ = solved
     before = (out / "result.json").read_bytes()
-    proc = run_cli("solve", str(tmp / "p.toml"), "--out", str(out))
+    proc = run_here("solve", str(tmp / "p.toml"), "--out", str(out))
     assert_refused(proc, "already exists", "--force")
     assert (out / "result.json").read_bytes() == before
 
@@ -109,7 +109,7 @@ def test_force_replaces_output(tmp_path):
     out.mkdir()
     (out / "old.png").write_text("old")
     write_marker(out, ["old.png"])  # an earlier result folder that optstroke wrote
-    proc = run_cli("solve", str(path), "--out", str(out), "--force", "--no-cross-check", "--no-figures")
+    proc = run_here("solve", str(path), "--out", str(out), "--force", "--no-cross-check", "--no-figures")
     assert proc.returncode == 0, proc.stderr
     assert not (out / "old.png").exists() and (out / "result.json").exists()
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []  # no staging debris
@@ -117,7 +117,7 @@ def test_force_replaces_output(tmp_path):
 
 def test_ill_posed_velocity_is_refused(tmp_path):
     path = _write(tmp_path, BASE.replace("rate = 1.3\n", ""))
-    proc = run_cli("solve", str(path), "--out", str(tmp_path / "out"))
+    proc = run_here("solve", str(path), "--out", str(tmp_path / "out"))
     assert_refused(proc, "optimise.rate", "optimise.power", "without limit")
     assert not (tmp_path / "out").exists()
 
@@ -137,20 +137,20 @@ def test_ill_posed_velocity_is_refused(tmp_path):
 )
 def test_bad_optimise_input_is_refused(tmp_path, change, fragments):
     path = _write(tmp_path, BASE.replace(*change))
-    proc = run_cli("solve", str(path), "--out", str(tmp_path / "out"))
+    proc = run_here("solve", str(path), "--out", str(tmp_path / "out"))
     assert_refused(proc, *fragments)
     assert not (tmp_path / "out").exists()
 
 
 def test_missing_optimise_table_is_refused(tmp_path):
     path = _write(tmp_path, BASE.split("[optimise]")[0])
-    assert_refused(run_cli("solve", str(path), "--out", str(tmp_path / "o")), "optimise", "missing")
+    assert_refused(run_here("solve", str(path), "--out", str(tmp_path / "o")), "optimise", "missing")
 
 
 def test_not_converged_exits_3_with_honest_result(tmp_path):
     path = _write(tmp_path, BASE + "max_iter = 2\ncontinuation = false\n")
     out = tmp_path / "out"
-    proc = run_cli("solve", str(path), "--out", str(out), "--no-cross-check", "--no-figures")
+    proc = run_here("solve", str(path), "--out", str(out), "--no-cross-check", "--no-figures")
     assert proc.returncode == 3
     data = json.loads((out / "result.json").read_text())
     assert data["status"] == "not_converged" and data["success"] is False
@@ -168,7 +168,7 @@ def test_infeasible_exits_3(tmp_path):
 
 
 def test_solve_help_has_example():
-    proc = run_cli("solve", "--help")
+    proc = run_here("solve", "--help")
     assert proc.returncode == 0 and "example" in proc.stdout
 
 
@@ -182,7 +182,7 @@ def test_animate_writes_gif(solved):
     with Image.open(gif) as im:
         assert im.n_frames >= 10
     assert is_optstroke_gif(gif)  # marked, so that --force may replace it (and only it)
-    assert_refused(run_cli("animate", str(out / "result.json"), "--out", str(gif)), "already exists")
+    assert_refused(run_here("animate", str(out / "result.json"), "--out", str(gif)), "already exists")
 
 
 def test_animate_refuses_bad_result(tmp_path):

@@ -13,6 +13,11 @@ from optstroke.optimise.leading.fourier import FourierNLP, random_start, scale_i
 from optstroke.optimise.leading.interior_point import EfficiencyIPM, PeakRows
 from optstroke.physics.line.leading_order import efficiency_coefficient, from_vector
 
+# Collocation points of two IPOPT comparisons below: 16 K per period (the default's rule above K = 8) instead of
+# the default 128. Both methods solve the same problem either way, and IPOPT's iterations cost several times more
+# on 2 x 128 limit rows per arm.
+PER_HARMONIC = 16
+
 
 def test_three_spheres_k1_reach_the_closed_form_at_every_time():
     # N = 3, K = 1 under |lt| <= 1 at every time: unit amplitudes at cos(phi) = sqrt(3) - 2 (eq. 3-vel-phase),
@@ -41,7 +46,14 @@ def test_grid_optimum_is_as_good_as_ipopts_on_random_swimmers(seed):
     sw = Swimmer(tuple(rng.uniform(0.6, 1.4, n)), tuple(rng.uniform(0.8, 1.5, n - 1)))
     harmonics = 2 + seed % 2
     rate = None if seed == 0 else tuple(rng.uniform(1.0, 2.0, n - 1))
-    settings = OptimiseSettings(objective="efficiency", harmonics=harmonics, amplitude=0.8, rate=rate, method="ipopt")
+    settings = OptimiseSettings(
+        objective="efficiency",
+        harmonics=harmonics,
+        amplitude=0.8,
+        rate=rate,
+        method="ipopt",
+        collocation=PER_HARMONIC * harmonics,
+    )
     settings = settings.for_arms(n - 1)
     limits = Limits.for_swimmer(sw, settings.amplitude, settings.rate)
     points = settings.collocation_points_for(harmonics)
@@ -91,7 +103,7 @@ def test_least_power_matches_ipopt_on_random_swimmers(seed):
     rng = np.random.default_rng(10 + seed)
     n = 4 - seed
     sw = Swimmer(tuple(rng.uniform(0.6, 1.4, n)), tuple(rng.uniform(0.8, 1.5, n - 1)))
-    given = {"objective": "power", "harmonics": 3, "amplitude": 0.7, "rate": 1.2, "starts": 3}
+    given = {"objective": "power", "harmonics": 3, "amplitude": 0.7, "rate": 1.2, "starts": 3, "collocation": 48}
     fast = optimise(sw, OptimiseSettings(**{**given, "objective": "velocity"}), workers=1)
     target = 0.9 * fast.value  # limits active at 90 % of the fastest stroke
     ours = optimise(sw, OptimiseSettings(**given, target_velocity=target), workers=1)

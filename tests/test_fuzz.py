@@ -14,7 +14,7 @@ import tempfile
 from pathlib import Path
 from unittest import mock
 
-from clihelp import run_cli
+from clihelp import run_cli, run_here
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -246,13 +246,14 @@ def test_binary_junk_is_refused(junk):
 
 
 def test_fuzz_sample_through_subprocess(tmp_path):
-    # fixed examples of each class through the real entry point
-    for i in range(12):
-        problem, must_name = _fixed_examples()[i]
+    # fixed examples of each class: every one in this process, and one of each table through the real entry point
+    # (an interpreter start each; what differs between the classes is the parser's, not the entry point's)
+    for i, (problem, must_name) in enumerate(_fixed_examples()):
         path = tmp_path / f"p{i}.toml"
         path.write_text(to_toml(problem), encoding="utf-8")
-        proc = run_cli("solve", str(path), "--out", str(tmp_path / f"out{i}"))
-        check_refused(proc.returncode, proc.stdout, proc.stderr, must_name)
+        argv = ["solve", str(path), "--out", str(tmp_path / f"out{i}")]
+        for proc in [run_here(*argv)] + ([run_cli(*argv)] if i in (1, 5, 9, 11) else []):
+            check_refused(proc.returncode, proc.stdout, proc.stderr, must_name)
         assert not (tmp_path / f"out{i}").exists()
 
 

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from clihelp import assert_refused, run_cli
+from clihelp import ROOT, assert_refused, run_cli, run_here
 
 from optstroke import harmonic_stroke
 from optstroke.app.sweep import grid_axes, run_grid, run_sweep
@@ -127,13 +127,13 @@ def test_bad_sweep_input_is_refused(tmp_path, old, new, fragments):
     )
     path = tmp_path / "p.toml"
     path.write_text(text.replace(old, new))
-    proc = run_cli("sweep", str(path), "--out", str(tmp_path / "out"))
+    proc = run_here("sweep", str(path), "--out", str(tmp_path / "out"))
     assert_refused(proc, *fragments)
     assert not (tmp_path / "out").exists()
 
 
 def test_sweep_refuses_bad_workers(tmp_path):
-    proc = run_cli("sweep", "problems/paper-sweep-N3.toml", "--out", str(tmp_path / "o"), "--workers", "0")
+    proc = run_here("sweep", str(ROOT / "problems/paper-sweep-N3.toml"), "--out", str(tmp_path / "o"), "--workers", "0")
     assert_refused(proc, "--workers")
     assert not (tmp_path / "o").exists()
 
