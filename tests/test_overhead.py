@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import functools
 import os
+import time
 
 
 def _square(x):
@@ -67,6 +69,10 @@ def _niceness() -> int:
     return os.nice(0)
 
 
+def _touch(path: str) -> None:
+    open(path, "w").close()
+
+
 def _ready() -> None:
     import json  # noqa: F401 - a stand-in for the imports a child prepares
 
@@ -84,10 +90,25 @@ def _prepared_calls() -> None:
     unused = Prepared(_ready)
     unused.cancel()  # never sent anything: stopped and reaped
     assert unused.pid is None
-    # the child prepares at a lower priority than its parent, which solves meanwhile
+    # the child prepares at a lower priority than its parent, which solves meanwhile, and runs the call it is sent
+    # at the parent's again (the parent waits for it), where the parent may lower a niceness
+    import resource
+    import tempfile
+
     from optstroke.app.parallel.forked import PREPARED_NICENESS
 
-    assert Prepared(_ready).submit(_niceness).result() == min(19, os.nice(0) + PREPARED_NICENESS)
+    here = os.nice(0)
+    with tempfile.TemporaryDirectory() as folder:
+        marker = os.path.join(folder, "prepared")
+        child = Prepared(functools.partial(_touch, marker))
+        for _ in range(300_000):  # until it has prepared (after lowering its priority); 10 minutes at most
+            if os.path.exists(marker):
+                break
+            time.sleep(0.002)
+        assert os.getpriority(os.PRIO_PROCESS, child.pid) == min(19, here + PREPARED_NICENESS)
+        lowest = 20 - resource.getrlimit(resource.RLIMIT_NICE)[0]  # the lowest niceness allowed without privilege
+        may = os.geteuid() == 0 or lowest <= here
+        assert child.submit(_niceness).result() == (here if may else min(19, here + PREPARED_NICENESS))
 
 
 def test_prepared_child_runs_the_call_sent_later_and_raises_its_exception():

@@ -236,13 +236,14 @@ def test_interrupt_between_solves_keeps_best_point(monkeypatch):
         return original(*args, **kwargs)
 
     monkeypatch.setattr(opt_module, "feasible_scale", interrupting)
+    before = sig.getsignal(sig.SIGINT)  # Python's default_int_handler, or SIG_IGN in a job started with `&`
     sw = Swimmer.equal(3)
     settings = OptimiseSettings(harmonics=3, amplitude=(1.0, 1.0), rate=(1.2732, 1.2732), starts=3)
     r = optimise(sw, settings, workers=1)
     assert r.status is Status.INTERRUPTED
     assert r.value > 0.19  # at least the K = 1 optimum survived
     assert check_limits(sw, r.stroke, r.limits, r.check["points"]).largest_violation <= 1e-12  # the check grid
-    assert sig.getsignal(sig.SIGINT) is sig.default_int_handler  # handlers restored
+    assert sig.getsignal(sig.SIGINT) is before  # handlers restored
 
 
 CASADI_PIECES = [  # how CasADi 3.8 writes its warning when a signal stops IPOPT (recorded)

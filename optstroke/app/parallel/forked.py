@@ -42,6 +42,19 @@ def _yield_to_parent() -> None:
         pass
 
 
+def _parents_priority(pid: int) -> None:
+    """Give child ``pid`` this process's priority again, where it may (root, or ``RLIMIT_NICE`` allows).
+
+    Once its call is sent, the parent waits for it: a child left at +10 beside other busy processes got about a
+    hundredth of a core, and an interrupted solve's figures took 100 s under load (0.6 s quiet). Elsewhere the
+    child stays niced.
+    """
+    try:
+        os.setpriority(os.PRIO_PROCESS, pid, os.getpriority(os.PRIO_PROCESS, 0))
+    except (OSError, AttributeError):  # not permitted, or no setpriority
+        pass
+
+
 class ChildError(RuntimeError):
     """The forked call raised something that does not pickle; the message carries its traceback."""
 
@@ -160,9 +173,10 @@ class Forked:
 class Prepared:
     """A forked child that runs ``prepare()`` at once (imports, say) and then one call sent to it later.
 
-    The main command forks one before its solve: the child imports matplotlib while the parent solves,
-    and draws the figures once the optimum is known. SIGINT is ignored in the child (the parent decides and
-    stops it with :meth:`cancel`). Without a safe fork, :meth:`submit` and :meth:`result` run the call here.
+    The main command forks one before its solve: the child imports matplotlib while the parent solves (at
+    :data:`PREPARED_NICENESS`), and draws the figures once the optimum is known (at the parent's priority).
+    SIGINT is ignored in the child (the parent decides and stops it with :meth:`cancel`). Without a safe fork,
+    :meth:`submit` and :meth:`result` run the call here.
     """
 
     def __init__(self, prepare: Callable[[], None]) -> None:
@@ -198,6 +212,7 @@ class Prepared:
             self.call = (fn, args)
             return self
         payload = pickle.dumps((fn, args))
+        _parents_priority(self.pid)  # before the call reaches it: the call runs at the parent's priority
         with os.fdopen(self.requests, "wb") as requests:
             self.requests = None
             requests.write(len(payload).to_bytes(8, "little") + payload)
