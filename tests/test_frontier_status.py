@@ -58,9 +58,10 @@ def _result(status: list[str]) -> fr.FrontierResult:
 
 def test_stopped_rows_are_not_drawn_as_frontier_points(tmp_path, monkeypatch):
     import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
-    figures = []
-    monkeypatch.setattr(plt, "close", lambda fig=None: figures.append(fig))
+    figures = []  # the figures closed (matplotlib 3.8 also calls close("all") on its own)
+    monkeypatch.setattr(plt, "close", lambda fig=None: figures.append(fig) if isinstance(fig, Figure) else None)
     status = ["optimal", "optimal", "interrupted", "optimal", "optimal"]
     fr.frontier_figure(Swimmer.equal(3), OptimiseSettings(amplitude=(1.0, 1.0)), _result(status), tmp_path / "f.png")
     lines = [line for ax in figures[0].axes for line in ax.get_lines()]

@@ -48,9 +48,16 @@ def _casadi_differs(r2, a_i, a_j):
     return _oseen_like(0.7, 0.7)(r2, a_i, a_j)  # a second formula for CasADi, not the same one
 
 
+def _abs(x):
+    """|x| on numpy and on CasADi alike (abs() of an SX needs casadi 3.8)."""
+    import casadi as ca
+
+    return ca.fabs(x) if isinstance(x, ca.SX | ca.MX) else np.abs(x)
+
+
 def _uses_abs(r2, a_i, a_j):
     g = (a_i * a_j) ** 0.5
-    return 0.75 * g * abs(r2) ** -0.5, 0.75 * g * abs(r2) ** -0.5  # abs drops the complex step's imaginary part
+    return 0.75 * g * _abs(r2) ** -0.5, 0.75 * g * _abs(r2) ** -0.5  # abs drops the complex step's imaginary part
 
 
 BROKEN = {

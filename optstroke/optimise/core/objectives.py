@@ -175,9 +175,9 @@ class Objective:
 
     def better_reversed(self, v: float, p: float, rho: float) -> bool:
         """Whether the time-reversed stroke (``v -> -v``, ``p`` unchanged) has the better value (False at rest)."""
-        v, p = np.float64(v), np.float64(p)
+        fv, fp = np.float64(v), np.float64(p)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return bool(self.sense * (self.combine(-v, p, rho) - self.combine(v, p, rho)) > 0)
+            return bool(self.sense * (self.combine(-fv, fp, rho) - self.combine(fv, fp, rho)) > 0)
 
     # ------------------------------------------------------------------ the swimmers and settings
 

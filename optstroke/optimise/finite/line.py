@@ -311,7 +311,7 @@ def optimise_exact(
     assert eps is not None and delta is not None
     on_model = exact(swimmer, stroke, settings.model, 1024)  # run backwards if the objective is better so
     v_model, p_model = np.float64(on_model.velocity) / (eps**2 * delta), np.float64(on_model.power) / eps**2
-    if objectives.named(settings.objective).better_reversed(v_model, p_model, swimmer.rho):
+    if objectives.named(settings.objective).better_reversed(float(v_model), float(p_model), swimmer.rho):
         stroke = FourierStroke(stroke.cos, -stroke.sin)
     scale = continuous_scale(stroke, limits)  # the limits hold at every time, not only on the check grid
     if scale < 1.0:

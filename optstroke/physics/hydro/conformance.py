@@ -69,7 +69,7 @@ def configurations(rng: Generator, count: int, s: int = 4) -> tuple[np.ndarray, 
 
 
 def _relative(a: np.ndarray, b: np.ndarray) -> float:
-    scale = max(float(np.max(np.abs(a))), float(np.max(np.abs(b))), np.finfo(float).tiny)
+    scale = max(float(np.max(np.abs(a))), float(np.max(np.abs(b))), float(np.finfo(float).tiny))
     return float(np.max(np.abs(np.asarray(a) - np.asarray(b)))) / scale
 
 
