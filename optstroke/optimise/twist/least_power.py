@@ -127,8 +127,9 @@ def _in_units_of_the_target(
     """The least power for ``target`` solved for the unit target ``target / size`` and scaled back exactly.
 
     ``t`` and ``p`` are quadratic forms, so the stroke ``x`` reaches ``target`` within limits ``A`` when
-    ``x / sqrt(size)`` reaches the unit target within ``A / sqrt(size)``; its power is ``size`` times the unit
-    problem's. Every equality and acceptance test then works on the unit target, whatever the target's size.
+    ``x / sqrt(size)`` reaches the unit target within ``A / sqrt(size)`` and ``eps sqrt(size)`` (the no-contact bound
+    holds ``eps lt``); its power is ``size`` times the unit problem's. Every equality and acceptance test then works
+    on the unit target, whatever the target's size.
     """
     from dataclasses import replace
 
@@ -139,7 +140,11 @@ def _in_units_of_the_target(
         rate=None if settings.rate is None else tuple(r / s for r in settings.rate),
         target_twist=tuple(float(x) for x in target / size),
     )
-    unit = optimise_twist_power(forms, unit_settings, target / size, None if initial is None else initial.scaled(1 / s))
+    # eps times s: the no-contact bound holds eps lt, which the unit problem's stroke lt / s must keep unchanged
+    unit_forms = forms if forms.eps is None else replace(forms, eps=forms.eps * s)
+    unit = optimise_twist_power(
+        unit_forms, unit_settings, target / size, None if initial is None else initial.scaled(1 / s)
+    )
     limits = Limits.for_swimmer(forms, settings.amplitude, settings.rate, None)
     stroke = unit.stroke.scaled(s)
     points = int(unit.check.get("collocation_points", settings.collocation_points_for(settings.harmonics)))
@@ -182,7 +187,8 @@ def _ipopt_twist_power(
     x = ca.MX.sym("x", qp.shape[0])
     eqs = [ca.bilin(casadi_sparse(qb[r]), x, x) for r in range(reach.rank)]
     g = ca.vertcat(ca.mtimes(casadi_sparse(a), x), *eqs)
-    f = ca.bilin(ca.sparsify(ca.DM(qp)), x, x)
+    # p in units of its eigen lower bound, so that IPOPT's objective is of order 1 whatever the swimmer
+    f = ca.bilin(ca.sparsify(ca.DM(qp / eigen_power if eigen_power > 0 else qp)), x, x)
     solver = ca.nlpsol("twist_power", "ipopt", {"x": x, "f": f, "g": g}, ipopt_options(settings, False))
     build = time.perf_counter() - t0
 
