@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
-from optstroke.physics.tree.motion import integrate, path, skew
+from optstroke.physics.tree.motion import integrate, path, se3_exp, skew
 
 AXIS = np.array([0.3, -0.4, 0.866]) / np.linalg.norm([0.3, -0.4, 0.866])  # fixed in space
 SWIRL = np.array([0.0, 0.2, 0.1])  # the space velocity has a part SWIRL x c: it depends on the position too
@@ -117,3 +117,28 @@ def test_the_magnus_step_is_exact_for_a_constant_twist(steps):
     from optstroke.physics.tree.motion import se3_exp
 
     assert np.allclose(g, se3_exp(2.0 * xi), rtol=0, atol=1e-13)
+
+
+def _exact_exponential(xi: np.ndarray, terms: int) -> np.ndarray:
+    """``exp(xi^)`` by its Taylor series in exact rational arithmetic (the entries of xi are binary fractions)."""
+    from fractions import Fraction
+
+    m = np.zeros((4, 4))
+    m[:3, :3], m[:3, 3] = skew(xi[3:]), xi[:3]
+    big = [[Fraction(float(x)) for x in row] for row in m]
+    total = [[Fraction(int(i == j)) for j in range(4)] for i in range(4)]
+    term = [row[:] for row in total]
+    for k in range(1, terms):
+        term = [[sum(term[i][n] * big[n][j] for n in range(4)) / k for j in range(4)] for i in range(4)]
+        total = [[total[i][j] + term[i][j] for j in range(4)] for i in range(4)]
+    return np.array([[float(x) for x in row] for row in total])
+
+
+@pytest.mark.parametrize("angle", [2.0, 1.01, 0.99, 0.3, 1e-2, 1e-3, 5e-4, 1.01e-4, 9.9e-5, 1e-6])
+def test_the_exponential_is_exact_to_rounding_at_every_angle(angle):
+    """Against the exact Taylor series: the closed forms (1 - cos t)/t^2 and (t - sin t)/t^3 cancelled to 3e-14 of
+    the translation at t = 1e-4, which the rotations of a Magnus step (1e-4 to 1e-3) meet."""
+    w = np.array([0.3, -0.4, 0.87]) / np.linalg.norm([0.3, -0.4, 0.87])
+    xi = np.concatenate([[0.3, -0.2, 0.5], angle * w])
+    exact = _exact_exponential(xi, 40 if angle > 0.3 else 16)
+    np.testing.assert_allclose(se3_exp(xi), exact, rtol=0, atol=2.5e-16)

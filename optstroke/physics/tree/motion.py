@@ -8,6 +8,7 @@ are of fourth order and keep ``g`` on SE(3); every finite-amplitude computation 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -39,10 +40,17 @@ def skew(w: np.ndarray) -> np.ndarray:
     )
 
 
+#: ``(t - sin t) / t^3 = sum_k (-t^2)^k / (2k + 3)!``: the series for ``t < 1`` (next term below 5e-17 of it).
+_C_SERIES = np.array([1.0 / math.factorial(2 * k + 3) for k in range(8)])
+
+
 def se3_exp(xi: np.ndarray) -> np.ndarray:
     """``exp(xi^)`` (..., 4, 4) for twists ``xi = (u, w)`` (..., 6), closed form (Rodrigues), series near 0.
 
-    Complex-safe (complex-step derivatives): the series branch is chosen on the real part.
+    Accurate to rounding at every angle: ``(1 - cos t) / t^2`` as ``(sin(t/2) / (t/2))^2 / 2``, and ``(t - sin t) /
+    t^3``, which cancels, by its series below ``t = 1`` (the plain closed forms lose ``1e-16 / t^2`` of themselves,
+    3e-14 of the translation at ``t = 1e-4``). Complex-safe (complex-step derivatives): each branch is chosen on
+    the real part.
     """
     u, w = xi[..., :3], xi[..., 3:]
     t2 = np.einsum("...d,...d->...", w, w)
@@ -50,8 +58,11 @@ def se3_exp(xi: np.ndarray) -> np.ndarray:
     small = t2.real < 1e-8
     ts = np.where(small, 1.0, t)
     a = np.where(small, 1 - t2 / 6 + t2**2 / 120, np.sin(ts) / ts)
-    b = np.where(small, 0.5 - t2 / 24 + t2**2 / 720, (1 - np.cos(ts)) / ts**2)
-    c = np.where(small, 1 / 6 - t2 / 120 + t2**2 / 5040, (ts - np.sin(ts)) / ts**3)
+    b = np.where(small, 0.5 - t2 / 24 + t2**2 / 720, 0.5 * (np.sin(0.5 * ts) / (0.5 * ts)) ** 2)
+    below_one = t2.real < 1.0
+    tc = np.where(below_one, 1.0, t)
+    series = sum(((-1) ** k * coefficient) * t2**k for k, coefficient in enumerate(_C_SERIES))
+    c = np.where(below_one, series, (tc - np.sin(tc)) / tc**3)
     k = skew(w)
     k2 = k @ k
     eye = np.eye(3)
