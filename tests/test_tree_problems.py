@@ -92,8 +92,15 @@ def test_evaluate_reports_the_mean_twist_and_power_of_a_tree(tmp_path):
     for model in ("oseen", "rpy"):
         block = data["exact"][model]
         assert len(block["mean_twist"]) == 6 and block["power"] > 0 and block["model_valid"] is True
-        # small eps: the finite amplitude is near the leading order
-        assert block["relative_difference_to_leading_order"]["mean_twist"] < 0.03  # measured 0.0133: O(eps)
+        # small eps: the rotation is near the leading order (O(eps), measured 0.0094); the translation of this hub
+        # swimmer is O(delta) small, so the O(eps) corrections of the rotation's terms make 1.75 of it, which one
+        # norm of the whole twist showed as 0.0133
+        diff = block["relative_difference_to_leading_order"]
+        assert diff["rotation"] < 0.012 and 1.5 < diff["translation"] < 2.0
+        lo = np.asarray(a["mean_twist"])
+        assert np.linalg.norm(np.asarray(block["mean_twist"]) - lo) / np.linalg.norm(lo) < 0.02
+        translation = np.subtract(block["mean_twist"][:3], lo[:3])
+        assert diff["translation_absolute"] == pytest.approx(np.linalg.norm(translation), rel=1e-15)
     assert "velocity_coefficient" not in a  # not a line swimmer
     assert data["swimmer"]["parents"] == [0, 0, 0, 0]
     assert data["normalisation"]["direction_norms_as_given"][3] == 1.0

@@ -38,11 +38,11 @@ def fitted_helix(p: np.ndarray) -> dict:
     along it; the projections on that plane are fitted by the algebraic circle ``x^2 + y^2 + D x + E y + F = 0``.
     """
     second = np.diff(p, 2, axis=0)
-    w = np.linalg.svd(second)[2][-1]
+    w = np.linalg.svd(second, full_matrices=False)[2][-1]
     step = np.diff(p, axis=0) @ w
     if step.mean() < 0:
         w, step = -w, -step
-    e1 = np.linalg.svd(second)[2][0]
+    e1 = np.linalg.svd(second, full_matrices=False)[2][0]
     e1 = unit(e1 - (e1 @ w) * w)
     e2 = np.cross(w, e1)
     xy = np.stack([p @ e1, p @ e2], axis=1)

@@ -72,8 +72,12 @@ def test_solve_a_tree_writes_twists_checks_and_figures(tmp_path):
     parts = sum(x["seconds"] for x in s["starts"]) + sum(r["refine_seconds"] or 0 for r in s["ladder"])
     assert 0 < parts + s["method_check"]["seconds"] <= s["seconds"]
     assert s["seconds"] + s["build_seconds"] <= data["seconds_total"] <= elapsed
-    # the finite-amplitude integration at eps = 0.05 is within O(eps) of the leading order (measured 0.0174)
-    assert data["exact"]["rpy"]["relative_difference_to_leading_order"]["mean_twist"] < 0.04
+    # the finite-amplitude rotation at eps = 0.05 is within O(eps) of the leading order (measured 4.5e-4); the
+    # translation of the rotation optimum is 3e-6 of its rotation at leading order, and its O(eps^3) corrections
+    # make 5200 times it: reported apart, not hidden in one norm of the twist
+    diff = data["exact"]["rpy"]["relative_difference_to_leading_order"]
+    assert diff["rotation"] < 1e-3 and diff["translation"] > 1e3
+    assert "rpy: relative difference to leading order: translation 5.2" in stdout
     for name in ("swimmer.png", "path.png", "arms.png", "stroke.csv"):
         assert (tmp_path / "out" / name).stat().st_size > 0, name
     assert "rotation optimum" in stdout

@@ -51,9 +51,11 @@ def evaluate_problem(problem: Problem) -> dict[str, Any]:
     }
     if problem.is_tree:
         from optstroke.app.tree_evaluation import tree_evaluation_block
+        from optstroke.app.tree_motion import along_of
 
         assert isinstance(problem.geometry, TreeSwimmer)
-        out.update(tree_evaluation_block(problem.geometry, stroke, model=_tree_model(problem)))
+        along = along_of(problem.optimise)
+        out.update(tree_evaluation_block(problem.geometry, stroke, model=_tree_model(problem), along=along))
     else:
         out.update(evaluation_block(problem.swimmer, stroke))
         if problem.optimise is not None and problem.swimmer.n_spheres == 3:  # limits known: the best over every K

@@ -6,6 +6,14 @@ from typing import Any
 
 import numpy as np
 
+from optstroke.app.tree_motion import (
+    Along,
+    differences_text,
+    leading_motion,
+    model_motion,
+    motion_line,
+    part_differences,
+)
 from optstroke.physics.hydro import registry
 from optstroke.physics.line.leading_order import leading_order
 from optstroke.physics.stroke import FourierStroke
@@ -18,13 +26,11 @@ from optstroke.physics.tree.geometry import TreeSwimmer
 DEFAULT_MODEL = registry.DEFAULT_MODEL
 
 
-def _relative(a: np.ndarray, b: np.ndarray) -> float | None:
-    scale = float(np.linalg.norm(b))
-    return float(np.linalg.norm(a - b)) / scale if scale > 0 else None
-
-
-def tree_asymptotic_block(tree: TreeSwimmer, stroke: FourierStroke, model: str = DEFAULT_MODEL) -> dict[str, Any]:
-    """The ``asymptotic`` block: forms at the swimmer's delta (0 without one), twist and power coefficients.
+def tree_asymptotic_block(
+    tree: TreeSwimmer, stroke: FourierStroke, model: str = DEFAULT_MODEL, along: Along | None = None
+) -> dict[str, Any]:
+    """The ``asymptotic`` block: forms at the swimmer's delta (0 without one), twist and power coefficients, and
+    with eps the ``motion`` over a period (along the objective's vector ``along``).
 
     A line swimmer given as a tree also reports the triplet theory's ``velocity_coefficient`` (along its
     direction) and the line's coefficients under ``triplet``.
@@ -45,6 +51,7 @@ def tree_asymptotic_block(tree: TreeSwimmer, stroke: FourierStroke, model: str =
     if tree.eps is not None:
         out["mean_twist"] = [float(tree.eps**2 * x) for x in twist]
         out["power"] = tree.eps**2 * p
+        out["motion"] = leading_motion(out["mean_twist"], along, tree.eps)
     line = tree.line_swimmer()
     if line is not None:
         lo = leading_order(line, stroke)
@@ -54,10 +61,15 @@ def tree_asymptotic_block(tree: TreeSwimmer, stroke: FourierStroke, model: str =
 
 
 def tree_evaluation_block(
-    tree: TreeSwimmer, stroke: FourierStroke, samples: int = 1024, model: str = DEFAULT_MODEL
+    tree: TreeSwimmer,
+    stroke: FourierStroke,
+    samples: int = 1024,
+    model: str = DEFAULT_MODEL,
+    along: Along | None = None,
 ) -> dict[str, Any]:
-    """The ``asymptotic`` block, and the ``exact`` block (every model that applies) when eps and delta are given."""
-    asymptotic = tree_asymptotic_block(tree, stroke, model)
+    """The ``asymptotic`` block, and the ``exact`` block (every model that applies) when eps and delta are given;
+    each with its ``motion`` along the objective's vector ``along``."""
+    asymptotic = tree_asymptotic_block(tree, stroke, model, along)
     out: dict[str, Any] = {"asymptotic": asymptotic}
     if not tree.has_scales:
         return out
@@ -72,9 +84,11 @@ def tree_evaluation_block(
         r = tree_exact(tree, stroke, name, samples)
         block: dict[str, Any] = dict(r.to_dict())
         block["relative_difference_to_leading_order"] = {
-            "mean_twist": _relative(r.mean_twist, lo_twist),
+            **part_differences(r.mean_twist, lo_twist),
             "power": abs(r.power - asymptotic["power"]) / asymptotic["power"] if asymptotic["power"] else None,
         }
+        assert tree.eps is not None
+        block["motion"] = model_motion(r, along, tree.eps)
         block.update(tree_model_validity(tree, stroke, name, samples).to_dict())
         exact_block[name] = block
     exact_block["samples"] = samples
@@ -107,6 +121,7 @@ def format_tree_evaluation(result: dict[str, Any]) -> str:
     if "mean_twist" in a:
         lines.append(f"  mean twist          {_vector(a['mean_twist'])}   (omega L, omega)")
         lines.append(f"  power     eps^2 p = {a['power']:.6g}")
+        lines += _motion_lines("leading order", a["motion"])
     if "exact" in result:
         lines.append("finite amplitude (exact)  mean twist                                                  power")
         for model in registry.names():
@@ -118,4 +133,15 @@ def format_tree_evaluation(result: dict[str, Any]) -> str:
             if not r.get("model_valid", True):
                 valid = f"  model not valid here (eigenvalue {r['smallest_eigenvalue']:.3g})"
             lines.append(f"  {model:9s} {_vector(r['mean_twist'])}  {r['power']:12.6g}{valid}")
+        for model in registry.names():
+            r = result["exact"][model]
+            if r.get("applies", True):
+                diff = differences_text(r["relative_difference_to_leading_order"])
+                lines.append(f"  {model}: relative difference to leading order: {diff}")
+                lines += _motion_lines(model, r["motion"])
     return "\n".join(lines)
+
+
+def _motion_lines(label: str, block: dict[str, Any]) -> list[str]:
+    """The console line of a motion block, and its note (a translation that goes round) when it has one."""
+    return [f"  {motion_line(label, block)}", *([f"  note: {block['note']}"] if "note" in block else [])]

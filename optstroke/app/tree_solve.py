@@ -15,6 +15,7 @@ from optstroke import interrupt
 from optstroke.app.parallel.forked import Forked
 from optstroke.app.result_blocks import run_blocks
 from optstroke.app.tree_evaluation import tree_evaluation_block
+from optstroke.app.tree_motion import along_of, differences_text, motion_line
 from optstroke.errors import ContactError
 from optstroke.io.output import staged_output_dir, to_json, write_text_atomic
 from optstroke.io.problem import Problem
@@ -105,7 +106,10 @@ def solve_tree_problem(
         if key in result.extra:
             data[key] = result.extra[key]
     if stroke is not None:
-        data.update(tree_evaluation_block(tree, stroke, model=fm))
+        data.update(tree_evaluation_block(tree, stroke, model=fm, along=along_of(settings)))
+        motion = (data.get("exact", {}).get(settings.model) or data["asymptotic"]).get("motion", {})
+        if "note" in motion:  # a translation that goes round: said at the top as well as in its motion block
+            data["motion_note"] = motion["note"]
     data.update(run_blocks(problem, tree, settings, result))
     if cross_check and stroke is not None:
         phase("the cross-checks")
@@ -207,12 +211,15 @@ def format_tree_solution(data: dict[str, Any], out: Path) -> str:
         lines.append(
             f"  leading-order optimum {lo['value']:.8g}, on the {data['model']} model {lo['value_on_model']:.8g}"
         )
+    if "motion" in a:
+        lines.append(f"  {motion_line('leading order', a['motion'])}")
     for model, block in data.get("exact", {}).items():
         if isinstance(block, dict) and "mean_twist" in block:
-            rel = block["relative_difference_to_leading_order"]["mean_twist"]
-            shown = "not representable (the motion is below double precision's resolution)"
-            shown = shown if rel is None else f"{rel:.3g}"
-            lines.append(f"  {model:6s} mean twist relative difference to leading order {shown}")
+            diff = differences_text(block["relative_difference_to_leading_order"])
+            lines.append(f"  {model}: relative difference to leading order: {diff}")
+            lines.append(f"  {motion_line(model, block['motion'])}")
+    if "motion_note" in data:
+        lines.append(f"  note: {data['motion_note']}")
     check = data["constraint_check"]
     lines.append(f"  fine-grid check on {check['points']} points: largest violation {check['largest_violation']:.3g}")
     cc = data.get("cross_checks", {})
