@@ -6,6 +6,7 @@ differences to the leading order reported apart."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -188,3 +189,31 @@ def test_translation_and_rotation_differences_are_reported_apart():
     # a part that is zero at leading order (a chain's rotation) has no relative difference; its absolute one is kept
     chain = part_differences(np.array([2e-3, 0, 0, 0, 3e-19, 0]), np.array([1e-3, 0, 0, 0, 0, 0]))
     assert chain["rotation"] is None and chain["rotation_absolute"] == 3e-19 and chain["translation"] == 1.0
+
+
+def test_the_reproductions_compare_translation_and_rotation_apart():
+    """The finite-amplitude check of the tree reproductions: each part against its own part of the target, the
+    observed order from eps and eps/4, and the absolute difference of a part the target does not have."""
+    from optstroke.physics.tree.curvature import tree_forms
+    from optstroke.physics.tree.exact import tree_exact
+    from optstroke.reproductions.tree_checks import difference_cell, finite_amplitude_check, order_text
+
+    problem = load_problem(ROOT / "problems" / "tree-tetrahedral-hub.toml")
+    tree, stroke = problem.geometry, problem.stroke
+    target = tree_forms(tree, "rpy").twist_coefficient(stroke)
+    check = finite_amplitude_check(tree, stroke, "rpy", target)
+    for row in check:
+        mean = tree_exact(replace(tree, eps=row["eps"]), stroke, "rpy").mean_twist / row["eps"] ** 2
+        for name, part in (("translation", slice(0, 3)), ("rotation", slice(3, 6))):
+            expected = np.linalg.norm(mean[part] - target[part]) / np.linalg.norm(target[part])
+            assert row["difference"][name] == pytest.approx(expected, rel=1e-12)
+    # both fall like a power of eps, so the leading order is their limit: the rotation like eps^2 (symmetry removes
+    # its first-order correction); the translation, 1e-7 of the rotation at leading order, like eps
+    for name, expected in (("translation", 1.0), ("rotation", 2.0)):
+        order = float(order_text(check, name).split("order ")[1].rstrip(")"))
+        assert order == pytest.approx(expected, abs=0.02)
+    no_rotation = finite_amplitude_check(tree, stroke, "rpy", np.concatenate([target[:3], np.zeros(3)]))
+    assert no_rotation[0]["difference"]["rotation"] is None
+    assert difference_cell(no_rotation, "rotation").startswith("|.| ")
+    assert no_rotation[0]["difference"]["rotation_absolute"] == pytest.approx(np.linalg.norm(
+        np.asarray(no_rotation[0]["mean_twist"][3:]) / check[0]["eps"] ** 2), rel=1e-12)  # fmt: skip

@@ -56,12 +56,18 @@ def progress_note(screw: Screw, along: Along, long_time: float, mean: float, eps
     shape = f"a {screw.kind} of radius {screw.radius:.3g} L"
     if screw.kind != CIRCLE and screw.pitch is not None:
         shape += f" and pitch {screw.pitch:.3g} L"
+    speed = f"{mean:.4g} omega L ({mean / eps**2:.4g} per eps^2)"
+    if long_time == 0.0:
+        progress = f"it makes no progress along {d} at all, though the mean twist gives it {speed} along it"
+    else:
+        progress = (
+            f"its long-time velocity along {d} is {long_time:.3g} omega L ({long_time / eps**2:.3g} per eps^2),"
+            f" {long_time / mean:.2g} times the {speed} that the mean twist gives"
+        )
     return (
         f"Over many periods this stroke does not swim along {d}: it turns {screw.angle:.3g} rad a period (one turn"
         f" in {screw.turn_periods:.4g} periods) about an axis at {tilt:.1f} degrees to {d}, so the reference point"
-        f" goes round {shape}; its long-time velocity along {d} is {long_time:.3g} omega L"
-        f" ({long_time / eps**2:.3g} per eps^2), {long_time / mean:.2g} times the mean velocity along it,"
-        f" {mean:.4g} omega L ({mean / eps**2:.4g} per eps^2), that the mean twist gives."
+        f" goes round {shape}; {progress}."
     )
 
 

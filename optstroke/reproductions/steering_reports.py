@@ -18,8 +18,9 @@ from optstroke.optimise.twist.reach import reachable_twists
 from optstroke.physics.hydro.rpy import MODEL as RPY_MODEL
 from optstroke.physics.tree.exact import tree_exact
 from optstroke.reproductions.tree_checks import (
+    difference_cell,
     finite_amplitude_check,
-    order_text,
+    motion_cell,
     path_and_arms_figures,
     problem_variant,
     tree_of,
@@ -66,7 +67,8 @@ def v_shape_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
         assert tree.eps is not None
         on_rpy = tree_exact(tree, eres.stroke, RPY)
         e_rpy = tree.rho * (on_rpy.mean_twist[1]) ** 2 / on_rpy.power / tree.eps**2
-        radius = abs(t[1] / t[5]) if abs(t[5]) > 1e-12 * abs(t[1]) else float("inf")
+        motion = vel["asymptotic"]["motion"]  # the screw per period at eps (leading order)
+        radius = float("inf") if motion["kind"] == "straight line" else motion["circle_radius"]
         rows.append(
             {
                 "angle": angle,
@@ -76,6 +78,8 @@ def v_shape_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
                 "efficiency_rpy_of_leading_optimum": float(e_rpy),
                 "rotation": float(t[5]),
                 "circle_radius": radius,
+                "motion": motion,
+                "motion_rpy": rpy["exact"][RPY]["motion"],
                 "status": [vel["status"], eff["status"], rpy["status"]],
             }
         )
@@ -87,7 +91,8 @@ def v_shape_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
                 f"{eff['value']:.6g}",
                 f"{e_rpy:.6g}",
                 f"{t[5]:.4g}",
-                "straight" if radius == float("inf") else f"{radius:.3g}",
+                motion_cell(motion, tree.eps),
+                motion_cell(rpy["exact"][RPY]["motion"], tree.eps),
                 "/".join({vel["status"], eff["status"], rpy["status"]}),
             ]
         )
@@ -100,13 +105,22 @@ def v_shape_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
     best_e = max(rows, key=lambda r: r["efficiency"])
     faster_text = (", ".join(f"{a:g}" for a in faster) + " degrees") if faster else "no angle"
     better_text = (", ".join(f"{a:g}" for a in better) + " degrees") if better else "no angle"
+    straight = [r["angle"] for r in rows if r["motion"]["kind"] == "straight line"]
+    angles = " and ".join(", ".join(f"{a:g}" for a in straight).rsplit(", ", 1))
+    round_text = (
+        "every V swims on a circle"
+        if not straight
+        else f"every V but the one{'s' if len(straight) > 1 else ''} at {angles} degrees (straight lines) swims on a"
+        " circle"
+    )
     verdict = (
         f"The fastest V (leading order) opens at {best_v['angle']:g} degrees,"
         f" {best_v['velocity'] / line['velocity']:.4f} x the line's speed; a V is faster than the line at"
         f" {faster_text} and more efficient at {better_text} (best"
-        f" {best_e['angle']:g} degrees, {best_e['efficiency'] / line['efficiency']:.4f} x). But every V below 180"
-        " degrees (but 60, the equilateral triangle) also rotates about z, so it swims on a circle (radius in the"
-        " table). This holds for arms of fixed length 1 and |lt| <= 1 at the same eps and delta."
+        f" {best_e['angle']:g} degrees, {best_e['efficiency'] / line['efficiency']:.4f} x). But over many periods"
+        f" {round_text} about z at leading order (the motion in the table), so its long-time progress along y is"
+        " zero: the velocity is that of one period. This holds for arms of fixed length 1 and |lt| <= 1 at the same"
+        " eps and delta."
     )
     summary = {
         "version": __version__,
@@ -133,7 +147,8 @@ def v_shape_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
                 "efficiency (leading)",
                 "efficiency on RPY (leading optimum)",
                 "Wz/eps^2",
-                "circle radius (L)",
+                "motion at eps (leading; long-time Uy/eps^2)",
+                "motion on RPY",
                 "status",
             ],
             table,
@@ -176,7 +191,9 @@ def v_shape_report(problems: Path, out: Path, force: bool) -> dict[str, Any]:
                 tree_swimmer_text(base.geometry.to_dict()) + ", opening angle varied",
                 "leading order (RPY forms at delta) and RPY model: fastest translation along y, best"
                 " efficiency; K = 1, |lt| <= 1",
-                "values: the optimum at each angle (twist-coefficient units; 180 degrees is the line)",
+                "values: the optimum at each angle (twist-coefficient units; 180 degrees is the line); velocity: the"
+                " mean over a period",
+                f"over many periods {round_text} (leading order): no long-time progress along y",
             ],
         )
         fig.savefig(stage / "v-shape.png", dpi=110)
@@ -207,8 +224,8 @@ def planar_steering_report(problems: Path, out: Path, force: bool) -> dict[str, 
             problem_variant(base, {"objective": "power", "target_twist": target, "rate": None, "axis": None}), workers=1
         )
         check = finite_amplitude_check(tree, result.stroke, RPY, np.asarray(target)) if data["stroke"] else []
-        reached = np.asarray(data["asymptotic"]["twist_coefficient"]) if data["stroke"] else np.zeros(6)
-        circle = abs(reached[0] / reached[5]) if abs(reached[5]) > 1e-9 * abs(reached[0]) else float("inf")
+        motion = data["asymptotic"]["motion"] if data["stroke"] else None  # the screw per period at eps
+        circle = float("inf") if motion is None or motion["kind"] == "straight line" else motion["circle_radius"]
         rows.append(
             {
                 "radius": radius,
@@ -217,6 +234,7 @@ def planar_steering_report(problems: Path, out: Path, force: bool) -> dict[str, 
                 "power": data["value"],
                 "eigen_power_bound": data.get("eigen_power_bound"),
                 "circle_radius_reached": circle,
+                "motion": motion,
                 "finite_amplitude": check,
             }
         )
@@ -228,8 +246,9 @@ def planar_steering_report(problems: Path, out: Path, force: bool) -> dict[str, 
                 data["status"],
                 f"{data['value']:.6g}" if data["value"] is not None else "-",
                 f"{data.get('eigen_power_bound', float('nan')):.6g}",
-                "straight" if circle == float("inf") else f"{circle:.6g}",
-                " / ".join(f"{c['relative_difference']:.2e}" for c in check) + order_text(check),
+                "-" if motion is None else motion_cell(motion),
+                difference_cell(check, "translation"),
+                difference_cell(check, "rotation"),
             ]
         )
         solved.append((radius, data, result))
@@ -271,8 +290,9 @@ def planar_steering_report(problems: Path, out: Path, force: bool) -> dict[str, 
                 "status",
                 "least p",
                 "eigen bound",
-                "circle radius reached",
-                "finite amplitude: rel. difference at eps / eps/4 (order)",
+                "motion reached at eps (leading order)",
+                "finite amplitude: translation difference at eps / eps/4 (order)",
+                "rotation difference",
             ],
             table,
         ),

@@ -11,10 +11,12 @@ from typing import Any
 
 import numpy as np
 
+from optstroke.app.tree_motion import part_differences
 from optstroke.io.problem import Problem, problem_from_dict
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.exact import tree_exact
 from optstroke.physics.tree.geometry import TreeSwimmer
+from optstroke.physics.tree.screw import ROUNDING
 
 #: The small eps of the finite-amplitude checks (the problem's eps, then a quarter of it).
 CHECK_EPS_FACTORS = (1.0, 0.25)
@@ -37,30 +39,70 @@ def tree_of(problem: Problem) -> TreeSwimmer:
 
 
 def finite_amplitude_check(tree: TreeSwimmer, stroke: FourierStroke, model: str, target: np.ndarray) -> list[dict]:
-    """Mean twist of the stroke by SE(3) integration at eps and eps/4 against ``eps^2 target`` (relative)."""
+    """Mean twist of the stroke by SE(3) integration at eps and eps/4 against ``eps^2 target``: the translation and
+    the rotation apart (``difference``, :func:`~optstroke.app.tree_motion.part_differences` in twist-coefficient
+    units)."""
     rows = []
     for factor in CHECK_EPS_FACTORS:
         assert tree.eps is not None
         eps = tree.eps * factor
         r = tree_exact(replace(tree, eps=eps), stroke, model)
-        rel = float(np.linalg.norm(r.mean_twist / eps**2 - target) / np.linalg.norm(target))
         rows.append(
             {
                 "eps": eps,
                 "mean_twist": r.mean_twist.tolist(),
-                "relative_difference": rel,
+                "difference": part_differences(r.mean_twist / eps**2, target),
+                "target_size": float(np.linalg.norm(target)),
                 "integration_error": r.integration_error,
             }
         )
     return rows
 
 
-def order_text(check: list[dict]) -> str:
-    """`` (order 1.0)``: the observed order in eps of the finite-amplitude difference, from eps and eps/4."""
-    if len(check) != 2 or min(c["relative_difference"] for c in check) <= 0:
+def _size(check: dict, part: str) -> float:
+    """The part's relative difference, or its absolute one (twist-coefficient units) where the target's is zero."""
+    d = check["difference"]
+    return d[part] if d[part] is not None else d[f"{part}_absolute"]
+
+
+def order_text(check: list[dict], part: str) -> str:
+    """`` (order 1.0)``: the observed order in eps of the finite-amplitude difference of ``part`` (``translation``
+    or ``rotation``), from eps and eps/4."""
+    if len(check) != 2 or min(_size(c, part) for c in check) <= 0:
         return ""
-    ratio = check[0]["relative_difference"] / check[1]["relative_difference"]
+    absolute = check[0]["difference"][part] is None
+    if absolute and max(_size(c, part) / c["target_size"] for c in check) <= ROUNDING:
+        return " (rounding)"
+    ratio = _size(check[0], part) / _size(check[1], part)
     return f" (order {np.log(ratio) / np.log(check[0]['eps'] / check[1]['eps']):.2f})"
+
+
+def difference_cell(check: list[dict], part: str) -> str:
+    """``1.46e-03 / 9.11e-05 (order 2.00)``: the relative difference of ``part`` at eps and eps/4 with its order;
+    ``|.| 2.1e-05 / 1.3e-06`` (absolute, twist-coefficient units) for a part the target does not have, with
+    ``(rounding)`` for its order where it is at rounding of the target."""
+    if not check:
+        return "-"
+    absolute = check[0]["difference"][part] is None
+    cells = " / ".join(f"{_size(c, part):.2e}" for c in check)
+    return ("|.| " if absolute else "") + cells + order_text(check, part)
+
+
+def motion_cell(motion: dict[str, Any], eps: float | None = None) -> str:
+    """``helix, R 0.0245 L, P 6.2e-06 L``: the kind of a motion block with its radius and pitch (a straight line: its
+    drift and turn); with ``eps``, the long-time velocity along the objective's vector over eps^2 in brackets."""
+    kind = motion["kind"]
+    if kind == "straight line":
+        text = f"straight line, drift {motion['drift_along_axis']:.2g} L a period"
+        if motion["angle_per_period"] > 0:
+            text += f", turning {motion['angle_per_period']:.3g} rad a period about it"
+    else:
+        text = f"{kind}, R {motion['circle_radius']:.3g} L"
+    if kind == "helix":
+        text += f", P {motion['pitch']:.3g} L"
+    if eps is not None and "along" in motion:
+        text += f" ({motion['along']['long_time_velocity'] / eps**2:.3g})"
+    return text
 
 
 def path_and_arms_figures(
@@ -83,7 +125,9 @@ def path_and_arms_figures(
 
 __all__ = [
     "CHECK_EPS_FACTORS",
+    "difference_cell",
     "finite_amplitude_check",
+    "motion_cell",
     "order_text",
     "path_and_arms_figures",
     "problem_variant",

@@ -21,8 +21,9 @@ from optstroke.optimise.twist.reach import TWIST_COMPONENTS, curvature_map, reac
 from optstroke.reproductions.steering_reports import CIRCLE_RADII, RPY, V_ANGLES, planar_steering_report, v_shape_report
 from optstroke.reproductions.tree_checks import (
     CHECK_EPS_FACTORS,
+    difference_cell,
     finite_amplitude_check,
-    order_text,
+    motion_cell,
     path_and_arms_figures,
     problem_variant,
     tree_of,
@@ -86,7 +87,6 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
             }
         )
         solved.append((name, data, result))
-        rel = " / ".join(f"{c['relative_difference']:.2e}" for c in check) + order_text(check)
         rows.append(
             [
                 text,
@@ -96,7 +96,9 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
                 f"{data.get('eigen_power_bound', float('nan')):.6g}",
                 f"{data.get('power_over_bound') or float('nan'):.4f}",
                 k1,
-                rel,
+                motion_cell(data["asymptotic"]["motion"]) if data["stroke"] is not None else "-",
+                difference_cell(check, "translation"),
+                difference_cell(check, "rotation"),
             ]
         )
     fastest, fast_rows = [], []
@@ -114,6 +116,7 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
         lead, _ = solve_problem(problem_variant(base, settings, swim), workers=1)
         rpy, _ = solve_problem(problem_variant(base, {**settings, "model": RPY}, swim), workers=1)
         lo = rpy.get("leading_order", {})
+        motions = {"leading": lead["asymptotic"]["motion"], RPY: rpy["exact"][RPY]["motion"]}
         fastest.append(
             {
                 "eps": tree.eps * factor,
@@ -123,6 +126,8 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
                 "leading_optimum_on_rpy": lo.get("value_on_model"),
                 "status": [lead["status"], rpy["status"]],
                 "first_order_gap": rpy.get("first_order_gap"),
+                "motion": motions,
+                "motion_note": rpy.get("motion_note"),
                 "solver_seconds": rpy["solver"]["seconds"],
                 "solvers": [
                     {"model": "leading", "method": lead["solver"]["method"], "seconds": lead["solver"]["seconds"]},
@@ -137,6 +142,7 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
                 f"{lo.get('value_on_model', 0):.6g}",
                 f"{rpy['value']:.6g}",
                 f"{rpy['value'] / lead['value']:.4f}",
+                *(motion_cell(m, tree.eps * factor) for m in motions.values()),
                 "/".join(dict.fromkeys([lead["status"], rpy["status"]])),
             ]
         )
@@ -154,6 +160,8 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
         "seconds_total": time.perf_counter() - t0,
     }
     eps = tree.eps
+    note = fastest[0]["motion_note"]
+    motion_paragraph = [f"**Motion of the RPY optimum at eps = {eps:g}.** {note}", ""] if note else []
     md = [
         "# Tetrahedral four-sphere swimmer: curvature, reach and least power for a twist",
         "",
@@ -187,7 +195,9 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
                 "eigen bound",
                 "p / bound",
                 "K = 1",
-                "finite amplitude: rel. difference at eps / eps/4 (order)",
+                "motion at eps (leading order)",
+                "finite amplitude: translation difference at eps / eps/4 (order)",
+                "rotation difference",
             ],
             rows,
         ),
@@ -196,17 +206,30 @@ def tetrahedral_report(problems: Path, out: Path, force: bool) -> dict[str, Any]
         " this twist (any K). `K = 1`: the same problem with one harmonic (four arms: the correlation reaching a"
         " target is unique; a one-harmonic stroke has a rank-2 correlation, so targets whose correlation has rank 4"
         " are refused; otherwise the least power is in closed form). The last column integrates the motion of the"
-        " optimal stroke on SE(3) (RPY) at eps and eps/4 and compares the mean twist / eps^2 with the target: the"
-        " difference falls like a power of eps (its observed order in brackets: 1, or 2 where symmetry removes the"
-        " first-order correction).",
+        " optimal stroke on SE(3) (RPY) at eps and eps/4 and compares the mean twist / eps^2 with the target, the"
+        " translation and the rotation apart (each relative to its own part of the target; `|.|`: the absolute"
+        " difference, in twist-coefficient units, of a part the target does not have): each difference falls like a"
+        " power of eps (its observed order in brackets: 1, or 2 where symmetry removes the first-order correction)."
+        " `motion`: the motion over many periods at eps, a screw (straight line, circle of radius R, or helix of"
+        " pitch P; docs/tree-swimmers.md).",
         "",
         "## Fastest translation along x: leading order and the RPY model (K = 2, |lt| <= 1, |dlt/dtau| <= 4/pi)",
         "",
         markdown_table(
-            ["eps", "leading order Ux/eps^2", "its stroke on RPY", "RPY optimum (SE(3))", "RPY / leading", "status"],
+            [
+                "eps",
+                "leading order Ux/eps^2",
+                "its stroke on RPY",
+                "RPY optimum (SE(3))",
+                "RPY / leading",
+                "motion of the leading-order optimum (long-time Ux/eps^2)",
+                "motion of the RPY optimum (long-time Ux/eps^2)",
+                "status",
+            ],
             fast_rows,
         ),
         "",
+        *motion_paragraph,
         "The RPY optimum is found by the sequential LP on the SE(3)-integrated mean twist with its exact gradient"
         " (reverse mode), from the leading-order optimum. The leading-order translation of this hub swimmer is O(delta)"
         " small while its rotation is O(1), so finite-amplitude corrections (relative O(eps) of the large rotational"

@@ -16,10 +16,7 @@ from optstroke.io.plots.figures import arms_figure, caption_block, pyplot
 from optstroke.optimise.core.limits import Limits
 from optstroke.physics.stroke import FourierStroke
 from optstroke.physics.tree.geometry import TreeSwimmer
-
-#: Turn per period (degrees) below which a path figure says 0: the integrated rotation of a stroke that does not
-#: turn the body comes out at 1e-18 deg, rounding.
-ROUNDING_TURN = 1e-10
+from optstroke.physics.tree.screw import HELIX, STRAIGHT, Screw, screw_of
 
 
 def tree_swimmer_text(swimmer: Mapping[str, Any]) -> str:
@@ -103,17 +100,34 @@ def swimmer_figure(tree: TreeSwimmer, path: Path, caption: list[str]) -> None:
     plt.close(fig)
 
 
-def motion_periods(g_one: np.ndarray, most: int = 1_000_000) -> int:
-    """Periods that show the net motion: one full turn when the body rotates, else a drift 5x the wiggle."""
+def motion_periods(g_one: np.ndarray, screw: Screw, most: int = 1_000_000) -> int:
+    """Periods that show the net motion: one full turn when the body rotates (the screw's rule for a rotation),
+    else a drift 5x the wiggle."""
     c = g_one[:, :3, 3]
     span = float(np.max(np.ptp(c, axis=0)))
     drift = float(np.linalg.norm(c[-1] - c[0]))
-    angle = float(np.linalg.norm(_rotvec(g_one[-1, :3, :3])))
-    if angle > 1e-12:
-        return int(min(most, max(4, np.ceil(2 * np.pi / angle))))
+    if screw.angle > 0:
+        return int(min(most, max(4, np.ceil(2 * np.pi / screw.angle))))
     if drift > 0:
         return int(min(most, max(4, np.ceil(5.0 * span / drift))))
     return 4
+
+
+def screw_text(screw: Screw) -> str:
+    """The motion over many periods in two lines of words, e.g. ``o goes on a helix of radius 0.0245 L and pitch
+    6.2e-06 L about (0.02, -0.59, -0.81);`` and ``per period the body turns 0.2 deg and o drifts 3.5e-09 L``."""
+    turn = f"the body turns {np.degrees(screw.angle):.3g} deg"
+    if screw.kind == STRAIGHT:
+        return f"over many periods o goes on a straight line;\nper period o drifts {screw.along_axis:.3g} L" + (
+            f" and {turn} about it" if screw.angle > 0 else " and the body does not turn"
+        )
+    assert screw.axis is not None
+    axis = "(" + ", ".join(f"{x:.2g}" for x in screw.axis) + ")"
+    shape = f"over many periods o goes on a {screw.kind} of radius {screw.radius:.3g} L"
+    if screw.kind == HELIX:
+        drift = f"o drifts {screw.along_axis:.3g} L along it"
+        return f"{shape} and pitch {screw.pitch:.3g} L about {axis};\nper period {turn} and {drift}"
+    return f"{shape} about {axis};\nper period {turn}, with no drift along the axis"
 
 
 def stroboscopic(g_period: np.ndarray, periods: np.ndarray) -> np.ndarray:
@@ -130,7 +144,8 @@ def path_figure(tree: TreeSwimmer, stroke: FourierStroke, model: str, path: Path
 
     plt = pyplot()
     _, one = tree_motion(tree, stroke, model, periods=1, steps_per_period=128)
-    periods = motion_periods(one)
+    screw = screw_of(one[-1])
+    periods = motion_periods(one, screw)
     strobe = stroboscopic(one[-1], np.linspace(0.0, periods, 241))
     _, g = tree_motion(tree, stroke, model, periods=min(periods, 3), steps_per_period=128)
     c, s_c = g[:, :3, 3], strobe[:, :3, 3]
@@ -150,23 +165,14 @@ def path_figure(tree: TreeSwimmer, stroke: FourierStroke, model: str, path: Path
     ax.set_xlabel("x (units of L)")
     ax.set_ylabel("y")
     ax.set_zlabel("z")
-    drift = float(np.linalg.norm(one[-1, :3, 3]))
-    rot = float(np.degrees(np.linalg.norm(_rotvec(one[-1, :3, :3]))))
-    turn = f"{rot:.3g} deg" if rot >= ROUNDING_TURN else f"0 deg (below {ROUNDING_TURN:g} deg: rounding)"
     ax.set_title(
         f"{model_label(model)}: path of the reference point o (start: black dot); body axes x, y, z (red,"
-        f" green, purple)\nat 9 period ends; per period o moves {drift:.3g} L and the body turns {turn}",
+        f" green, purple) at 9 period ends;\n{screw_text(screw)}",
         fontsize=8.5,
     )
     caption_block(fig, caption)
     fig.savefig(path, dpi=110)
     plt.close(fig)
-
-
-def _rotvec(q: np.ndarray) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
-
-    return Rotation.from_matrix(q).as_rotvec()
 
 
 def tree_solution_figures(
