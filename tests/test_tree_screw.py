@@ -137,10 +137,11 @@ def test_lengths_scale_and_angles_do_not(scale):
     np.testing.assert_allclose(t.axis_point, scale * s.axis_point, rtol=0, atol=1e-15 * scale * s.radius)
 
 
-@pytest.mark.parametrize("scale", [1e-10, 1e-5])
+@pytest.mark.parametrize("scale", [1e-14, 1e-10, 1e-5])
 def test_a_small_motion_is_the_same_screw_traversed_slowly(scale):
     """The per-period twist 1e-10 of the natural size (as at a small eps): the same axis, circles and pitch,
-    angle and drift 1e-10 of the natural one."""
+    angle and drift 1e-10 of the natural one. Zero is relative: at 1e-14 the turn of 4e-15 rad a period is far
+    below rounding of 1 but not of the motion."""
     w, point = unit([0.3, -0.4, 0.87]), np.cross(unit([0.3, -0.4, 0.87]), [0.2, 0.7, -0.4])
     xi = hand_screw(w, point, 0.37, 0.021)
     s, t = screw_of_twist(xi / PERIOD), screw_of_twist(scale * xi / PERIOD)
@@ -178,3 +179,17 @@ def test_as_the_rotation_vanishes_the_path_tends_continuously_to_the_straight_li
     assert kinds == sorted(kinds, key=lambda k: k == STRAIGHT)  # turns once, and stays
     slopes = np.array(gaps[5:10]) / 10.0 ** -np.arange(6.0, 11.0)  # theta 1e-6 to 1e-10: the gap is linear in theta
     assert slopes.max() == pytest.approx(slopes.min(), rel=2e-4), slopes  # measured 1.6e-4: O(n theta)
+
+
+def test_an_error_in_the_rotation_tilts_the_axis_and_a_circle_stays_a_circle():
+    """A rotation known to ``error`` has its axis known to ``error / theta``: a circle (radius 1000, turn 1e-5 a
+    period) whose rotation carries an error of 1e-13 about another axis has a drift along the computed axis of
+    1e-10, which is not a drift (the stated error of the motion is 4e-13); without an error it is one."""
+    w = unit([0.0, 0.0, 1.0])
+    g = se3_exp(hand_screw(w, np.array([1000.0, 0.0, 0.0]), 1e-5, 0.0))
+    tilted = g.copy()
+    tilted[:3, :3] = g[:3, :3] @ se3_exp(np.array([0, 0, 0, 0, 1e-13, 0]))[:3, :3]  # towards c
+    s = screw_of(tilted, error=4e-13)
+    assert s.kind == CIRCLE and s.radius == pytest.approx(1000.0, rel=1e-7)
+    assert abs(s.axis @ tilted[:3, 3]) > 100 * 4e-13  # the computed axis is tilted by 1e-8: 1e-10 along it
+    assert screw_of(tilted).kind == HELIX  # at rounding only, the 1e-10 is resolved
